@@ -1,0 +1,773 @@
+"""Closed-form kinematics of CaPaMan: position, velocity and acceleration.
+
+Conventions (derivation in ``docs/kinematics.md``):
+
+* Leg k (k = 0, 1, 2 in code, 1..3 in the paper) sits at azimuth theta_k. Its radial unit
+  vector is r_k = (cos theta_k, sin theta_k, 0) and its tangential one
+  t_k = (-sin theta_k, cos theta_k, 0); (r_k, t_k, z) is right-handed.
+* The parallelogram plane is vertical and tangential; the crank angle alpha_k is measured
+  from t_k towards z. The ball-joint centre is
+  ``H_k = (r_f + s_k) r_k + b cos(alpha_k) t_k + (b sin(alpha_k) + h) z``.
+* The platform frame has its origin at the centre H of the ball-joint triangle; its
+  ball-joint centres are u_k = r_p r_k (home orientation = world axes).
+* Orientation angles are intrinsic Z-Y-X (yaw, pitch, roll): R = Rz(yaw) Ry(pitch) Rx(roll).
+
+All functions take ``alpha`` of shape (..., 3) in rad and broadcast over any leading batch
+shape. A configuration with no real assembly gives NaN outputs and ``valid = False``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from .errors import ParapathInputError
+from .robot import Geometry
+
+__all__ = [
+    "ConfigurationReport",
+    "LegMode",
+    "MotionState",
+    "Pose",
+    "check_alpha",
+    "check_configuration",
+    "euler_zyx_from_matrix",
+    "forward_kinematics",
+    "inverse_kinematics_plane",
+    "inverse_kinematics_position",
+    "matrix_from_euler_zyx",
+    "motion_kinematics",
+]
+
+#: Working mode of one leg for inverse kinematics: the crank angle below 90 deg
+#: (``"acute"``, alpha = asin(.)) or above (``"obtuse"``, alpha = pi - asin(.)).
+LegMode = Literal["acute", "obtuse"]
+
+# Pairs of legs (i, j) for the three rigid-triangle conditions |H_i - H_j| = sqrt(3) r_p.
+_I = np.array([0, 1, 2])
+_J = np.array([1, 2, 0])
+# Fixed rotation that brings the canonical projected triangle (vertex 1 at the origin,
+# vertex 2 on +x) to the home orientation (vertex 1 on r_1 at azimuth 0).
+_CANON_ANGLE = 5.0 * np.pi / 6.0
+
+
+def check_alpha(alpha: np.ndarray | Sequence[float], name: str = "alpha") -> np.ndarray:
+    """Validate crank angles: a float array of shape (..., 3) with finite entries.
+
+    Raises
+    ------
+    ParapathInputError
+        If the last axis is not 3 or an entry is not finite.
+    """
+    arr = np.asarray(alpha, dtype=float)
+    if arr.ndim == 0 or arr.shape[-1] != 3:
+        raise ParapathInputError(
+            f"{name} has shape {arr.shape}; it must be (..., 3): one angle per crank"
+        )
+    if not np.all(np.isfinite(arr)):
+        raise ParapathInputError(f"{name} contains non-finite values; all must be finite")
+    return arr
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Result of forward kinematics.
+
+    Attributes
+    ----------
+    alpha : ndarray, shape (..., 3), rad
+    stroke : ndarray, shape (..., 3), m
+        Passive prismatic strokes s_k.
+    joints : ndarray, shape (..., 3, 3), m
+        Ball-joint centres H_k, indexed [leg, xyz].
+    position : ndarray, shape (..., 3), m
+        Platform centre H.
+    rotation : ndarray, shape (..., 3, 3)
+        Platform rotation matrix (platform frame to world).
+    valid : ndarray of bool, shape (...)
+        False where the configuration has no real assembly (outputs are NaN there).
+    """
+
+    alpha: np.ndarray
+    stroke: np.ndarray
+    joints: np.ndarray
+    position: np.ndarray
+    rotation: np.ndarray
+    valid: np.ndarray
+
+    @property
+    def euler_zyx(self) -> np.ndarray:
+        """Platform orientation (yaw, pitch, roll), shape (..., 3), rad."""
+        return euler_zyx_from_matrix(self.rotation)
+
+    @property
+    def normal(self) -> np.ndarray:
+        """Platform normal (third column of the rotation), shape (..., 3)."""
+        return self.rotation[..., :, 2]
+
+
+@dataclass(frozen=True)
+class MotionState:
+    """Positions, velocities, accelerations and Jacobians of a batch of states.
+
+    Attributes
+    ----------
+    pose : Pose
+    alpha_dot, alpha_ddot : ndarray, shape (..., 3), rad/s and rad/s^2
+    stroke_dot, stroke_ddot : ndarray, shape (..., 3), m/s and m/s^2
+    joint_velocity, joint_acceleration : ndarray, shape (..., 3, 3), [leg, xyz]
+        Velocities (m/s) and accelerations (m/s^2) of the ball-joint centres.
+    velocity, acceleration : ndarray, shape (..., 3)
+        Platform centre H velocity (m/s) and acceleration (m/s^2).
+    angular_velocity, angular_acceleration : ndarray, shape (..., 3)
+        Platform angular velocity (rad/s) and acceleration (rad/s^2), world frame.
+    stroke_jacobian : ndarray, shape (..., 3, 3)
+        ds/dalpha (m/rad), [stroke, crank].
+    position_jacobian : ndarray, shape (..., 3, 3)
+        dH/dalpha (m/rad), [xyz, crank]: velocity = position_jacobian @ alpha_dot.
+    angular_jacobian : ndarray, shape (..., 3, 3)
+        omega = angular_jacobian @ alpha_dot (rad/rad), [xyz, crank].
+    """
+
+    pose: Pose
+    alpha_dot: np.ndarray
+    alpha_ddot: np.ndarray
+    stroke_dot: np.ndarray
+    stroke_ddot: np.ndarray
+    joint_velocity: np.ndarray
+    joint_acceleration: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    angular_velocity: np.ndarray
+    angular_acceleration: np.ndarray
+    stroke_jacobian: np.ndarray
+    position_jacobian: np.ndarray
+    angular_jacobian: np.ndarray
+
+
+# ---------------------------------------------------------------------------- position
+
+
+def _position_core(geometry: Geometry, alpha: np.ndarray) -> dict[str, np.ndarray]:
+    """Forward kinematics on (..., 3) angles; returns component arrays, NaN where invalid."""
+    b = geometry.crank
+    h = geometry.bar
+    rp = geometry.platform_radius
+    rf = geometry.base_radius
+    rad = geometry.radial
+    tan = geometry.tangential
+    rx, ry = rad[:, 0], rad[:, 1]
+    tx, ty = tan[:, 0], tan[:, 1]
+
+    ca = np.cos(alpha)
+    sa = np.sin(alpha)
+    c = b * ca  # tangential offsets of the coupler midpoints
+    z = b * sa + h  # heights of the ball-joint centres
+
+    # Side lengths of the projected triangle: d_ij^2 = 3 r_p^2 - (z_i - z_j)^2.
+    dz = z[..., _I] - z[..., _J]
+    d2 = 3.0 * rp * rp - dz * dz
+    with np.errstate(invalid="ignore", divide="ignore"):
+        d12 = np.sqrt(d2[..., 0])
+        x3 = (d2[..., 0] + d2[..., 2] - d2[..., 1]) / (2.0 * d12)
+        y3 = np.sqrt(d2[..., 2] - x3 * x3)
+        # Canonical triangle q1 = (0, 0), q2 = (d12, 0), q3 = (x3, y3), centred on its centroid
+        gx = (d12 + x3) / 3.0
+        gy = y3 / 3.0
+        qx0 = np.stack([-gx, d12 - gx, x3 - gx], axis=-1)
+        qy0 = np.stack([-gy, -gy, y3 - gy], axis=-1)
+        c0, s0 = (
+            np.cos(_CANON_ANGLE + geometry.azimuth_offset),
+            np.sin(_CANON_ANGLE + geometry.azimuth_offset),
+        )
+        qx = c0 * qx0 - s0 * qy0
+        qy = s0 * qx0 + c0 * qy0
+        # Line conditions t_k . (p + R(phi) q_k) = c_k; summing over k (sum t_k = 0)
+        # leaves a C + beta S = gamma with C = cos phi, S = sin phi.
+        tq = tx * qx + ty * qy  # t_k . q_k
+        rq = rx * qx + ry * qy  # r_k . q_k  (= t_k . J q_k)
+        a = tq.sum(axis=-1)
+        beta = rq.sum(axis=-1)
+        gamma = c.sum(axis=-1)
+        rho = np.hypot(a, beta)
+        ah, bh, kappa = a / rho, beta / rho, gamma / rho
+        sigma = np.sqrt(1.0 - kappa * kappa)
+    # Working branch: phi = atan2(beta, a) - acos(kappa) (phi = 0 at the home pose).
+    C = ah * kappa + bh * sigma
+    S = bh * kappa - ah * sigma
+    e = c - (C[..., None] * tq + S[..., None] * rq)
+    px = (2.0 / 3.0) * (e * tx).sum(axis=-1)
+    py = (2.0 / 3.0) * (e * ty).sum(axis=-1)
+    hx = px[..., None] + C[..., None] * qx - S[..., None] * qy
+    hy = py[..., None] + S[..., None] * qx + C[..., None] * qy
+    stroke = hx * rx + hy * ry - rf
+    valid = np.isfinite(stroke).all(axis=-1)
+    return {"ca": ca, "sa": sa, "z": z, "hx": hx, "hy": hy, "stroke": stroke, "valid": valid}
+
+
+def _rotation_from_joints(geometry: Geometry, joints: np.ndarray) -> np.ndarray:
+    """Rotation matrix from the ball-joint centres, (..., 3, 3) -> (..., 3, 3)."""
+    rp = geometry.platform_radius
+    u = geometry.platform_points  # (3 legs, xyz)
+    rho = joints - joints.mean(axis=-2, keepdims=True)
+    # sum_k rho_k u_k^T = R sum_k u_k u_k^T = R (3 r_p^2 / 2) diag(1, 1, 0)
+    scale = 2.0 / (3.0 * rp * rp)
+    e1 = scale * np.einsum("...kx,k->...x", rho, u[:, 0])
+    e2 = scale * np.einsum("...kx,k->...x", rho, u[:, 1])
+    e3 = np.cross(e1, e2)
+    return np.stack([e1, e2, e3], axis=-1)
+
+
+def forward_kinematics(geometry: Geometry, alpha: np.ndarray | Sequence[float]) -> Pose:
+    """Closed-form forward kinematics (working assembly branch).
+
+    Parameters
+    ----------
+    geometry : Geometry
+    alpha : array-like, shape (..., 3), rad
+        Crank angles.
+
+    Returns
+    -------
+    Pose
+        Strokes, ball-joint centres, platform centre and rotation; NaN and
+        ``valid = False`` where the angles admit no assembly.
+    """
+    alpha = check_alpha(alpha)
+    core = _position_core(geometry, alpha)
+    joints = np.stack([core["hx"], core["hy"], core["z"]], axis=-1)
+    joints = np.where(core["valid"][..., None, None], joints, np.nan)
+    stroke = np.where(core["valid"][..., None], core["stroke"], np.nan)
+    rotation = _rotation_from_joints(geometry, joints)
+    return Pose(
+        alpha=alpha,
+        stroke=stroke,
+        joints=joints,
+        position=joints.mean(axis=-2),
+        rotation=rotation,
+        valid=core["valid"],
+    )
+
+
+# ---------------------------------------------------------------------- rates (analytic)
+
+
+def _cyclic_solve(A, B, y0, y1, y2):
+    """Solve [[A0,-B0,0],[0,A1,-B1],[-B2,0,A2]] x = y for batched scalars (adjugate form)."""
+    A0, A1, A2 = A[..., 0], A[..., 1], A[..., 2]
+    B0, B1, B2 = B[..., 0], B[..., 1], B[..., 2]
+    det = A0 * A1 * A2 - B0 * B1 * B2
+    x0 = (y0 * (A1 * A2) + y1 * (A2 * B0) + y2 * (B0 * B1)) / det
+    x1 = (y0 * (B1 * B2) + y1 * (A0 * A2) + y2 * (A0 * B1)) / det
+    x2 = (y0 * (A1 * B2) + y1 * (B0 * B2) + y2 * (A0 * A1)) / det
+    return x0, x1, x2
+
+
+def _motion_core(
+    geometry: Geometry,
+    alpha: np.ndarray,
+    alpha_dot: np.ndarray,
+    alpha_ddot: np.ndarray,
+    *,
+    jacobians: bool = True,
+) -> dict[str, np.ndarray]:
+    """All kinematic quantities on (..., 3) inputs, as plain arrays (hot path)."""
+    b = geometry.crank
+    rp = geometry.platform_radius
+    rad = geometry.radial
+    tan = geometry.tangential
+    rx, ry = rad[:, 0], rad[:, 1]
+    tx, ty = tan[:, 0], tan[:, 1]
+    core = _position_core(geometry, alpha)
+    ca, sa = core["ca"], core["sa"]
+    hx, hy, hz = core["hx"], core["hy"], core["z"]
+
+    # v_k = dH_k/dalpha_k at fixed stroke = b (-sin a t_k + cos a z); a_k = dv_k/dalpha_k.
+    vt = -b * sa  # tangential component of v_k
+    vz = b * ca
+    # Pair differences D_p = H_i - H_j.
+    Dx = hx[..., _I] - hx[..., _J]
+    Dy = hy[..., _I] - hy[..., _J]
+    Dz = hz[..., _I] - hz[..., _J]
+    # D_p . r_i, D_p . r_j, D_p . v_i, D_p . v_j
+    A = Dx * rx[_I] + Dy * ry[_I]
+    B = Dx * rx[_J] + Dy * ry[_J]
+    Dt_i = Dx * tx[_I] + Dy * ty[_I]
+    Dt_j = Dx * tx[_J] + Dy * ty[_J]
+    E = Dt_i * vt[..., _I] + Dz * vz[..., _I]
+    F = Dt_j * vt[..., _J] + Dz * vz[..., _J]
+
+    # Velocity: A_p sd_i - B_p sd_j = -(E_p ad_i - F_p ad_j)
+    ad = alpha_dot
+    y = -(E * ad[..., _I] - F * ad[..., _J])
+    sd = np.stack(_cyclic_solve(A, B, y[..., 0], y[..., 1], y[..., 2]), axis=-1)
+    vx = sd * rx + ad * vt * tx
+    vy = sd * ry + ad * vt * ty
+    vzk = ad * vz
+
+    # Acceleration: A_p sdd_i - B_p sdd_j = -(E_p add_i - F_p add_j)
+    #   - D_p . (ad_i^2 acc_i - ad_j^2 acc_j) - |dH_i - dH_j|^2, acc_k = -b (cos a t + sin a z)
+    add = alpha_ddot
+    at = -b * ca
+    az = -b * sa
+    ad2 = ad * ad
+    Dacc_i = Dt_i * (ad2 * at)[..., _I] + Dz * (ad2 * az)[..., _I]
+    Dacc_j = Dt_j * (ad2 * at)[..., _J] + Dz * (ad2 * az)[..., _J]
+    dvx = vx[..., _I] - vx[..., _J]
+    dvy = vy[..., _I] - vy[..., _J]
+    dvz = vzk[..., _I] - vzk[..., _J]
+    y = -(E * add[..., _I] - F * add[..., _J]) - (Dacc_i - Dacc_j)
+    y = y - (dvx * dvx + dvy * dvy + dvz * dvz)
+    sdd = np.stack(_cyclic_solve(A, B, y[..., 0], y[..., 1], y[..., 2]), axis=-1)
+    tang_acc = add * vt + ad2 * at
+    ax = sdd * rx + tang_acc * tx
+    ay = sdd * ry + tang_acc * ty
+    azk = add * vz + ad2 * az
+
+    out: dict[str, np.ndarray] = {
+        "valid": core["valid"],
+        "ca": ca,
+        "sa": sa,
+        "stroke": core["stroke"],
+        "stroke_dot": sd,
+        "stroke_ddot": sdd,
+        "joints": np.stack([hx, hy, hz], axis=-1),
+        "joint_velocity": np.stack([vx, vy, vzk], axis=-1),
+        "joint_acceleration": np.stack([ax, ay, azk], axis=-1),
+    }
+    joints = out["joints"]
+    jv = out["joint_velocity"]
+    ja = out["joint_acceleration"]
+    centre = joints.mean(axis=-2)
+    rho = joints - centre[..., None, :]
+    # Platform normal n = e1 x e2 from the ball-joint triangle.
+    scale = 2.0 / (3.0 * rp * rp)
+    u = geometry.platform_points
+    e1 = scale * (rho * u[:, 0, None]).sum(axis=-2)
+    e2 = scale * (rho * u[:, 1, None]).sum(axis=-2)
+    n = np.cross(e1, e2)
+    # I_g = (3 r_p^2 / 2)(I + n n^T); I_g^-1 = scale (I - n n^T / 2)
+
+    def ginv(vec: np.ndarray) -> np.ndarray:
+        return scale * (vec - 0.5 * n * (n * vec).sum(axis=-1, keepdims=True))
+
+    omega = ginv(np.cross(rho, jv).sum(axis=-2))
+    # d/dt (I_g omega) = sum rho x rho_dd; I_g omega_dot = that - omega x (I_g omega)
+    ig_omega = (1.0 / scale) * (omega + n * (n * omega).sum(axis=-1, keepdims=True))
+    omega_dot = ginv(np.cross(rho, ja).sum(axis=-2) - np.cross(omega, ig_omega))
+    out.update(
+        centre=centre,
+        rotation=np.stack([e1, e2, n], axis=-1),
+        velocity=jv.mean(axis=-2),
+        acceleration=ja.mean(axis=-2),
+        angular_velocity=omega,
+        angular_acceleration=omega_dot,
+    )
+    if jacobians:
+        # ds/dalpha = -M^-1 G_alpha, column j from the unit rate of crank j.
+        cols = []
+        for j in range(3):
+            e = np.zeros(3)
+            e[j] = 1.0
+            yj = -(E * e[_I] - F * e[_J])
+            cols.append(np.stack(_cyclic_solve(A, B, yj[..., 0], yj[..., 1], yj[..., 2]), -1))
+        js = np.stack(cols, axis=-1)  # (..., stroke k, crank j)
+        # dH_k/dalpha_j = r_k js[k, j] + delta_kj v_k
+        v_vec = np.concatenate([vt[..., None] * tan[:, :2], vz[..., None]], axis=-1)
+        dH = js[..., :, None, :] * rad[:, :, None]  # (..., k, xyz, j)
+        eye = np.eye(3)
+        dH = dH + v_vec[..., :, :, None] * eye[:, None, :]
+        jh = dH.mean(axis=-3)  # (..., xyz, j)
+        # omega = I_g^-1 sum_k rho_k x dH_k/dalpha_j
+        cross = np.cross(rho[..., :, :, None], dH, axisa=-2, axisb=-2, axisc=-2).sum(axis=-3)
+        nn = n[..., :, None]
+        jw = scale * (cross - 0.5 * nn * (nn * cross).sum(axis=-2, keepdims=True))
+        out.update(stroke_jacobian=js, position_jacobian=jh, angular_jacobian=jw)
+    return out
+
+
+def motion_kinematics(
+    geometry: Geometry,
+    alpha: np.ndarray | Sequence[float],
+    alpha_dot: np.ndarray | Sequence[float],
+    alpha_ddot: np.ndarray | Sequence[float] | None = None,
+) -> MotionState:
+    """Analytic velocity and acceleration kinematics.
+
+    Parameters
+    ----------
+    geometry : Geometry
+    alpha : array-like, shape (..., 3), rad
+    alpha_dot : array-like, shape (..., 3), rad/s
+    alpha_ddot : array-like, shape (..., 3), rad/s^2, optional (default zero)
+
+    Returns
+    -------
+    MotionState
+        Strokes and their rates, ball-joint and platform velocities and accelerations,
+        angular velocity and acceleration, and the velocity Jacobians. NaN where the
+        configuration has no assembly.
+    """
+    alpha = check_alpha(alpha)
+    alpha_dot = check_alpha(alpha_dot, "alpha_dot")
+    alpha_ddot = (
+        np.zeros_like(alpha_dot) if alpha_ddot is None else check_alpha(alpha_ddot, "alpha_ddot")
+    )
+    alpha, alpha_dot, alpha_ddot = np.broadcast_arrays(alpha, alpha_dot, alpha_ddot)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        k = _motion_core(geometry, alpha, alpha_dot, alpha_ddot)
+    valid = k["valid"]
+    joints = k["joints"]
+    pose = Pose(
+        alpha=alpha,
+        stroke=k["stroke"],
+        joints=joints,
+        position=k["centre"],
+        rotation=k["rotation"],
+        valid=valid,
+    )
+    return MotionState(
+        pose=pose,
+        alpha_dot=alpha_dot,
+        alpha_ddot=alpha_ddot,
+        stroke_dot=k["stroke_dot"],
+        stroke_ddot=k["stroke_ddot"],
+        joint_velocity=k["joint_velocity"],
+        joint_acceleration=k["joint_acceleration"],
+        velocity=k["velocity"],
+        acceleration=k["acceleration"],
+        angular_velocity=k["angular_velocity"],
+        angular_acceleration=k["angular_acceleration"],
+        stroke_jacobian=k["stroke_jacobian"],
+        position_jacobian=k["position_jacobian"],
+        angular_jacobian=k["angular_jacobian"],
+    )
+
+
+# ------------------------------------------------------------------------ orientation
+
+
+def matrix_from_euler_zyx(angles: np.ndarray) -> np.ndarray:
+    """Rotation matrices R = Rz(yaw) Ry(pitch) Rx(roll).
+
+    Parameters
+    ----------
+    angles : array-like, shape (..., 3), rad
+        (yaw, pitch, roll).
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+    """
+    a = np.asarray(angles, dtype=float)
+    cy, sy = np.cos(a[..., 0]), np.sin(a[..., 0])
+    cp, sp = np.cos(a[..., 1]), np.sin(a[..., 1])
+    cr, sr = np.cos(a[..., 2]), np.sin(a[..., 2])
+    r = np.empty((*a.shape[:-1], 3, 3))
+    r[..., 0, 0] = cy * cp
+    r[..., 0, 1] = cy * sp * sr - sy * cr
+    r[..., 0, 2] = cy * sp * cr + sy * sr
+    r[..., 1, 0] = sy * cp
+    r[..., 1, 1] = sy * sp * sr + cy * cr
+    r[..., 1, 2] = sy * sp * cr - cy * sr
+    r[..., 2, 0] = -sp
+    r[..., 2, 1] = cp * sr
+    r[..., 2, 2] = cp * cr
+    return r
+
+
+def euler_zyx_from_matrix(rotation: np.ndarray) -> np.ndarray:
+    """(yaw, pitch, roll) of R = Rz(yaw) Ry(pitch) Rx(roll), shape (..., 3), rad.
+
+    Pitch is in [-pi/2, pi/2]; the platform of CaPaMan never reaches the gimbal-lock pose
+    (pitch = +-90 deg).
+    """
+    r = np.asarray(rotation, dtype=float)
+    yaw = np.arctan2(r[..., 1, 0], r[..., 0, 0])
+    pitch = -np.arcsin(np.clip(r[..., 2, 0], -1.0, 1.0))
+    roll = np.arctan2(r[..., 2, 1], r[..., 2, 2])
+    return np.stack([yaw, pitch, roll], axis=-1)
+
+
+# --------------------------------------------------------------------- inverse kinematics
+
+
+def _modes_array(modes: str | Sequence[LegMode] | np.ndarray, shape: tuple[int, ...]):
+    if isinstance(modes, str):
+        modes = (modes,) * 3  # type: ignore[assignment]
+    arr = np.asarray(modes)
+    if arr.dtype.kind in "US":
+        bad = [m for m in np.unique(arr) if m not in ("acute", "obtuse")]
+        if bad:
+            raise ParapathInputError(
+                f"leg mode {bad[0]!r} is not allowed: use 'acute' (alpha <= 90 deg) or "
+                "'obtuse' (alpha >= 90 deg)"
+            )
+        arr = arr == "obtuse"
+    arr = np.asarray(arr, dtype=bool)
+    if arr.shape[-1:] != (3,):
+        raise ParapathInputError(f"modes must give one mode per leg, got shape {arr.shape}")
+    return np.broadcast_to(arr, (*shape, 3))
+
+
+def inverse_kinematics_plane(
+    geometry: Geometry,
+    height: np.ndarray | float,
+    pitch: np.ndarray | float,
+    roll: np.ndarray | float,
+    modes: str | Sequence[LegMode] | np.ndarray = "acute",
+) -> tuple[np.ndarray, np.ndarray]:
+    """Crank angles from the platform plane, in closed form.
+
+    The platform's third row of R (Z-Y-X angles) does not depend on yaw, so the height of
+    ball joint k is ``z_k = height + (-sin(pitch) u_kx + cos(pitch) sin(roll) u_ky)`` and
+    ``sin(alpha_k) = (z_k - h) / b``.
+
+    Parameters
+    ----------
+    geometry : Geometry
+    height : array-like, shape (...), m
+        Height of the platform centre H above the base plane.
+    pitch, roll : array-like, shape (...), rad
+        Z-Y-X tilt angles of the platform.
+    modes : str or sequence of 3 str or bool array (..., 3)
+        Leg working modes, ``"acute"`` (alpha = asin(.), <= 90 deg) or ``"obtuse"``
+        (alpha = pi - asin(.)); a bool array means obtuse where True.
+
+    Returns
+    -------
+    alpha : ndarray, shape (..., 3), rad
+        NaN for a leg whose required height is out of reach (|sin alpha| > 1).
+    reachable : ndarray of bool, shape (...)
+    """
+    zc, pt, rl = np.broadcast_arrays(
+        np.asarray(height, float), np.asarray(pitch, float), np.asarray(roll, float)
+    )
+    u = geometry.platform_points
+    dzk = -np.sin(pt)[..., None] * u[:, 0] + (np.cos(pt) * np.sin(rl))[..., None] * u[:, 1]
+    sin_a = (zc[..., None] + dzk - geometry.bar) / geometry.crank
+    ok = np.abs(sin_a) <= 1.0
+    with np.errstate(invalid="ignore"):
+        base = np.arcsin(np.where(ok, sin_a, np.nan))
+    obtuse = _modes_array(modes, zc.shape)
+    alpha = np.where(obtuse, np.pi - base, base)
+    return alpha, ok.all(axis=-1)
+
+
+@dataclass(frozen=True)
+class IKSolutions:
+    """All inverse-kinematics solutions for one target point.
+
+    Attributes
+    ----------
+    alpha : ndarray, shape (n, 3), rad
+        Solutions inside the crank and stroke limits, nearest to the reference first.
+    residual : ndarray, shape (n,), m
+        |H(alpha) - target| of each solution.
+    modes : list of tuple of str
+        Leg working modes of each solution.
+    """
+
+    alpha: np.ndarray
+    residual: np.ndarray
+    modes: list[tuple[str, str, str]]
+
+
+_ALL_MODES = np.array([[(m >> k) & 1 for k in range(3)] for m in range(8)], dtype=bool)
+
+
+def inverse_kinematics_position(
+    geometry: Geometry,
+    target: np.ndarray | Sequence[float],
+    *,
+    reference: np.ndarray | Sequence[float] | None = None,
+    tol: float = 1e-12,
+    max_iter: int = 50,
+    singular_cond: float = 1e8,
+) -> IKSolutions:
+    """Every crank-angle solution that puts the platform centre at ``target``.
+
+    Each of the 2^3 leg working-mode combinations (alpha or pi - alpha per leg) is solved by
+    Newton's method on H(alpha) = target with the analytic Jacobian, vectorised over the
+    eight starts (the platform centre is three equations in three unknowns; its tilt
+    follows). Up to eight solutions can exist; those within the crank and stroke limits
+    are returned, nearest to ``reference`` first (default: the middle of the crank range).
+
+    Parameters
+    ----------
+    geometry : Geometry
+    target : array-like, shape (3,), m
+        Platform-centre position (x, y, z).
+    reference : array-like, shape (3,), rad, optional
+    tol : float, m
+        Residual below which a Newton run has converged.
+
+    Raises
+    ------
+    ParapathInputError
+        If no solution exists within the limits: the message says whether the height is out
+        of reach, the point lies on the singular surface (alpha_k = 90 deg, dz/dalpha = 0),
+        or every solution violates a crank or stroke limit.
+    """
+    tgt = np.asarray(target, dtype=float)
+    if tgt.shape != (3,) or not np.all(np.isfinite(tgt)):
+        raise ParapathInputError(f"target = {target!r} must be 3 finite numbers (x, y, z in m)")
+    b, h = geometry.crank, geometry.bar
+    zmin, zmax = h + b * np.sin(geometry.alpha_min), h + b
+    zmin = h + b * min(np.sin(geometry.alpha_min), np.sin(geometry.alpha_max))
+    if not (zmin - 1e-12 <= tgt[2] <= zmax + 1e-12):
+        raise ParapathInputError(
+            f"target height z = {tgt[2] * 1e3:.3f} mm is out of reach: the platform centre "
+            f"can be between {zmin * 1e3:.3f} and {zmax * 1e3:.3f} mm within the crank limits"
+        )
+    if np.isclose(tgt[2], zmax, rtol=0.0, atol=1e-9):
+        raise ParapathInputError(
+            f"target height z = {tgt[2] * 1e3:.3f} mm is the maximum height (all cranks at "
+            "90 deg), a singular surface of the map alpha -> H (dz/dalpha = 0); choose a lower z"
+        )
+    alpha, _ = inverse_kinematics_plane(geometry, np.full(8, tgt[2]), 0.0, 0.0, _ALL_MODES)
+    zeros = np.zeros_like(alpha)
+    converged = np.zeros(8, dtype=bool)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        for _ in range(max_iter):
+            k = _motion_core(geometry, alpha, zeros, zeros)
+            res = k["centre"] - tgt
+            err = np.linalg.norm(res, axis=-1)
+            converged = err < tol
+            if np.all(converged | ~np.isfinite(err)):
+                break
+            jac = k["position_jacobian"]
+            ok = np.isfinite(jac).all(axis=(-2, -1)) & (np.linalg.cond(jac) < 1e14)
+            step = np.zeros_like(alpha)
+            step[ok] = np.linalg.solve(jac[ok], res[ok][..., None])[..., 0]
+            step = np.clip(step, -0.2, 0.2)
+            alpha = np.where((converged | ~ok)[..., None], alpha, alpha - step)
+        k = _motion_core(geometry, alpha, zeros, zeros)
+        err = np.linalg.norm(k["centre"] - tgt, axis=-1)
+        cond = np.linalg.cond(np.nan_to_num(k["position_jacobian"]))
+    found = np.isfinite(err) & (err < max(tol * 100, 1e-10))
+    if not found.any():
+        raise ParapathInputError(
+            f"target ({', '.join(f'{v * 1e3:.3f}' for v in tgt)}) mm has no assembly: it is "
+            "outside the reachable set of the platform centre; move it towards the axis"
+        )
+    singular = found & (cond > singular_cond)
+    regular = found & ~singular
+    if not regular.any():
+        raise ParapathInputError(
+            f"target ({', '.join(f'{v * 1e3:.3f}' for v in tgt)}) mm is on a singular surface "
+            f"(Jacobian condition number {cond[found].min():.2e} > {singular_cond:.0e}); move it"
+        )
+    lo, hi = geometry.alpha_min, geometry.alpha_max
+    smin, smax = geometry.stroke_min, geometry.stroke_max
+    in_alpha = np.all((alpha >= lo - 1e-12) & (alpha <= hi + 1e-12), axis=-1)
+    in_stroke = np.all((k["stroke"] >= smin - 1e-12) & (k["stroke"] <= smax + 1e-12), axis=-1)
+    keep = regular & in_alpha & in_stroke
+    if not keep.any():
+        limit = "crank-angle" if not (regular & in_alpha).any() else "stroke"
+        raise ParapathInputError(
+            f"target ({', '.join(f'{v * 1e3:.3f}' for v in tgt)}) mm is reachable only outside "
+            f"the {limit} limits (alpha in [{np.degrees(lo):g}, {np.degrees(hi):g}] deg, "
+            f"s in [{smin * 1e3:g}, {smax * 1e3:g}] mm)"
+        )
+    sols = alpha[keep]
+    # Different starts may converge to the same solution: keep unique ones.
+    uniq: list[int] = []
+    for i in range(len(sols)):
+        if all(np.max(np.abs(sols[i] - sols[j])) > 1e-7 for j in uniq):
+            uniq.append(i)
+    sols = sols[uniq]
+    errs = err[keep][uniq]
+    ref = (
+        np.full(3, 0.5 * (lo + hi))
+        if reference is None
+        else check_alpha(reference, "reference").reshape(3)
+    )
+    order = np.argsort(np.linalg.norm(sols - ref, axis=-1), kind="stable")
+    sols, errs = sols[order], errs[order]
+    modes = [tuple("obtuse" if a > np.pi / 2 else "acute" for a in row) for row in sols]
+    return IKSolutions(alpha=sols, residual=errs, modes=modes)  # type: ignore[arg-type]
+
+
+# ---------------------------------------------------------------- limits / singularity
+
+
+@dataclass(frozen=True)
+class ConfigurationReport:
+    """Limits and singularity measures per configuration.
+
+    Attributes
+    ----------
+    assembled : bool array (...)
+        A real assembly exists.
+    alpha_ok, stroke_ok : bool array (...)
+        Crank angles / strokes within their limits.
+    alpha_margin, stroke_margin : ndarray (...)
+        Smallest distance to a limit (rad, m); negative when violated.
+    constraint_condition : ndarray (...)
+        Condition number of the closure-constraint Jacobian with respect to the strokes
+        (infinite at a forward, "type II", singularity where the two assembly branches meet).
+    position_condition : ndarray (...)
+        Condition number of dH/dalpha (infinite where the platform centre cannot move in
+        some direction, e.g. all cranks at 90 deg).
+    """
+
+    assembled: np.ndarray
+    alpha_ok: np.ndarray
+    stroke_ok: np.ndarray
+    alpha_margin: np.ndarray
+    stroke_margin: np.ndarray
+    constraint_condition: np.ndarray
+    position_condition: np.ndarray
+
+    @property
+    def ok(self) -> np.ndarray:
+        """Assembled and inside all limits."""
+        return self.assembled & self.alpha_ok & self.stroke_ok
+
+
+def check_configuration(
+    geometry: Geometry, alpha: np.ndarray | Sequence[float]
+) -> ConfigurationReport:
+    """Report limits and distance to singularity for each configuration.
+
+    Parameters
+    ----------
+    geometry : Geometry
+    alpha : array-like, shape (..., 3), rad
+    """
+    alpha = check_alpha(alpha)
+    zeros = np.zeros_like(alpha)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        k = _motion_core(geometry, alpha, zeros, zeros)
+        # Closure Jacobian wrt strokes: rows (A_p, -B_p) in the cyclic pattern.
+        hx, hy, hz = k["joints"][..., 0], k["joints"][..., 1], k["joints"][..., 2]
+        rad = geometry.radial
+        Dx = hx[..., _I] - hx[..., _J]
+        Dy = hy[..., _I] - hy[..., _J]
+        m = np.zeros((*alpha.shape[:-1], 3, 3))
+        for p in range(3):
+            m[..., p, _I[p]] = Dx[..., p] * rad[_I[p], 0] + Dy[..., p] * rad[_I[p], 1]
+            m[..., p, _J[p]] = -(Dx[..., p] * rad[_J[p], 0] + Dy[..., p] * rad[_J[p], 1])
+        valid = k["valid"]
+        m = np.where(valid[..., None, None], m, 0.0)
+        jh = np.where(valid[..., None, None], k["position_jacobian"], 0.0)
+        ccond = np.where(valid, np.linalg.cond(m), np.inf)
+        pcond = np.where(valid, np.linalg.cond(jh), np.inf)
+        _ = hz
+    am = np.minimum(alpha - geometry.alpha_min, geometry.alpha_max - alpha).min(axis=-1)
+    s = k["stroke"]
+    sm = np.minimum(s - geometry.stroke_min, geometry.stroke_max - s).min(axis=-1)
+    sm = np.where(valid, sm, -np.inf)
+    return ConfigurationReport(
+        assembled=valid,
+        alpha_ok=am >= 0.0,
+        stroke_ok=sm >= 0.0,
+        alpha_margin=am,
+        stroke_margin=sm,
+        constraint_condition=np.where(np.isnan(ccond), np.inf, ccond),
+        position_condition=np.where(np.isnan(pcond), np.inf, pcond),
+    )

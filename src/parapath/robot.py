@@ -1,0 +1,415 @@
+"""The robot model as data: CaPaMan's geometry and mass properties.
+
+The prototype's values ship in ``parapath/data/capaman.toml`` (Table 1 of the paper for
+the geometry; documented estimates for the masses, which the paper does not publish).
+A user's TOML file of the same layout overrides any subset of them. Config files use
+millimetres and degrees (key suffixes ``_mm``, ``_deg``); everything in this module's
+objects is SI (m, rad, kg, kg m^2, m/s^2).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field, replace
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ParapathInputError
+
+__all__ = [
+    "BODY_NAMES",
+    "Geometry",
+    "MassModel",
+    "RigidBody",
+    "Robot",
+    "default_robot",
+    "load_robot",
+    "robot_from_config",
+    "robot_to_config",
+]
+
+#: The rigid bodies whose mass properties the model needs, in config-section order.
+BODY_NAMES = ("platform", "crank", "follower", "coupler", "bar", "payload")
+
+_GEOMETRY_KEYS = {
+    "frame_link_mm": "frame_link",
+    "crank_mm": "crank",
+    "coupler_mm": "coupler",
+    "follower_mm": "follower",
+    "bar_mm": "bar",
+    "platform_radius_mm": "platform_radius",
+    "base_radius_mm": "base_radius",
+    "azimuth_offset_deg": "azimuth_offset",
+    "alpha_min_deg": "alpha_min",
+    "alpha_max_deg": "alpha_max",
+    "stroke_min_mm": "stroke_min",
+    "stroke_max_mm": "stroke_max",
+}
+_BODY_KEYS = ("mass_kg", "com_mm", "inertia_kg_m2")
+
+
+def _positive(name: str, value: float) -> None:
+    if not (math.isfinite(value) and value > 0.0):
+        raise ParapathInputError(f"{name} = {value!r} is not allowed: it must be finite and > 0")
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """Kinematic dimensions of CaPaMan (SI units).
+
+    Attributes
+    ----------
+    frame_link, crank, coupler, follower, bar : float, m
+        Link lengths a, b, c, d, h of each leg (identical legs). The articulated
+        parallelogram needs ``frame_link == coupler`` and ``crank == follower``.
+    platform_radius, base_radius : float, m
+        r_p (ball-joint centres about the platform centre H) and r_f (frame-link
+        midpoints O_k about the base centre O).
+    azimuth_offset : float, rad
+        Azimuth of leg 1; legs 2 and 3 sit at +2 pi/3 and +4 pi/3.
+    alpha_min, alpha_max : float, rad
+        Crank-angle range (Table 1: 45 to 135 deg).
+    stroke_min, stroke_max : float, m
+        Prismatic stroke range (Table 1: -50 to 50 mm).
+    """
+
+    frame_link: float = 0.200
+    crank: float = 0.080
+    coupler: float = 0.200
+    follower: float = 0.080
+    bar: float = 0.100
+    platform_radius: float = 0.1095
+    base_radius: float = 0.1095
+    azimuth_offset: float = 0.0
+    alpha_min: float = math.radians(45.0)
+    alpha_max: float = math.radians(135.0)
+    stroke_min: float = -0.050
+    stroke_max: float = 0.050
+
+    def __post_init__(self) -> None:
+        for name in ("frame_link", "crank", "coupler", "follower", "bar"):
+            _positive(name, getattr(self, name))
+        _positive("platform_radius", self.platform_radius)
+        _positive("base_radius", self.base_radius)
+        if not math.isclose(self.frame_link, self.coupler, rel_tol=1e-12):
+            raise ParapathInputError(
+                f"frame_link = {self.frame_link} m and coupler = {self.coupler} m differ: an "
+                "articulated parallelogram needs a = c; set both to the same length"
+            )
+        if not math.isclose(self.crank, self.follower, rel_tol=1e-12):
+            raise ParapathInputError(
+                f"crank = {self.crank} m and follower = {self.follower} m differ: an "
+                "articulated parallelogram needs b = d; set both to the same length"
+            )
+        if not (0.0 <= self.alpha_min < self.alpha_max <= math.pi):
+            raise ParapathInputError(
+                f"crank-angle range [{math.degrees(self.alpha_min):g}, "
+                f"{math.degrees(self.alpha_max):g}] deg is not allowed: need "
+                "0 <= alpha_min < alpha_max <= 180 deg"
+            )
+        if not (math.isfinite(self.stroke_min) and math.isfinite(self.stroke_max)) or not (
+            self.stroke_min < self.stroke_max
+        ):
+            raise ParapathInputError(
+                f"stroke range [{self.stroke_min * 1e3:g}, {self.stroke_max * 1e3:g}] mm is not "
+                "allowed: need finite stroke_min < stroke_max"
+            )
+        if not math.isfinite(self.azimuth_offset):
+            raise ParapathInputError(f"azimuth_offset = {self.azimuth_offset!r} must be finite")
+
+    @property
+    def azimuths(self) -> np.ndarray:
+        """Leg azimuths theta_k, shape (3,), rad."""
+        return self.azimuth_offset + np.array([0.0, 2.0 * np.pi / 3.0, 4.0 * np.pi / 3.0])
+
+    @property
+    def radial(self) -> np.ndarray:
+        """Radial unit vectors r_k (prismatic guide directions), shape (3, 3) [leg, xyz]."""
+        th = self.azimuths
+        return np.stack([np.cos(th), np.sin(th), np.zeros(3)], axis=-1)
+
+    @property
+    def tangential(self) -> np.ndarray:
+        """Tangential unit vectors t_k (in the parallelogram planes), shape (3, 3)."""
+        th = self.azimuths
+        return np.stack([-np.sin(th), np.cos(th), np.zeros(3)], axis=-1)
+
+    @property
+    def platform_points(self) -> np.ndarray:
+        """Ball-joint centres u_k in the platform frame, shape (3, 3) [leg, xyz], m."""
+        return self.platform_radius * self.radial
+
+    @property
+    def alpha_limits(self) -> tuple[float, float]:
+        """(alpha_min, alpha_max), rad."""
+        return (self.alpha_min, self.alpha_max)
+
+    @property
+    def stroke_limits(self) -> tuple[float, float]:
+        """(stroke_min, stroke_max), m."""
+        return (self.stroke_min, self.stroke_max)
+
+
+def _as_inertia(name: str, value: Any) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape == (9,):
+        arr = arr.reshape(3, 3)
+    if arr.shape != (3, 3) or not np.all(np.isfinite(arr)):
+        raise ParapathInputError(
+            f"{name}.inertia = {value!r} is not allowed: give 9 finite numbers (row-major 3x3)"
+        )
+    if not np.allclose(arr, arr.T, atol=1e-12, rtol=1e-9):
+        raise ParapathInputError(f"{name}.inertia = {arr.tolist()} must be symmetric")
+    eig = np.linalg.eigvalsh(arr)
+    tol = 1e-12 * max(1.0, float(np.abs(eig).max()))
+    if eig.min() < -tol:
+        raise ParapathInputError(
+            f"{name}.inertia has eigenvalue {eig.min():.3g} < 0: it must be positive semidefinite"
+        )
+    # Triangle inequality of principal moments (a physical rigid body).
+    e = np.sort(eig)
+    if e[0] + e[1] < e[2] - 1e-9 * max(1e-30, e[2]):
+        raise ParapathInputError(
+            f"{name}.inertia principal moments {e.tolist()} violate I1 + I2 >= I3: no rigid "
+            "body has them"
+        )
+    arr = arr.copy()
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class RigidBody:
+    """Mass properties of one rigid body (SI).
+
+    Attributes
+    ----------
+    mass : float, kg
+    com : ndarray, shape (3,), m
+        Centre of mass in the body frame.
+    inertia : ndarray, shape (3, 3), kg m^2
+        Inertia tensor about the centre of mass, body-frame axes.
+    """
+
+    mass: float
+    com: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    inertia: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
+    name: str = "body"
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.mass) and self.mass >= 0.0):
+            raise ParapathInputError(
+                f"{self.name}.mass = {self.mass!r} kg is not allowed: it must be finite and >= 0"
+            )
+        com = np.asarray(self.com, dtype=float)
+        if com.shape != (3,) or not np.all(np.isfinite(com)):
+            raise ParapathInputError(f"{self.name}.com = {self.com!r} must be 3 finite numbers")
+        com = com.copy()
+        com.setflags(write=False)
+        object.__setattr__(self, "com", com)
+        object.__setattr__(self, "inertia", _as_inertia(self.name, self.inertia))
+
+    def scaled(self, factor: float) -> RigidBody:
+        """The same body with mass and inertia multiplied by ``factor``."""
+        return replace(self, mass=self.mass * factor, inertia=self.inertia * factor)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, RigidBody):
+            return NotImplemented
+        return (
+            self.mass == other.mass
+            and np.array_equal(self.com, other.com)
+            and np.array_equal(self.inertia, other.inertia)
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+def _combine(a: RigidBody, b: RigidBody, name: str) -> RigidBody:
+    """Two bodies rigidly joined in one frame: mass, centre of mass and inertia."""
+    m = a.mass + b.mass
+    if m == 0.0:
+        return RigidBody(0.0, np.zeros(3), np.zeros((3, 3)), name=name)
+    com = (a.mass * a.com + b.mass * b.com) / m
+    inertia = np.zeros((3, 3))
+    for body in (a, b):
+        d = body.com - com
+        inertia += body.inertia + body.mass * (np.dot(d, d) * np.eye(3) - np.outer(d, d))
+    return RigidBody(m, com, inertia, name=name)
+
+
+@dataclass(frozen=True)
+class MassModel:
+    """Mass properties of every body of the robot.
+
+    Body frames (docs/dynamics.md): ``platform`` at the platform centre H with the platform
+    axes; ``crank`` and ``follower`` at their pivots, x along the link, z along the pivot
+    axis r_k; ``coupler`` at the coupler midpoint and ``bar`` at the foot of the connecting
+    bar, both with the leg-frame axes (r_k, t_k, z) since they only translate; ``payload``
+    in the platform frame.
+    """
+
+    platform: RigidBody
+    crank: RigidBody
+    follower: RigidBody
+    coupler: RigidBody
+    bar: RigidBody
+    payload: RigidBody
+
+    @property
+    def moving_platform(self) -> RigidBody:
+        """Platform and payload combined into one rigid body (platform frame)."""
+        return _combine(self.platform, self.payload, "moving_platform")
+
+    def scaled(self, factor: float) -> MassModel:
+        """Every mass and inertia multiplied by ``factor``."""
+        return MassModel(**{n: getattr(self, n).scaled(factor) for n in BODY_NAMES})
+
+
+@dataclass(frozen=True, eq=False)
+class Robot:
+    """A CaPaMan robot: geometry, mass properties and gravity (SI)."""
+
+    geometry: Geometry
+    masses: MassModel
+    gravity: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -9.80665]))
+
+    def __post_init__(self) -> None:
+        g = np.asarray(self.gravity, dtype=float)
+        if g.shape != (3,) or not np.all(np.isfinite(g)):
+            raise ParapathInputError(f"gravity = {self.gravity!r} must be 3 finite numbers")
+        g = g.copy()
+        g.setflags(write=False)
+        object.__setattr__(self, "gravity", g)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Robot):
+            return NotImplemented
+        return (
+            self.geometry == other.geometry
+            and self.masses == other.masses
+            and np.array_equal(self.gravity, other.gravity)
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def with_masses(self, masses: MassModel) -> Robot:
+        """The same robot with other mass properties."""
+        return replace(self, masses=masses)
+
+
+# --------------------------------------------------------------------------- config files
+
+
+def _default_config() -> dict[str, Any]:
+    text = resources.files("parapath").joinpath("data/capaman.toml").read_text("utf-8")
+    return tomllib.loads(text)
+
+
+def _check_number(where: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ParapathInputError(f"{where} = {value!r} must be a number")
+    return float(value)
+
+
+def _merge(base: dict[str, Any], override: Mapping[str, Any], where: str = "") -> dict[str, Any]:
+    out = dict(base)
+    for key, value in override.items():
+        path = f"{where}{key}"
+        if key not in base:
+            allowed = ", ".join(sorted(base))
+            raise ParapathInputError(f"unknown robot config key '{path}'; allowed: {allowed}")
+        if isinstance(base[key], dict):
+            if not isinstance(value, Mapping):
+                raise ParapathInputError(f"robot config '{path}' must be a table, got {value!r}")
+            out[key] = _merge(base[key], value, f"{path}.")
+        else:
+            out[key] = value
+    return out
+
+
+def robot_from_config(config: Mapping[str, Any] | None = None) -> Robot:
+    """Build a robot from a config mapping of the ``capaman.toml`` layout.
+
+    Parameters
+    ----------
+    config : mapping, optional
+        Sections ``geometry``, ``gravity`` and the bodies of :data:`BODY_NAMES`, with the
+        units of the key suffixes (mm, deg, kg, kg m^2). Only the keys given replace the
+        prototype's defaults.
+
+    Raises
+    ------
+    ParapathInputError
+        Unknown keys, wrong types or physically impossible values, naming the key.
+    """
+    data = _merge(_default_config(), config or {})
+    geo_in = data["geometry"]
+    kwargs: dict[str, float] = {}
+    for key, attr in _GEOMETRY_KEYS.items():
+        value = _check_number(f"geometry.{key}", geo_in[key])
+        if key.endswith("_mm"):
+            value *= 1e-3
+        elif key.endswith("_deg"):
+            value = math.radians(value)
+        kwargs[attr] = value
+    geometry = Geometry(**kwargs)
+    bodies = {}
+    for name in BODY_NAMES:
+        sec = data[name]
+        mass = _check_number(f"{name}.mass_kg", sec["mass_kg"])
+        com = np.asarray(sec["com_mm"], dtype=float) * 1e-3
+        bodies[name] = RigidBody(mass, com, np.asarray(sec["inertia_kg_m2"], float), name=name)
+    gravity = np.asarray(data["gravity"]["vector_m_s2"], dtype=float)
+    return Robot(geometry, MassModel(**bodies), gravity)
+
+
+def load_robot(path: str | Path | None = None) -> Robot:
+    """Load a robot from a TOML file (``None``: the shipped CaPaMan prototype).
+
+    The file may give any subset of the keys of ``parapath/data/capaman.toml``, at top
+    level or under a ``[robot]`` table; the rest keep the prototype's values.
+    """
+    if path is None:
+        return robot_from_config(None)
+    p = Path(path)
+    try:
+        with p.open("rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ParapathInputError(f"robot file '{p}' does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParapathInputError(f"robot file '{p}' is not valid TOML: {exc}") from None
+    return robot_from_config(data.get("robot", data))
+
+
+def default_robot() -> Robot:
+    """The CaPaMan prototype of the paper (Table 1 geometry, estimated masses)."""
+    return robot_from_config(None)
+
+
+def robot_to_config(robot: Robot) -> dict[str, Any]:
+    """The robot as a config mapping (mm, deg, kg) that :func:`robot_from_config` reloads."""
+    geo = robot.geometry
+    out: dict[str, Any] = {"geometry": {}}
+    for key, attr in _GEOMETRY_KEYS.items():
+        value = getattr(geo, attr)
+        if key.endswith("_mm"):
+            value *= 1e3
+        elif key.endswith("_deg"):
+            value = math.degrees(value)
+        out["geometry"][key] = float(value)
+    out["gravity"] = {"vector_m_s2": [float(v) for v in robot.gravity]}
+    for name in BODY_NAMES:
+        body: RigidBody = getattr(robot.masses, name)
+        out[name] = {
+            "mass_kg": float(body.mass),
+            "com_mm": [float(v) * 1e3 for v in body.com],
+            "inertia_kg_m2": [float(v) for v in body.inertia.ravel()],
+        }
+    return out
