@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _kernel
 from .kinematics import _motion_core, check_alpha
 from .robot import Robot
 
@@ -66,81 +67,24 @@ def _rotate_inertia(rot: np.ndarray, inertia: np.ndarray) -> np.ndarray:
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product on the last axis (faster than np.cross for small vectors)."""
-    return np.stack(
-        [
-            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
-        ],
-        axis=-1,
-    )
+    """Cross product on the last axis."""
+    return np.cross(a, b)
 
 
 def _dynamics_core(
     robot: Robot, alpha: np.ndarray, alpha_dot: np.ndarray, alpha_ddot: np.ndarray
 ) -> dict[str, np.ndarray]:
-    """Hot path: torques and what the problem needs from the kinematics."""
-    geo = robot.geometry
-    mass = robot.masses
-    g = robot.gravity
-    b = geo.crank
-    k = _motion_core(geo, alpha, alpha_dot, alpha_ddot, jacobians=True)
-    rot = k["rotation"]
-    omega = k["angular_velocity"]
-    omega_dot = k["angular_acceleration"]
-
-    # Moving platform (platform + payload): Newton-Euler wrench about the centre H.
-    mp = mass.moving_platform
-    if np.any(mp.com != 0.0):
-        rho_c = rot @ mp.com
-        acc_g = k["acceleration"] + _cross(omega_dot, rho_c) + _cross(omega, _cross(omega, rho_c))
-    else:
-        rho_c = None
-        acc_g = k["acceleration"]
-    w_f = mp.mass * (acc_g - g)
-    i_w = _rotate_inertia(rot, mp.inertia)
-    i_omega = (i_w @ omega[..., None])[..., 0]
-    w_m = (i_w @ omega_dot[..., None])[..., 0] + _cross(omega, i_omega)
-    if rho_c is not None:
-        w_m = w_m + _cross(rho_c, w_f)
-    # Radial ball-joint force components: the bar's Newton equation along its guide.
-    g_r = geo.radial @ g
-    f_r = mass.bar.mass * (g_r - k["stroke_ddot"])
-    jh, jw, js = k["position_jacobian"], k["angular_jacobian"], k["stroke_jacobian"]
-    tau_p = (
-        (w_f[..., :, None] * jh).sum(axis=-2)
-        + (w_m[..., :, None] * jw).sum(axis=-2)
-        - (f_r[..., :, None] * js).sum(axis=-2)
+    """Hot path: torques and strokes of (..., 3) states through the kernel."""
+    batch = alpha.shape[:-1]
+    c = _kernel.geometry_constants(robot.geometry)
+    mc = _kernel.mass_constants(robot)
+    raw = _kernel.run_chunked(
+        lambda a, ad, add: _kernel.motion_chunk(c, a, ad, add, mass=mc),
+        *(_kernel.to_leg_first(x) for x in (alpha, alpha_dot, alpha_ddot)),
     )
-
-    # Legs: crank and follower rotate about r_k; coupler and bar translate.
-    ca, sa = k["ca"], k["sa"]
-    g_t = geo.tangential @ g
-    g_z = g[2]
-    g_u = ca * g_t + sa * g_z  # g . u_k (along the crank)
-    g_w = -sa * g_t + ca * g_z  # g . w_k (normal to the crank, in the AP plane)
-    inertia = 0.0
-    grav = 0.0
-    for link in (mass.crank, mass.follower):
-        lu, lw = link.com[0], link.com[1]
-        inertia = inertia + link.inertia[2, 2] + link.mass * (lu * lu + lw * lw)
-        grav = grav - link.mass * (lu * g_w - lw * g_u)
-    m_tr = mass.coupler.mass + mass.bar.mass
-    inertia = inertia + m_tr * b * b
-    grav = grav - m_tr * b * g_w
-    tau_m = inertia * alpha_ddot + grav
-    return {
-        "tau": tau_p + tau_m,
-        "tau_platform": tau_p,
-        "tau_legs": tau_m,
-        "stroke": k["stroke"],
-        "valid": k["valid"],
-        "kin": k,
-        "w_f": w_f,
-        "w_m": w_m,
-        "f_r": f_r,
-    }
+    out = {k: _kernel.from_leg_first(raw[k], batch) for k in ("tau", "tau_p", "tau_m", "stroke")}
+    out["valid"] = np.isfinite(out["stroke"]).all(axis=-1) & np.isfinite(out["tau"]).all(-1)
+    return out
 
 
 def _prepare(alpha, alpha_dot, alpha_ddot):
@@ -175,8 +119,8 @@ def inverse_dynamics(
         out = _dynamics_core(robot, a, ad, add)
     return InverseDynamics(
         tau=out["tau"],
-        tau_platform=out["tau_platform"],
-        tau_legs=out["tau_legs"],
+        tau_platform=out["tau_p"],
+        tau_legs=out["tau_m"],
         stroke=out["stroke"],
         valid=out["valid"],
     )
@@ -201,15 +145,24 @@ def ball_joint_forces(
     """
     a, ad, add = _prepare(alpha, alpha_dot, alpha_ddot)
     geo = robot.geometry
-    with np.errstate(invalid="ignore", divide="ignore"):
-        out = _dynamics_core(robot, a, ad, add)
-    k = out["kin"]
+    k = _motion_core(geo, a, ad, add, jacobians=False)
+    # Platform Newton-Euler wrench about H, from the kinematics (not from the kernel).
+    mp = robot.masses.moving_platform
+    rot = k["rotation"]
+    omega, omega_dot = k["angular_velocity"], k["angular_acceleration"]
+    rho_c = (rot @ mp.com[:, None])[..., 0]
+    acc_g = k["acceleration"] + _cross(omega_dot, rho_c) + _cross(omega, _cross(omega, rho_c))
+    w_f = mp.mass * (acc_g - robot.gravity)
+    i_w = _rotate_inertia(rot, mp.inertia)
+    w_m = (i_w @ omega_dot[..., None])[..., 0] + _cross(omega, (i_w @ omega[..., None])[..., 0])
+    w_m = w_m + _cross(rho_c, w_f)
+    f_r = robot.masses.bar.mass * (geo.radial @ robot.gravity - k["stroke_ddot"])
     rad, tan = geo.radial, geo.tangential
     ez = np.array([0.0, 0.0, 1.0])
     rho = k["joints"] - k["centre"][..., None, :]
-    f0 = out["f_r"][..., :, None] * rad  # (..., leg, xyz)
-    rhs_f = out["w_f"] - f0.sum(axis=-2)
-    rhs_m = out["w_m"] - _cross(rho, f0).sum(axis=-2)
+    f0 = f_r[..., :, None] * rad  # (..., leg, xyz)
+    rhs_f = w_f - f0.sum(axis=-2)
+    rhs_m = w_m - _cross(rho, f0).sum(axis=-2)
     mat = np.zeros((*a.shape[:-1], 6, 6))
     for leg in range(3):
         mat[..., 0:3, leg] = tan[leg]
@@ -221,7 +174,7 @@ def ball_joint_forces(
             rho[..., leg, :], np.broadcast_to(ez, (*rho.shape[:-2], 3))
         )
     rhs = np.concatenate([rhs_f, rhs_m], axis=-1)
-    valid = out["valid"]
+    valid = k["valid"]
     sol = np.full(rhs.shape, np.nan)
     if np.any(valid):
         sol[valid] = np.linalg.solve(mat[valid], rhs[valid][..., None])[..., 0]

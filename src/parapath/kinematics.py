@@ -24,6 +24,7 @@ from typing import Literal
 
 import numpy as np
 
+from . import _kernel
 from .errors import ParapathInputError
 from .robot import Geometry
 
@@ -49,9 +50,6 @@ LegMode = Literal["acute", "obtuse"]
 # Pairs of legs (i, j) for the three rigid-triangle conditions |H_i - H_j| = sqrt(3) r_p.
 _I = np.array([0, 1, 2])
 _J = np.array([1, 2, 0])
-# Fixed rotation that brings the canonical projected triangle (vertex 1 at the origin,
-# vertex 2 on +x) to the home orientation (vertex 1 on r_1 at azimuth 0).
-_CANON_ANGLE = 5.0 * np.pi / 6.0
 
 
 def check_alpha(alpha: np.ndarray | Sequence[float], name: str = "alpha") -> np.ndarray:
@@ -152,60 +150,13 @@ class MotionState:
 
 
 def _position_core(geometry: Geometry, alpha: np.ndarray) -> dict[str, np.ndarray]:
-    """Forward kinematics on (..., 3) angles; returns component arrays, NaN where invalid."""
-    b = geometry.crank
-    h = geometry.bar
-    rp = geometry.platform_radius
-    rf = geometry.base_radius
-    rad = geometry.radial
-    tan = geometry.tangential
-    rx, ry = rad[:, 0], rad[:, 1]
-    tx, ty = tan[:, 0], tan[:, 1]
-
-    ca = np.cos(alpha)
-    sa = np.sin(alpha)
-    c = b * ca  # tangential offsets of the coupler midpoints
-    z = b * sa + h  # heights of the ball-joint centres
-
-    # Side lengths of the projected triangle: d_ij^2 = 3 r_p^2 - (z_i - z_j)^2.
-    dz = z[..., _I] - z[..., _J]
-    d2 = 3.0 * rp * rp - dz * dz
-    with np.errstate(invalid="ignore", divide="ignore"):
-        d12 = np.sqrt(d2[..., 0])
-        x3 = (d2[..., 0] + d2[..., 2] - d2[..., 1]) / (2.0 * d12)
-        y3 = np.sqrt(d2[..., 2] - x3 * x3)
-        # Canonical triangle q1 = (0, 0), q2 = (d12, 0), q3 = (x3, y3), centred on its centroid
-        gx = (d12 + x3) / 3.0
-        gy = y3 / 3.0
-        qx0 = np.stack([-gx, d12 - gx, x3 - gx], axis=-1)
-        qy0 = np.stack([-gy, -gy, y3 - gy], axis=-1)
-        c0, s0 = (
-            np.cos(_CANON_ANGLE + geometry.azimuth_offset),
-            np.sin(_CANON_ANGLE + geometry.azimuth_offset),
-        )
-        qx = c0 * qx0 - s0 * qy0
-        qy = s0 * qx0 + c0 * qy0
-        # Line conditions t_k . (p + R(phi) q_k) = c_k; summing over k (sum t_k = 0)
-        # leaves a C + beta S = gamma with C = cos phi, S = sin phi.
-        tq = tx * qx + ty * qy  # t_k . q_k
-        rq = rx * qx + ry * qy  # r_k . q_k  (= t_k . J q_k)
-        a = tq.sum(axis=-1)
-        beta = rq.sum(axis=-1)
-        gamma = c.sum(axis=-1)
-        rho = np.hypot(a, beta)
-        ah, bh, kappa = a / rho, beta / rho, gamma / rho
-        sigma = np.sqrt(1.0 - kappa * kappa)
-    # Working branch: phi = atan2(beta, a) - acos(kappa) (phi = 0 at the home pose).
-    C = ah * kappa + bh * sigma
-    S = bh * kappa - ah * sigma
-    e = c - (C[..., None] * tq + S[..., None] * rq)
-    px = (2.0 / 3.0) * (e * tx).sum(axis=-1)
-    py = (2.0 / 3.0) * (e * ty).sum(axis=-1)
-    hx = px[..., None] + C[..., None] * qx - S[..., None] * qy
-    hy = py[..., None] + S[..., None] * qx + C[..., None] * qy
-    stroke = hx * rx + hy * ry - rf
-    valid = np.isfinite(stroke).all(axis=-1)
-    return {"ca": ca, "sa": sa, "z": z, "hx": hx, "hy": hy, "stroke": stroke, "valid": valid}
+    """Forward kinematics on (..., 3) angles via the kernel; NaN where invalid."""
+    batch = alpha.shape[:-1]
+    c = _kernel.geometry_constants(geometry)
+    out = _kernel.run_chunked(lambda a: _kernel.position_chunk(c, a), _kernel.to_leg_first(alpha))
+    res = {k: _kernel.from_leg_first(out[k], batch) for k in ("hx", "hy", "hz", "stroke")}
+    res["valid"] = np.isfinite(res["stroke"]).all(axis=-1)
+    return res
 
 
 def _rotation_from_joints(geometry: Geometry, joints: np.ndarray) -> np.ndarray:
@@ -238,7 +189,7 @@ def forward_kinematics(geometry: Geometry, alpha: np.ndarray | Sequence[float]) 
     """
     alpha = check_alpha(alpha)
     core = _position_core(geometry, alpha)
-    joints = np.stack([core["hx"], core["hy"], core["z"]], axis=-1)
+    joints = np.stack([core["hx"], core["hy"], core["hz"]], axis=-1)
     joints = np.where(core["valid"][..., None, None], joints, np.nan)
     stroke = np.where(core["valid"][..., None], core["stroke"], np.nan)
     rotation = _rotation_from_joints(geometry, joints)
@@ -255,17 +206,6 @@ def forward_kinematics(geometry: Geometry, alpha: np.ndarray | Sequence[float]) 
 # ---------------------------------------------------------------------- rates (analytic)
 
 
-def _cyclic_solve(A, B, y0, y1, y2):
-    """Solve [[A0,-B0,0],[0,A1,-B1],[-B2,0,A2]] x = y for batched scalars (adjugate form)."""
-    A0, A1, A2 = A[..., 0], A[..., 1], A[..., 2]
-    B0, B1, B2 = B[..., 0], B[..., 1], B[..., 2]
-    det = A0 * A1 * A2 - B0 * B1 * B2
-    x0 = (y0 * (A1 * A2) + y1 * (A2 * B0) + y2 * (B0 * B1)) / det
-    x1 = (y0 * (B1 * B2) + y1 * (A0 * A2) + y2 * (A0 * B1)) / det
-    x2 = (y0 * (A1 * B2) + y1 * (B0 * B2) + y2 * (A0 * A1)) / det
-    return x0, x1, x2
-
-
 def _motion_core(
     geometry: Geometry,
     alpha: np.ndarray,
@@ -274,118 +214,53 @@ def _motion_core(
     *,
     jacobians: bool = True,
 ) -> dict[str, np.ndarray]:
-    """All kinematic quantities on (..., 3) inputs, as plain arrays (hot path)."""
-    b = geometry.crank
-    rp = geometry.platform_radius
-    rad = geometry.radial
-    tan = geometry.tangential
-    rx, ry = rad[:, 0], rad[:, 1]
-    tx, ty = tan[:, 0], tan[:, 1]
-    core = _position_core(geometry, alpha)
-    ca, sa = core["ca"], core["sa"]
-    hx, hy, hz = core["hx"], core["hy"], core["z"]
+    """All kinematic quantities on (..., 3) inputs, in the public (..., 3) layout."""
+    batch = np.broadcast_shapes(alpha.shape, alpha_dot.shape, alpha_ddot.shape)[:-1]
+    alpha, alpha_dot, alpha_ddot = (
+        np.broadcast_to(x, (*batch, 3)) for x in (alpha, alpha_dot, alpha_ddot)
+    )
+    c = _kernel.geometry_constants(geometry)
+    raw = _kernel.run_chunked(
+        lambda a, ad, add: _kernel.motion_chunk(c, a, ad, add, full=True, jacobians=jacobians),
+        *(_kernel.to_leg_first(x) for x in (alpha, alpha_dot, alpha_ddot)),
+    )
 
-    # v_k = dH_k/dalpha_k at fixed stroke = b (-sin a t_k + cos a z); a_k = dv_k/dalpha_k.
-    vt = -b * sa  # tangential component of v_k
-    vz = b * ca
-    # Pair differences D_p = H_i - H_j.
-    Dx = hx[..., _I] - hx[..., _J]
-    Dy = hy[..., _I] - hy[..., _J]
-    Dz = hz[..., _I] - hz[..., _J]
-    # D_p . r_i, D_p . r_j, D_p . v_i, D_p . v_j
-    A = Dx * rx[_I] + Dy * ry[_I]
-    B = Dx * rx[_J] + Dy * ry[_J]
-    Dt_i = Dx * tx[_I] + Dy * ty[_I]
-    Dt_j = Dx * tx[_J] + Dy * ty[_J]
-    E = Dt_i * vt[..., _I] + Dz * vz[..., _I]
-    F = Dt_j * vt[..., _J] + Dz * vz[..., _J]
+    def leg(key: str) -> np.ndarray:
+        return _kernel.from_leg_first(raw[key], batch)
 
-    # Velocity: A_p sd_i - B_p sd_j = -(E_p ad_i - F_p ad_j)
-    ad = alpha_dot
-    y = -(E * ad[..., _I] - F * ad[..., _J])
-    sd = np.stack(_cyclic_solve(A, B, y[..., 0], y[..., 1], y[..., 2]), axis=-1)
-    vx = sd * rx + ad * vt * tx
-    vy = sd * ry + ad * vt * ty
-    vzk = ad * vz
-
-    # Acceleration: A_p sdd_i - B_p sdd_j = -(E_p add_i - F_p add_j)
-    #   - D_p . (ad_i^2 acc_i - ad_j^2 acc_j) - |dH_i - dH_j|^2, acc_k = -b (cos a t + sin a z)
-    add = alpha_ddot
-    at = -b * ca
-    az = -b * sa
-    ad2 = ad * ad
-    Dacc_i = Dt_i * (ad2 * at)[..., _I] + Dz * (ad2 * az)[..., _I]
-    Dacc_j = Dt_j * (ad2 * at)[..., _J] + Dz * (ad2 * az)[..., _J]
-    dvx = vx[..., _I] - vx[..., _J]
-    dvy = vy[..., _I] - vy[..., _J]
-    dvz = vzk[..., _I] - vzk[..., _J]
-    y = -(E * add[..., _I] - F * add[..., _J]) - (Dacc_i - Dacc_j)
-    y = y - (dvx * dvx + dvy * dvy + dvz * dvz)
-    sdd = np.stack(_cyclic_solve(A, B, y[..., 0], y[..., 1], y[..., 2]), axis=-1)
-    tang_acc = add * vt + ad2 * at
-    ax = sdd * rx + tang_acc * tx
-    ay = sdd * ry + tang_acc * ty
-    azk = add * vz + ad2 * az
+    def vec3(*keys: str) -> np.ndarray:
+        return np.stack([leg(k) for k in keys], axis=-1)
 
     out: dict[str, np.ndarray] = {
-        "valid": core["valid"],
-        "ca": ca,
-        "sa": sa,
-        "stroke": core["stroke"],
-        "stroke_dot": sd,
-        "stroke_ddot": sdd,
-        "joints": np.stack([hx, hy, hz], axis=-1),
-        "joint_velocity": np.stack([vx, vy, vzk], axis=-1),
-        "joint_acceleration": np.stack([ax, ay, azk], axis=-1),
+        "ca": leg("ca"),
+        "sa": leg("sa"),
+        "stroke": leg("stroke"),
+        "stroke_dot": leg("sd"),
+        "stroke_ddot": leg("sdd"),
+        "joints": vec3("hx", "hy", "hz"),
+        "joint_velocity": vec3("vx", "vy", "vz"),
+        "joint_acceleration": vec3("ax", "ay", "az"),
+        "centre": leg("centre"),
+        "rotation": np.stack([leg("e1"), leg("e2"), leg("n")], axis=-1),
+        "velocity": leg("vel"),
+        "acceleration": leg("acc"),
+        "angular_velocity": leg("omega"),
+        "angular_acceleration": leg("omega_dot"),
     }
-    joints = out["joints"]
-    jv = out["joint_velocity"]
-    ja = out["joint_acceleration"]
-    centre = joints.mean(axis=-2)
-    rho = joints - centre[..., None, :]
-    # Platform normal n = e1 x e2 from the ball-joint triangle.
-    scale = 2.0 / (3.0 * rp * rp)
-    u = geometry.platform_points
-    e1 = scale * (rho * u[:, 0, None]).sum(axis=-2)
-    e2 = scale * (rho * u[:, 1, None]).sum(axis=-2)
-    n = np.cross(e1, e2)
-    # I_g = (3 r_p^2 / 2)(I + n n^T); I_g^-1 = scale (I - n n^T / 2)
-
-    def ginv(vec: np.ndarray) -> np.ndarray:
-        return scale * (vec - 0.5 * n * (n * vec).sum(axis=-1, keepdims=True))
-
-    omega = ginv(np.cross(rho, jv).sum(axis=-2))
-    # d/dt (I_g omega) = sum rho x rho_dd; I_g omega_dot = that - omega x (I_g omega)
-    ig_omega = (1.0 / scale) * (omega + n * (n * omega).sum(axis=-1, keepdims=True))
-    omega_dot = ginv(np.cross(rho, ja).sum(axis=-2) - np.cross(omega, ig_omega))
-    out.update(
-        centre=centre,
-        rotation=np.stack([e1, e2, n], axis=-1),
-        velocity=jv.mean(axis=-2),
-        acceleration=ja.mean(axis=-2),
-        angular_velocity=omega,
-        angular_acceleration=omega_dot,
-    )
+    out["valid"] = np.isfinite(out["stroke"]).all(axis=-1)
     if jacobians:
-        # ds/dalpha = -M^-1 G_alpha, column j from the unit rate of crank j.
-        cols = []
-        for j in range(3):
-            e = np.zeros(3)
-            e[j] = 1.0
-            yj = -(E * e[_I] - F * e[_J])
-            cols.append(np.stack(_cyclic_solve(A, B, yj[..., 0], yj[..., 1], yj[..., 2]), -1))
-        js = np.stack(cols, axis=-1)  # (..., stroke k, crank j)
-        # dH_k/dalpha_j = r_k js[k, j] + delta_kj v_k
-        v_vec = np.concatenate([vt[..., None] * tan[:, :2], vz[..., None]], axis=-1)
-        dH = js[..., :, None, :] * rad[:, :, None]  # (..., k, xyz, j)
-        eye = np.eye(3)
-        dH = dH + v_vec[..., :, :, None] * eye[:, None, :]
-        jh = dH.mean(axis=-3)  # (..., xyz, j)
-        # omega = I_g^-1 sum_k rho_k x dH_k/dalpha_j
-        cross = np.cross(rho[..., :, :, None], dH, axisa=-2, axisb=-2, axisc=-2).sum(axis=-3)
-        nn = n[..., :, None]
-        jw = scale * (cross - 0.5 * nn * (nn * cross).sum(axis=-2, keepdims=True))
-        out.update(stroke_jacobian=js, position_jacobian=jh, angular_jacobian=jw)
+        js = _kernel.from_leg_first(raw["js"], batch)  # (..., stroke k, crank j)
+        b = geometry.crank
+        rad, tan = geometry.radial, geometry.tangential
+        ca, sa = out["ca"], out["sa"]
+        # v_j = b (-sin a_j t_j + cos a_j z): dH_k/dalpha_j = r_k js[k, j] + delta_kj v_j
+        v = np.concatenate([(-b * sa)[..., None] * tan[:, :2], (b * ca)[..., None]], axis=-1)
+        dh = js[..., :, None, :] * rad[:, :, None] + v[..., :, :, None] * np.eye(3)[:, None, :]
+        rho = out["joints"] - out["centre"][..., None, :]
+        cross = np.cross(rho[..., :, :, None], dh, axisa=-2, axisb=-2, axisc=-2).sum(axis=-3)
+        n = out["rotation"][..., :, 2:3]
+        jw = c.scale * (cross - 0.5 * n * (n * cross).sum(axis=-2, keepdims=True))
+        out.update(stroke_jacobian=js, position_jacobian=dh.mean(axis=-3), angular_jacobian=jw)
     return out
 
 

@@ -1,0 +1,607 @@
+"""The trajectory optimisation problem of the paper (Eqs. 7-14), batched.
+
+A design vector holds the free control points of the three crank splines (rad; those the
+rest-to-rest conditions fix are not design variables) followed by the travel time T (s).
+:meth:`TrajectoryProblem.evaluate` maps a (population, n_var) array to the cost
+``f = w1 E / E0 + w2 T / T0``, the energy, the time and the constraint violations, in one
+batched call through the kinematics-dynamics kernel. Formulas: ``docs/problem.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import Literal
+
+import numpy as np
+from scipy.integrate import simpson
+
+from . import _kernel
+from .errors import ParapathInputError
+from .kinematics import inverse_kinematics_position
+from .robot import Robot, default_robot
+from .trajectory import (
+    RestToRest,
+    SplineTrajectory,
+    polynomial_guess,
+    uniform_basis_matrices,
+)
+
+__all__ = [
+    "CONSTRAINT_NAMES",
+    "ENERGY_UNITS",
+    "EnergyMeasure",
+    "Evaluation",
+    "Limits",
+    "Task",
+    "TrajectoryProblem",
+    "energy_from_power",
+]
+
+
+class EnergyMeasure(StrEnum):
+    """How the actuating energy E of Eq. (9) is measured (docs/problem.md)."""
+
+    ABSOLUTE = "absolute"  #: integral of sum |tau alpha_dot| dt, J
+    MEAN_ABSOLUTE_POWER = "mean_absolute_power"  #: the same divided by T, W (paper preset)
+    POSITIVE = "positive"  #: integral of sum max(tau alpha_dot, 0) dt, J
+    TORQUE_SQUARED = "torque_squared"  #: integral of sum tau^2 dt, N^2 m^2 s
+    NET = "net"  #: Eq. (9) literally, integral of sum tau alpha_dot dt, J
+
+    @classmethod
+    def parse(cls, value: str | EnergyMeasure) -> EnergyMeasure:
+        """Validate a measure name; raises ParapathInputError naming the allowed ones."""
+        try:
+            return cls(value)
+        except ValueError:
+            allowed = ", ".join(m.value for m in cls)
+            raise ParapathInputError(
+                f"energy_measure = {value!r} is not known; use one of: {allowed}"
+            ) from None
+
+
+ENERGY_UNITS = {
+    EnergyMeasure.ABSOLUTE: "J",
+    EnergyMeasure.MEAN_ABSOLUTE_POWER: "W",
+    EnergyMeasure.POSITIVE: "J",
+    EnergyMeasure.TORQUE_SQUARED: "N^2 m^2 s",
+    EnergyMeasure.NET: "J",
+}
+
+#: Constraint groups, in the column order of :attr:`Evaluation.violation`.
+CONSTRAINT_NAMES = (
+    "assembly",
+    "alpha",
+    "stroke",
+    "singularity",
+    "torque",
+    "velocity",
+    "acceleration",
+    "jerk",
+)
+
+ConstraintName = Literal[
+    "assembly", "alpha", "stroke", "singularity", "torque", "velocity", "acceleration", "jerk"
+]
+
+
+def _vec3(value: float | Sequence[float], name: str) -> np.ndarray:
+    arr = np.broadcast_to(np.asarray(value, dtype=float), (3,)).copy()
+    if not np.all(np.isfinite(arr)):
+        raise ParapathInputError(f"{name} = {value!r} must be finite")
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class Task:
+    """A rest-to-rest move between two crank configurations (rad)."""
+
+    alpha_start: np.ndarray
+    alpha_end: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "alpha_start", _vec3(self.alpha_start, "alpha_start"))
+        object.__setattr__(self, "alpha_end", _vec3(self.alpha_end, "alpha_end"))
+
+    @classmethod
+    def from_degrees(cls, start_deg: Sequence[float], end_deg: Sequence[float]) -> Task:
+        """Task from crank angles in degrees."""
+        return cls(np.radians(start_deg), np.radians(end_deg))
+
+    @classmethod
+    def from_positions(
+        cls,
+        robot: Robot,
+        position_start: Sequence[float],
+        position_end: Sequence[float],
+        reference: Sequence[float] | None = None,
+    ) -> Task:
+        """Task from platform-centre positions (m) by inverse kinematics.
+
+        The start takes the solution nearest ``reference`` (default mid-range); the end
+        takes the solution nearest the start, so the move keeps the working modes.
+        """
+        geo = robot.geometry
+        start = inverse_kinematics_position(geo, position_start, reference=reference)
+        a0 = start.alpha[0]
+        end = inverse_kinematics_position(geo, position_end, reference=a0)
+        return cls(a0, end.alpha[0])
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Bounds of the problem (SI). ``None`` leaves a bound out.
+
+    Attributes
+    ----------
+    time_min, time_max : float, s
+        Travel-time bounds (paper example: 1 and 3 s).
+    torque_min, torque_max : ndarray (3,) or None, N m
+        Actuator torque bounds of Eq. (9).
+    velocity_max, acceleration_max, jerk_max : float or None
+        Bounds on |alpha_dot| (rad/s), |alpha_ddot| (rad/s^2), |alpha_dddot| (rad/s^3).
+    min_singularity : float
+        Lower bound on the Hadamard ratio of the closure Jacobian (1 = far from a forward
+        singularity, 0 = singular); the prototype's workspace stays above 0.7.
+    """
+
+    time_min: float = 1.0
+    time_max: float = 3.0
+    torque_min: np.ndarray | None = None
+    torque_max: np.ndarray | None = None
+    velocity_max: float | None = None
+    acceleration_max: float | None = None
+    jerk_max: float | None = None
+    min_singularity: float = 0.1
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.time_min) and math.isfinite(self.time_max)):
+            raise ParapathInputError("time bounds must be finite")
+        if not (0.0 < self.time_min <= self.time_max):
+            raise ParapathInputError(
+                f"time bounds [{self.time_min:g}, {self.time_max:g}] s are not allowed: "
+                "need 0 < time_min <= time_max"
+            )
+        for name in ("torque_min", "torque_max"):
+            v = getattr(self, name)
+            if v is not None:
+                object.__setattr__(self, name, _vec3(v, name))
+        if (
+            self.torque_min is not None
+            and self.torque_max is not None
+            and np.any(self.torque_min >= self.torque_max)
+        ):
+            raise ParapathInputError(
+                f"torque bounds [{self.torque_min.tolist()}, {self.torque_max.tolist()}] N m "
+                "are inverted: need torque_min < torque_max for every crank"
+            )
+        for name in ("velocity_max", "acceleration_max", "jerk_max"):
+            v = getattr(self, name)
+            if v is not None and not (math.isfinite(v) and v > 0.0):
+                raise ParapathInputError(f"{name} = {v!r} must be finite and > 0")
+        if not (0.0 <= self.min_singularity < 1.0):
+            raise ParapathInputError(
+                f"min_singularity = {self.min_singularity!r} must be in [0, 1)"
+            )
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluation:
+    """Batched evaluation of a population.
+
+    Attributes
+    ----------
+    f : ndarray (P,)
+        Cost ``w1 E / E0 + w2 T / T0`` (weights normalised to sum to one).
+    energy : ndarray (P,)
+        E in the unit of the energy measure.
+    time : ndarray (P,), s
+    violation : ndarray (P, len(CONSTRAINT_NAMES))
+        Amount by which each constraint group is violated (0 when satisfied), in the
+        group's unit: fraction of samples for ``assembly``, rad for ``alpha``, m for
+        ``stroke``, ratio for ``singularity``, N m for ``torque``, rad/s^j for the rates.
+    cv : ndarray (P,)
+        Aggregate violation: sum over groups of violation / scale (dimensionless).
+    peak_torque : ndarray (P, 3), N m
+    """
+
+    f: np.ndarray
+    energy: np.ndarray
+    time: np.ndarray
+    violation: np.ndarray
+    cv: np.ndarray
+    peak_torque: np.ndarray
+
+    @property
+    def feasible(self) -> np.ndarray:
+        """No constraint violated."""
+        return self.cv <= 0.0
+
+    def violations(self, index: int = 0) -> dict[str, float]:
+        """The violation of each constraint group for one individual."""
+        return {n: float(self.violation[index, i]) for i, n in enumerate(CONSTRAINT_NAMES)}
+
+
+def energy_from_power(
+    power: np.ndarray,
+    tau: np.ndarray,
+    duration: np.ndarray,
+    measure: EnergyMeasure,
+) -> np.ndarray:
+    """Energy of sampled trajectories by composite Simpson quadrature.
+
+    Parameters
+    ----------
+    power : ndarray (P, N, 3)
+        tau_k alpha_dot_k per crank at N uniform samples over [0, T], W.
+    tau : ndarray (P, N, 3), N m
+    duration : ndarray (P,), s
+    measure : EnergyMeasure
+    """
+    n = power.shape[-2]
+    dt = duration / (n - 1)
+    if measure is EnergyMeasure.TORQUE_SQUARED:
+        integrand = (tau * tau).sum(axis=-1)
+    elif measure is EnergyMeasure.NET:
+        integrand = power.sum(axis=-1)
+    elif measure is EnergyMeasure.POSITIVE:
+        integrand = np.maximum(power, 0.0).sum(axis=-1)
+    else:
+        integrand = np.abs(power).sum(axis=-1)
+    energy = simpson(integrand, dx=1.0, axis=-1) * dt
+    if measure is EnergyMeasure.MEAN_ABSOLUTE_POWER:
+        energy = energy / duration
+    return energy
+
+
+@dataclass(frozen=True, eq=False)
+class TrajectoryProblem:
+    """The paper's problem: minimise w1 E/E0 + w2 T/T0 over splines and travel time.
+
+    Parameters
+    ----------
+    robot : Robot
+    task : Task
+        Start and end crank angles (rest to rest).
+    weights : (float, float)
+        (w1, w2); normalised to sum to one so that f(guess) = 1.
+    energy_measure : EnergyMeasure or str
+    limits : Limits
+    time_guess : float, s
+        Travel time T0 of the guess trajectory (paper: 2 s).
+    n_ctrl : int
+        Control points per crank, m (>= 5, or >= 7 with zero end accelerations).
+    n_samples : int
+        Uniform time samples N for the quadrature and the constraints (odd, >= 11).
+    zero_acceleration : bool
+        Also impose zero crank accelerations at both ends.
+    guess_shape : float
+        Shape parameter c of the guess polynomial 3u^2 - 2u^3 + c u^2 (1 - u)^2.
+    """
+
+    robot: Robot = field(default_factory=default_robot)
+    task: Task = field(
+        default_factory=lambda: Task.from_degrees((60.0, 50.0, 80.0), (90.0, 120.0, 100.0))
+    )
+    weights: tuple[float, float] = (0.8, 0.2)
+    energy_measure: EnergyMeasure = EnergyMeasure.ABSOLUTE
+    limits: Limits = field(default_factory=Limits)
+    time_guess: float = 2.0
+    n_ctrl: int = 8
+    n_samples: int = 101
+    zero_acceleration: bool = False
+    guess_shape: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "energy_measure", EnergyMeasure.parse(self.energy_measure))
+        w = np.asarray(self.weights, dtype=float)
+        if w.shape != (2,) or not np.all(np.isfinite(w)) or np.any(w < 0) or w.sum() <= 0:
+            raise ParapathInputError(
+                f"weights = {self.weights!r} are not allowed: need two finite numbers >= 0, "
+                "not both zero (e.g. (0.8, 0.2))"
+            )
+        object.__setattr__(self, "weights", (float(w[0] / w.sum()), float(w[1] / w.sum())))
+        if isinstance(self.n_samples, bool) or not isinstance(self.n_samples, int | np.integer):
+            raise ParapathInputError(f"n_samples = {self.n_samples!r} must be an integer")
+        if self.n_samples < 11 or self.n_samples % 2 == 0:
+            raise ParapathInputError(
+                f"n_samples = {self.n_samples} is not allowed: need an odd integer >= 11 "
+                "(composite Simpson rule)"
+            )
+        min_ctrl = 7 if self.zero_acceleration else 5
+        if isinstance(self.n_ctrl, bool) or not isinstance(self.n_ctrl, int | np.integer):
+            raise ParapathInputError(f"n_ctrl = {self.n_ctrl!r} must be an integer")
+        if self.n_ctrl < min_ctrl:
+            raise ParapathInputError(
+                f"n_ctrl = {self.n_ctrl} is too small: need >= {min_ctrl} control points per "
+                f"crank (with zero_acceleration={self.zero_acceleration}) so that at least "
+                "one is free"
+            )
+        lim = self.limits
+        if not (lim.time_min <= self.time_guess <= lim.time_max):
+            raise ParapathInputError(
+                f"time_guess = {self.time_guess:g} s is outside the time bounds "
+                f"[{lim.time_min:g}, {lim.time_max:g}] s"
+            )
+        geo = self.robot.geometry
+        lo, hi = geo.alpha_min, geo.alpha_max
+        for name in ("alpha_start", "alpha_end"):
+            v = getattr(self.task, name)
+            if np.any(v < lo - 1e-12) or np.any(v > hi + 1e-12):
+                raise ParapathInputError(
+                    f"task {name} = {np.round(np.degrees(v), 6).tolist()} deg is outside the "
+                    f"crank limits [{math.degrees(lo):g}, {math.degrees(hi):g}] deg"
+                )
+        # Endpoint assembly and strokes.
+        ends = np.stack([self.task.alpha_start, self.task.alpha_end])
+        c = _kernel.geometry_constants(geo)
+        with np.errstate(all="ignore"):
+            s = _kernel.position_chunk(c, ends.T)["stroke"].T
+        for name, row in zip(("alpha_start", "alpha_end"), s, strict=True):
+            if not np.all(np.isfinite(row)):
+                raise ParapathInputError(f"task {name} has no assembly; choose other angles")
+            if np.any(row < geo.stroke_min - 1e-12) or np.any(row > geo.stroke_max + 1e-12):
+                raise ParapathInputError(
+                    f"task {name} needs strokes {np.round(row * 1e3, 3).tolist()} mm, outside "
+                    f"[{geo.stroke_min * 1e3:g}, {geo.stroke_max * 1e3:g}] mm"
+                )
+        rest = RestToRest(
+            self.task.alpha_start, self.task.alpha_end, self.n_ctrl, self.zero_acceleration
+        )
+        object.__setattr__(self, "_rest", rest)
+        object.__setattr__(self, "_mass", _kernel.mass_constants(self.robot))
+        guess_cp = polynomial_guess(
+            self.task.alpha_start, self.task.alpha_end, self.n_ctrl, self.guess_shape
+        )
+        if self.zero_acceleration:
+            # The guess polynomial has nonzero end accelerations; use the quintic-like
+            # shape inside the space by least squares on the free points (documented).
+            guess_cp = _zero_acc_guess(rest, guess_cp)
+        x0 = np.concatenate([rest.free_points(guess_cp).ravel(), [self.time_guess]])
+        object.__setattr__(self, "_x_guess", x0)
+        e0 = self._energy_only(x0[None, :])[0]
+        if not (np.isfinite(e0) and e0 > 0.0):
+            raise ParapathInputError(
+                f"the guess trajectory has energy E0 = {e0:.6g} "
+                f"{ENERGY_UNITS[self.energy_measure]} with measure "
+                f"'{self.energy_measure.value}': E/E0 is undefined; choose another energy "
+                "measure or task"
+            )
+        object.__setattr__(self, "_e0", float(e0))
+
+    # ------------------------------------------------------------------ design vector
+
+    @property
+    def rest_to_rest(self) -> RestToRest:
+        """The rest-to-rest parametrisation of the control points."""
+        return self._rest  # type: ignore[attr-defined]
+
+    @property
+    def n_free(self) -> int:
+        """Free control points per crank."""
+        return self.rest_to_rest.n_free
+
+    @property
+    def n_var(self) -> int:
+        """Number of design variables: 3 n_free + 1."""
+        return 3 * self.n_free + 1
+
+    @property
+    def lower(self) -> np.ndarray:
+        """Lower bounds of the design vector (rad..., s)."""
+        geo = self.robot.geometry
+        return np.concatenate([np.full(3 * self.n_free, geo.alpha_min), [self.limits.time_min]])
+
+    @property
+    def upper(self) -> np.ndarray:
+        """Upper bounds of the design vector (rad..., s)."""
+        geo = self.robot.geometry
+        return np.concatenate([np.full(3 * self.n_free, geo.alpha_max), [self.limits.time_max]])
+
+    @property
+    def x_guess(self) -> np.ndarray:
+        """Design vector of the guess trajectory (f = 1 there)."""
+        return self._x_guess.copy()  # type: ignore[attr-defined]
+
+    @property
+    def energy_guess(self) -> float:
+        """E0, the guess trajectory's energy (unit of the energy measure)."""
+        return self._e0  # type: ignore[attr-defined]
+
+    @property
+    def energy_unit(self) -> str:
+        """Unit of E for this problem's energy measure."""
+        return ENERGY_UNITS[self.energy_measure]
+
+    def check_x(self, x: np.ndarray) -> np.ndarray:
+        """Validate a design array of shape (n_var,) or (P, n_var); returns (P, n_var)."""
+        arr = np.asarray(x, dtype=float)
+        if arr.ndim == 1:
+            arr = arr[None, :]
+        if arr.ndim != 2 or arr.shape[1] != self.n_var:
+            raise ParapathInputError(
+                f"design array has shape {np.shape(x)}; expected (P, {self.n_var})"
+            )
+        if not np.all(np.isfinite(arr)):
+            raise ParapathInputError("design array contains non-finite values")
+        return arr
+
+    def trajectory(self, x: np.ndarray) -> SplineTrajectory:
+        """The spline trajectories of design vectors (P, n_var) -> batch (P,)."""
+        x = self.check_x(x)
+        free = x[:, :-1].reshape(-1, 3, self.n_free)
+        cp = self.rest_to_rest.control_points(free)
+        return SplineTrajectory(cp, x[:, -1])
+
+    # --------------------------------------------------------------------- evaluation
+
+    def _samples(self, x: np.ndarray, n_samples: int):
+        """Leg-first samples: alpha, alpha_dot, alpha_ddot, jerk, each (3, P, N)."""
+        free = x[:, :-1].reshape(-1, 3, self.n_free)
+        cp = self.rest_to_rest.control_points(free)  # (P, 3, m)
+        T = x[:, -1]
+        basis = uniform_basis_matrices(self.n_ctrl, n_samples, 3)  # (4, N, m)
+        out = []
+        for j in range(4):
+            vals = np.einsum("nm,pkm->kpn", basis[j], cp, optimize=False)
+            if j:
+                vals = vals / (T**j)[None, :, None]
+            out.append(vals)
+        return out
+
+    def _dynamics(self, x: np.ndarray, n_samples: int, singularity: bool):
+        a, ad, add, jerk = self._samples(x, n_samples)
+        shape = a.shape
+        c = _kernel.geometry_constants(self.robot.geometry)
+        mc = self._mass  # type: ignore[attr-defined]
+        raw = _kernel.run_chunked(
+            lambda u, v, w: _kernel.motion_chunk(c, u, v, w, mass=mc, singularity=singularity),
+            a.reshape(3, -1),
+            ad.reshape(3, -1),
+            add.reshape(3, -1),
+        )
+        out = {k: v.reshape(shape) for k, v in raw.items() if v.ndim == 2}
+        out.update(alpha=a, alpha_dot=ad, alpha_ddot=add, jerk=jerk)
+        if singularity:
+            out["det_ratio"] = raw["det_ratio"].reshape(shape[1:])
+        return out
+
+    def _energy(self, d, T: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        tau = d["tau"]
+        ok = np.isfinite(tau).all(axis=0) & np.isfinite(d["stroke"]).all(axis=0)  # (P, N)
+        tau = np.where(ok[None], tau, 0.0)
+        power = tau * d["alpha_dot"]
+        # (P, N, 3) layout for the quadrature helper
+        energy = energy_from_power(
+            np.moveaxis(power, 0, -1), np.moveaxis(tau, 0, -1), T, self.energy_measure
+        )
+        return energy, tau, ok
+
+    def _energy_only(self, x: np.ndarray) -> np.ndarray:
+        d = self._dynamics(x, self.n_samples, singularity=False)
+        return self._energy(d, x[:, -1])[0]
+
+    def evaluate(self, x: np.ndarray, *, n_samples: int | None = None) -> Evaluation:
+        """Evaluate a population of design vectors in one batched call.
+
+        Parameters
+        ----------
+        x : array-like, shape (P, n_var) or (n_var,)
+        n_samples : int, optional
+            Override the sample count (odd), e.g. to check a result on a finer grid.
+
+        Returns
+        -------
+        Evaluation
+            Finite f, E, T for every individual; an individual that leaves the assembly
+            region gets a positive ``assembly`` violation (its unassembled samples
+            contribute no energy), never NaN.
+        """
+        x = self.check_x(x)
+        n = self.n_samples if n_samples is None else int(n_samples)
+        if n < 11 or n % 2 == 0:
+            raise ParapathInputError(f"n_samples = {n} must be odd and >= 11")
+        d = self._dynamics(x, n, singularity=True)
+        T = x[:, -1]
+        energy, tau, ok = self._energy(d, T)
+        w1, w2 = self.weights
+        f = w1 * energy / self.energy_guess + w2 * T / self.time_guess
+        viol, scale = self._violations(x, d, tau, ok)
+        cv = (viol / scale).sum(axis=-1)
+        peak = np.abs(tau).max(axis=-1).T
+        return Evaluation(f=f, energy=energy, time=T, violation=viol, cv=cv, peak_torque=peak)
+
+    def _violations(self, x, d, tau, ok):
+        geo = self.robot.geometry
+        lim = self.limits
+        P = x.shape[0]
+        viol = np.zeros((P, len(CONSTRAINT_NAMES)))
+        scale = np.ones(len(CONSTRAINT_NAMES))
+        pos = lambda v: np.maximum(v, 0.0)  # noqa: E731
+        viol[:, 0] = 1.0 - ok.mean(axis=-1)
+        a = d["alpha"]
+        viol[:, 1] = pos(np.maximum(geo.alpha_min - a, a - geo.alpha_max).max(axis=(0, 2)))
+        scale[1] = geo.alpha_max - geo.alpha_min
+        s = np.where(ok[None], d["stroke"], 0.0)
+        viol[:, 2] = pos(np.maximum(geo.stroke_min - s, s - geo.stroke_max).max(axis=(0, 2)))
+        scale[2] = geo.stroke_max - geo.stroke_min
+        det = np.where(ok, d["det_ratio"], 1.0)
+        viol[:, 3] = pos(lim.min_singularity - det.min(axis=-1))
+        if lim.torque_max is not None:
+            viol[:, 4] = pos((tau - lim.torque_max[:, None, None]).max(axis=(0, 2)))
+        if lim.torque_min is not None:
+            viol[:, 4] = np.maximum(
+                viol[:, 4], pos((lim.torque_min[:, None, None] - tau).max(axis=(0, 2)))
+            )
+        if lim.torque_max is not None or lim.torque_min is not None:
+            tmax = lim.torque_max if lim.torque_max is not None else -lim.torque_min
+            scale[4] = float(np.max(np.abs(tmax)))
+        for col, key, bound in (
+            (5, "alpha_dot", lim.velocity_max),
+            (6, "alpha_ddot", lim.acceleration_max),
+            (7, "jerk", lim.jerk_max),
+        ):
+            if bound is not None:
+                viol[:, col] = pos(np.abs(d[key]).max(axis=(0, 2)) - bound)
+                scale[col] = bound
+        return viol, scale
+
+    def sample_constraints(self, x: np.ndarray) -> np.ndarray:
+        """Per-sample constraints in g <= 0 form, normalised, for gradient methods.
+
+        Returns
+        -------
+        ndarray, shape (P, n_g)
+            Strokes (both bounds, every sample and crank), singularity margin, and the
+            optional torque and rate bounds. Crank-angle bounds are not included: the
+            design-vector bounds imply them (convex hull). Unassembled samples give +1.
+        """
+        x = self.check_x(x)
+        d = self._dynamics(x, self.n_samples, singularity=True)
+        geo = self.robot.geometry
+        lim = self.limits
+        ok = np.isfinite(d["tau"]).all(axis=0) & np.isfinite(d["stroke"]).all(axis=0)
+        span = geo.stroke_max - geo.stroke_min
+        s = d["stroke"]
+        parts = [
+            np.where(ok[None], (geo.stroke_min - s) / span, 1.0),
+            np.where(ok[None], (s - geo.stroke_max) / span, 1.0),
+        ]
+        parts.append(np.where(ok, lim.min_singularity - d["det_ratio"], 1.0)[None])
+        tau = np.where(ok[None], d["tau"], 0.0)
+        if lim.torque_max is not None:
+            parts.append((tau - lim.torque_max[:, None, None]) / np.abs(lim.torque_max).max())
+        if lim.torque_min is not None:
+            parts.append((lim.torque_min[:, None, None] - tau) / np.abs(lim.torque_min).max())
+        for key, bound in (
+            ("alpha_dot", lim.velocity_max),
+            ("alpha_ddot", lim.acceleration_max),
+            ("jerk", lim.jerk_max),
+        ):
+            if bound is not None:
+                parts.append(np.abs(d[key]) / bound - 1.0)
+        # each part (k, P, N) -> (P, k * N)
+        return np.concatenate([np.moveaxis(p, 1, 0).reshape(x.shape[0], -1) for p in parts], 1)
+
+    def states(self, x: np.ndarray, n_samples: int) -> dict[str, np.ndarray]:
+        """Sampled states of one design vector on a uniform grid of n_samples.
+
+        Returns a dict of arrays (N, 3) (``alpha``, ``alpha_dot``, ``alpha_ddot``,
+        ``jerk``, ``tau``, ``tau_p``, ``tau_m``, ``stroke``) and ``t`` (N,).
+        """
+        x = self.check_x(x)[:1]
+        d = self._dynamics(x, n_samples, singularity=False)
+        out = {k: np.moveaxis(v[:, 0], 0, -1) for k, v in d.items() if v.ndim == 3}
+        out["t"] = np.linspace(0.0, float(x[0, -1]), n_samples)
+        return out
+
+
+def _zero_acc_guess(rest: RestToRest, cp: np.ndarray) -> np.ndarray:
+    """Project the guess control points onto the zero-end-acceleration pattern."""
+    full = np.array(cp, dtype=float)
+    full[:, 2] = full[:, 0]
+    full[:, -3] = full[:, -1]
+    return rest.control_points(rest.free_points(full))
