@@ -32,9 +32,7 @@ EZ = np.array([0.0, 0.0, 1.0])
 
 # Central finite-difference stencils of 8th order (Fornberg's tables), offsets -4..4.
 D1 = np.array([1 / 280, -4 / 105, 1 / 5, -4 / 5, 0.0, 4 / 5, -1 / 5, 4 / 105, -1 / 280])
-D2 = np.array(
-    [-1 / 560, 8 / 315, -1 / 5, 8 / 5, -205 / 72, 8 / 5, -1 / 5, 8 / 315, -1 / 560]
-)
+D2 = np.array([-1 / 560, 8 / 315, -1 / 5, 8 / 5, -205 / 72, 8 / 5, -1 / 5, 8 / 315, -1 / 560])
 OFFSETS = np.arange(-4, 5)
 
 
@@ -76,9 +74,7 @@ def test_closed_form_fk_matches_generic_root_solve():
     worst = 0.0
     for a, s_closed in zip(alpha, pose.stroke, strict=True):
         # Expected: scipy's hybrid Newton solve of the three closure equations from s = 0.
-        s_root = fsolve(
-            closure_residual, np.zeros(3), args=(a,), xtol=1e-14, full_output=True
-        )[0]
+        s_root = fsolve(closure_residual, np.zeros(3), args=(a,), xtol=1e-14, full_output=True)[0]
         # fsolve may report "no further progress" once it sits at machine precision, so its
         # status flag is not used: the residual (1e-15 m^2 against 3 r_p^2 = 0.036 m^2) decides.
         assert np.abs(closure_residual(s_root, a)).max() <= 1e-15
@@ -154,8 +150,9 @@ def test_fk_then_ik_position_recovers_input():
         assert np.abs(sol.alpha - a).max(axis=-1).min() <= 1e-9
         # Every solution reproduces the target (1e-9 m, brief) and lies inside the limits.
         fk = forward_kinematics(GEO, sol.alpha)
-        np.testing.assert_allclose(fk.position, np.broadcast_to(pose.position, fk.position.shape),
-                                   rtol=0, atol=1e-9)
+        np.testing.assert_allclose(
+            fk.position, np.broadcast_to(pose.position, fk.position.shape), rtol=0, atol=1e-9
+        )
         assert check_configuration(GEO, sol.alpha).ok.all()
         np.testing.assert_array_less(sol.residual, 1e-9)
         # Modes are named from the angles.
@@ -187,7 +184,7 @@ def test_ik_plane_unreachable_height_is_nan_and_flagged():
     alpha, ok = inverse_kinematics_plane(GEO, GEO.bar + GEO.crank + 0.01, 0.0, 0.0)
     assert not ok
     assert np.isnan(alpha).all()
-    with pytest.raises(ParapathInputError, match="leg mode .*sideways.* is not allowed"):
+    with pytest.raises(ParapathInputError, match=r"leg mode .*sideways.* is not allowed"):
         inverse_kinematics_plane(GEO, 0.17, 0.0, 0.0, "sideways")
 
 
@@ -200,7 +197,7 @@ def test_ik_position_above_maximum_height():
 
 def test_ik_position_at_maximum_height_is_singular():
     zmax = GEO.bar + GEO.crank  # all cranks at 90 deg: dz/dalpha = 0
-    with pytest.raises(ParapathInputError, match="maximum height.*singular"):
+    with pytest.raises(ParapathInputError, match=r"maximum height.*singular"):
         inverse_kinematics_position(GEO, [0.0, 0.0, zmax])
 
 
@@ -233,8 +230,9 @@ def test_ik_solutions_sorted_by_nearness_to_reference():
         assert np.all(np.diff(dist) >= 0.0)
         # The same set of solutions whatever the reference (1e-12 rad: same Newton runs).
         key = np.lexsort(sol.alpha.T)
-        np.testing.assert_allclose(sol.alpha[key], default.alpha[np.lexsort(default.alpha.T)],
-                                   atol=1e-12)
+        np.testing.assert_allclose(
+            sol.alpha[key], default.alpha[np.lexsort(default.alpha.T)], atol=1e-12
+        )
     # Default reference: the middle of the crank range.
     mid = np.full(3, 0.5 * (GEO.alpha_min + GEO.alpha_max))
     dist = np.linalg.norm(default.alpha - mid, axis=-1)
@@ -400,8 +398,9 @@ def test_batched_equals_elementwise(batch):
                 getattr(ms.pose, name)[idx], getattr(one_ms.pose, name), atol=1e-15
             )
         for name in MS_FIELDS:
-            np.testing.assert_allclose(getattr(ms, name)[idx], getattr(one_ms, name),
-                                       rtol=1e-13, atol=1e-15)
+            np.testing.assert_allclose(
+                getattr(ms, name)[idx], getattr(one_ms, name), rtol=1e-13, atol=1e-15
+            )
 
 
 def test_rates_broadcast_against_configurations():
@@ -409,8 +408,9 @@ def test_rates_broadcast_against_configurations():
     ad = np.array([0.1, -0.2, 0.3])
     ms = motion_kinematics(GEO, a, ad)
     assert ms.velocity.shape == (2, 3)
-    np.testing.assert_allclose(ms.velocity[1], motion_kinematics(GEO, a[1], ad).velocity,
-                               atol=1e-15)
+    np.testing.assert_allclose(
+        ms.velocity[1], motion_kinematics(GEO, a[1], ad).velocity, atol=1e-15
+    )
 
 
 def test_rotations_are_proper_orthonormal():
@@ -444,8 +444,9 @@ def test_euler_matrix_round_trip():
     np.testing.assert_allclose(euler_zyx_from_matrix(rot), ang, atol=1e-9)
     # Matrix -> angles -> matrix (1e-12).
     fk_rot = forward_kinematics(GEO, random_alpha(rng, 200)).rotation
-    np.testing.assert_allclose(matrix_from_euler_zyx(euler_zyx_from_matrix(fk_rot)), fk_rot,
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        matrix_from_euler_zyx(euler_zyx_from_matrix(fk_rot)), fk_rot, atol=1e-12
+    )
 
 
 # ----------------------------------------------------------------------------------------------
@@ -534,15 +535,18 @@ def equal_angle_stroke(a):
 
 
 def test_check_configuration_margins_hand_built():
-    a = np.array(
-        [
-            [90.0, 90.0, 90.0],  # strokes 0: margins 45 deg and 50 mm
-            [45.0, 45.0, 45.0],  # on the lower crank limit: margin 0, still ok
-            [60.0, 100.0, 120.0],  # margin min(60-45, 135-120) = 15 deg
-            [44.0, 90.0, 90.0],  # 1 deg below the limit
-            [90.0, 136.0, 90.0],  # 1 deg above the limit
-        ]
-    ) * DEG
+    a = (
+        np.array(
+            [
+                [90.0, 90.0, 90.0],  # strokes 0: margins 45 deg and 50 mm
+                [45.0, 45.0, 45.0],  # on the lower crank limit: margin 0, still ok
+                [60.0, 100.0, 120.0],  # margin min(60-45, 135-120) = 15 deg
+                [44.0, 90.0, 90.0],  # 1 deg below the limit
+                [90.0, 136.0, 90.0],  # 1 deg above the limit
+            ]
+        )
+        * DEG
+    )
     rep = check_configuration(GEO, a)
     np.testing.assert_array_equal(rep.assembled, True)
     np.testing.assert_array_equal(rep.alpha_ok, [True, True, True, False, False])
@@ -553,8 +557,9 @@ def test_check_configuration_margins_hand_built():
     expected = np.minimum(s + 0.05, 0.05 - s).min(axis=-1)
     np.testing.assert_allclose(rep.stroke_margin, expected, atol=1e-15)
     # Equal angles 45 deg: s = sqrt(r_p^2 - b^2/2) - r_f = -15.744 mm -> margin 34.256 mm.
-    np.testing.assert_allclose(rep.stroke_margin[1], equal_angle_stroke(45 * DEG) + 0.05,
-                               atol=1e-15)
+    np.testing.assert_allclose(
+        rep.stroke_margin[1], equal_angle_stroke(45 * DEG) + 0.05, atol=1e-15
+    )
     np.testing.assert_allclose(rep.stroke_margin[0], 0.05, atol=1e-15)
     np.testing.assert_array_equal(rep.stroke_ok, True)
     np.testing.assert_array_equal(rep.ok, [True, True, True, False, False])
@@ -565,8 +570,7 @@ def test_check_configuration_stroke_violation():
     geo = dataclasses.replace(GEO, stroke_min=-0.010, stroke_max=0.010)
     rep = check_configuration(geo, np.full(3, 45.0 * DEG))
     assert rep.alpha_ok and not rep.stroke_ok and not rep.ok
-    np.testing.assert_allclose(rep.stroke_margin, equal_angle_stroke(45 * DEG) + 0.010,
-                               atol=1e-15)
+    np.testing.assert_allclose(rep.stroke_margin, equal_angle_stroke(45 * DEG) + 0.010, atol=1e-15)
     assert rep.stroke_margin < 0.0
 
 

@@ -200,6 +200,16 @@ def test_torques_agree_for_general_mass_properties():
     assert rep.max_constraint_violation < CLOSURE_TOL
 
 
+def test_massless_and_point_mass_bodies_are_accepted(robot):
+    """MuJoCo rejects zero mass / singular inertia; build_mjcf floors them (1e-9 kg,
+    1e-12 kg m^2), far below the tolerance (measured agreement ~6e-11 relative)."""
+    zero = RigidBody(0.0, np.zeros(3), np.zeros((3, 3)), name="follower")
+    point = RigidBody(0.1, np.array([0.0, 0.0, 0.03]), np.zeros((3, 3)), name="bar")
+    light = robot.with_masses(dataclasses.replace(robot.masses, follower=zero, bar=point))
+    rep = verify_against_mujoco(light, n_path=5, n_random=20)
+    assert max(rep.path_error, rep.random_error, rep.gravity_error) < TORQUE_TOL
+
+
 def test_the_check_can_fail(robot):
     """MuJoCo given a 20 % heavier platform: disagreement > 100x the tolerance (measured
     ~6.1e-2 relative on all three sets)."""

@@ -206,6 +206,9 @@ class Evaluation:
     cv : ndarray (P,)
         Aggregate violation: sum over groups of violation / scale (dimensionless).
     peak_torque : ndarray (P, 3), N m
+    g : ndarray (P, n_g) or None
+        Per-sample constraints in g <= 0 form (see
+        :meth:`TrajectoryProblem.sample_constraints`), when requested.
     """
 
     f: np.ndarray
@@ -214,6 +217,7 @@ class Evaluation:
     violation: np.ndarray
     cv: np.ndarray
     peak_torque: np.ndarray
+    g: np.ndarray | None = None
 
     @property
     def feasible(self) -> np.ndarray:
@@ -230,6 +234,7 @@ def energy_from_power(
     tau: np.ndarray,
     duration: np.ndarray,
     measure: EnergyMeasure,
+    smoothing: float = 0.0,
 ) -> np.ndarray:
     """Energy of sampled trajectories by composite Simpson quadrature.
 
@@ -240,15 +245,25 @@ def energy_from_power(
     tau : ndarray (P, N, 3), N m
     duration : ndarray (P,), s
     measure : EnergyMeasure
+    smoothing : float, W
+        If > 0, |p| is replaced by sqrt(p^2 + eps^2) - eps and max(p, 0) by
+        (p + sqrt(p^2 + eps^2) - eps) / 2 (smooth, within eps of the exact integrand);
+        used by gradient methods only. Ignored by the smooth measures.
     """
     n = power.shape[-2]
     dt = duration / (n - 1)
+    eps = float(smoothing)
     if measure is EnergyMeasure.TORQUE_SQUARED:
         integrand = (tau * tau).sum(axis=-1)
     elif measure is EnergyMeasure.NET:
         integrand = power.sum(axis=-1)
     elif measure is EnergyMeasure.POSITIVE:
-        integrand = np.maximum(power, 0.0).sum(axis=-1)
+        if eps > 0.0:
+            integrand = 0.5 * (power + np.sqrt(power * power + eps * eps) - eps).sum(axis=-1)
+        else:
+            integrand = np.maximum(power, 0.0).sum(axis=-1)
+    elif eps > 0.0:
+        integrand = (np.sqrt(power * power + eps * eps) - eps).sum(axis=-1)
     else:
         integrand = np.abs(power).sum(axis=-1)
     energy = simpson(integrand, dx=1.0, axis=-1) * dt
@@ -469,22 +484,36 @@ class TrajectoryProblem:
             out["det_ratio"] = raw["det_ratio"].reshape(shape[1:])
         return out
 
-    def _energy(self, d, T: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _energy(
+        self, d, T: np.ndarray, smoothing: float = 0.0
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         tau = d["tau"]
         ok = np.isfinite(tau).all(axis=0) & np.isfinite(d["stroke"]).all(axis=0)  # (P, N)
         tau = np.where(ok[None], tau, 0.0)
         power = tau * d["alpha_dot"]
         # (P, N, 3) layout for the quadrature helper
+        eps = smoothing * getattr(self, "_power_scale", 0.0)
         energy = energy_from_power(
-            np.moveaxis(power, 0, -1), np.moveaxis(tau, 0, -1), T, self.energy_measure
+            np.moveaxis(power, 0, -1), np.moveaxis(tau, 0, -1), T, self.energy_measure, eps
         )
         return energy, tau, ok
 
     def _energy_only(self, x: np.ndarray) -> np.ndarray:
         d = self._dynamics(x, self.n_samples, singularity=False)
+        tau = np.where(np.isfinite(d["tau"]), d["tau"], 0.0)
+        # Mean absolute power per crank of this trajectory: the scale of `smoothing`.
+        mean_power = np.abs(tau * d["alpha_dot"]).mean(axis=(0, 2))
+        object.__setattr__(self, "_power_scale", float(mean_power[0]))
         return self._energy(d, x[:, -1])[0]
 
-    def evaluate(self, x: np.ndarray, *, n_samples: int | None = None) -> Evaluation:
+    def evaluate(
+        self,
+        x: np.ndarray,
+        *,
+        n_samples: int | None = None,
+        sample_constraints: bool = False,
+        smoothing: float = 0.0,
+    ) -> Evaluation:
         """Evaluate a population of design vectors in one batched call.
 
         Parameters
@@ -492,6 +521,11 @@ class TrajectoryProblem:
         x : array-like, shape (P, n_var) or (n_var,)
         n_samples : int, optional
             Override the sample count (odd), e.g. to check a result on a finer grid.
+        sample_constraints : bool
+            Also return the per-sample constraints ``g`` (same pass, no extra cost).
+        smoothing : float
+            Relative smoothing of the |.| in the energy (0 = exact), as a fraction of the
+            guess trajectory's mean absolute crank power; for gradient methods.
 
         Returns
         -------
@@ -506,13 +540,16 @@ class TrajectoryProblem:
             raise ParapathInputError(f"n_samples = {n} must be odd and >= 11")
         d = self._dynamics(x, n, singularity=True)
         T = x[:, -1]
-        energy, tau, ok = self._energy(d, T)
+        if not (math.isfinite(smoothing) and smoothing >= 0.0):
+            raise ParapathInputError(f"smoothing = {smoothing!r} must be finite and >= 0")
+        energy, tau, ok = self._energy(d, T, smoothing)
         w1, w2 = self.weights
         f = w1 * energy / self.energy_guess + w2 * T / self.time_guess
         viol, scale = self._violations(x, d, tau, ok)
         cv = (viol / scale).sum(axis=-1)
         peak = np.abs(tau).max(axis=-1).T
-        return Evaluation(f=f, energy=energy, time=T, violation=viol, cv=cv, peak_torque=peak)
+        g = self._sample_g(d, ok) if sample_constraints else None
+        return Evaluation(f=f, energy=energy, time=T, violation=viol, cv=cv, peak_torque=peak, g=g)
 
     def _violations(self, x, d, tau, ok):
         geo = self.robot.geometry
@@ -559,11 +596,11 @@ class TrajectoryProblem:
             optional torque and rate bounds. Crank-angle bounds are not included: the
             design-vector bounds imply them (convex hull). Unassembled samples give +1.
         """
-        x = self.check_x(x)
-        d = self._dynamics(x, self.n_samples, singularity=True)
+        return self.evaluate(x, sample_constraints=True).g  # type: ignore[return-value]
+
+    def _sample_g(self, d: dict[str, np.ndarray], ok: np.ndarray) -> np.ndarray:
         geo = self.robot.geometry
         lim = self.limits
-        ok = np.isfinite(d["tau"]).all(axis=0) & np.isfinite(d["stroke"]).all(axis=0)
         span = geo.stroke_max - geo.stroke_min
         s = d["stroke"]
         parts = [
@@ -584,7 +621,8 @@ class TrajectoryProblem:
             if bound is not None:
                 parts.append(np.abs(d[key]) / bound - 1.0)
         # each part (k, P, N) -> (P, k * N)
-        return np.concatenate([np.moveaxis(p, 1, 0).reshape(x.shape[0], -1) for p in parts], 1)
+        n_pop = ok.shape[0]
+        return np.concatenate([np.moveaxis(p, 1, 0).reshape(n_pop, -1) for p in parts], axis=1)
 
     def states(self, x: np.ndarray, n_samples: int) -> dict[str, np.ndarray]:
         """Sampled states of one design vector on a uniform grid of n_samples.

@@ -56,6 +56,9 @@ _TREE_LEG = 0
 #: Closure softness used in forward simulation: time constant (s) and impedance.
 _EQ_TIMECONST = 1e-3
 _EQ_SOLIMP = (0.999, 0.9999, 0.001, 0.5, 2.0)
+#: Smallest mass (kg) and principal inertia (kg m^2) written into the MJCF.
+_MASS_FLOOR = 1e-9
+_INERTIA_FLOOR = 1e-12
 
 
 # ----------------------------------------------------------------------------- MJCF text
@@ -72,12 +75,18 @@ def _vec(v: np.ndarray | Sequence[float]) -> str:
 
 
 def _inertial(body: RigidBody) -> str:
-    """``<inertial>`` element: mass, centre of mass and full inertia in the body frame."""
-    i = body.inertia
+    """``<inertial>`` element: mass, centre of mass and full inertia in the body frame.
+
+    MuJoCo needs a positive mass and a positive-definite inertia on every moving body; a
+    massless body or a point mass / thin rod gets the floors ``_MASS_FLOOR`` and
+    ``_INERTIA_FLOOR`` (their torque effect is below 1e-9 N m on CaPaMan).
+    """
+    i = np.array(body.inertia, dtype=float)
+    if np.linalg.eigvalsh(i).min() < _INERTIA_FLOOR:
+        i = i + _INERTIA_FLOOR * np.eye(3)
+    mass = max(float(body.mass), _MASS_FLOOR)
     full = (i[0, 0], i[1, 1], i[2, 2], i[0, 1], i[0, 2], i[1, 2])
-    return (
-        f'<inertial pos="{_vec(body.com)}" mass="{_num(body.mass)}" fullinertia="{_vec(full)}"/>'
-    )
+    return f'<inertial pos="{_vec(body.com)}" mass="{_num(mass)}" fullinertia="{_vec(full)}"/>'
 
 
 def build_mjcf(robot: Robot, *, timestep: float = 1e-4) -> str:
@@ -101,7 +110,9 @@ def build_mjcf(robot: Robot, *, timestep: float = 1e-4) -> str:
         constraints ``parallelogram{k}`` (follower tip to coupler end) and ``ball{k}``,
         k = 1, 2 (bar top to the platform's ball-joint centre) close the loops. Motors
         ``motor{k}`` (gear 1, N m) drive the crank hinges. No contacts, armature, damping,
-        springs or joint limits.
+        springs or joint limits. The closures are stiff for forward simulation (solref
+        time constant 1e-3 s, solimp 0.999-0.9999); inverse dynamics does not use them.
+        Zero masses and singular inertias are floored at 1e-9 kg and 1e-12 kg m^2.
 
     Raises
     ------
@@ -287,7 +298,6 @@ class MujocoModel:
             ):
                 raise RuntimeError("unexpected equality constraint in the generated model")
             self._site_pairs.append((int(m.eq_obj1id[e]), int(m.eq_obj2id[e])))
-        self._site_body = m.site_bodyid.copy()
 
     # -- state ------------------------------------------------------------------------
 

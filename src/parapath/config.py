@@ -1,0 +1,341 @@
+"""Problem configuration files and named presets.
+
+A config is a TOML file (or a mapping of the same layout) with the sections below; every
+key is optional and defaults to the paper's numerical example (Section 5). Units are in
+the key names (deg, mm, s, N m) and converted to SI here::
+
+    preset = "paper"                  # start from a named preset (default "paper")
+
+    [task]                            # either crank angles ...
+    alpha_start_deg = [60, 50, 80]
+    alpha_end_deg = [90, 120, 100]
+    # position_start_mm = [x, y, z]   # ... or platform-centre positions (inverse kinematics)
+    # position_end_mm = [x, y, z]
+
+    [objective]
+    weights = [0.8, 0.2]              # (w1, w2), normalised to sum to one
+    energy_measure = "mean_absolute_power"
+
+    [time]
+    guess_s = 2.0                     # T0 of the guess trajectory
+    min_s = 1.0
+    max_s = 3.0
+
+    [trajectory]
+    n_ctrl = 8                        # control points per crank
+    n_samples = 101                   # odd: composite Simpson
+    zero_acceleration = false
+    guess_shape = 0.0
+
+    [limits]                          # all optional
+    torque_max_nm = 1.0               # scalar or one per crank
+    torque_min_nm = -1.0
+    velocity_max_deg_s = 200
+    acceleration_max_deg_s2 = 2000
+    jerk_max_deg_s3 = 50000
+    min_singularity = 0.1
+
+    [robot]                           # overrides of parapath/data/capaman.toml, or
+    # file = "my_robot.toml"          # a robot file (relative to this config)
+
+    [optimizer]
+    method = "hybrid"
+    seed = 0
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import ParapathInputError
+from .problem import EnergyMeasure, Limits, Task, TrajectoryProblem
+from .robot import load_robot, robot_from_config
+
+__all__ = [
+    "PAPER_WEIGHTS",
+    "PRESETS",
+    "OptimizerConfig",
+    "load_config",
+    "paper_problem",
+    "problem_from_config",
+]
+
+#: The three weightings (w1, w2) of the paper's Table 2.
+PAPER_WEIGHTS = ((0.8, 0.2), (0.5, 0.5), (0.2, 0.8))
+
+#: Named presets. ``paper``: Section 5 with the energy measure that reproduces Table 2.
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {
+        "task": {"alpha_start_deg": [60.0, 50.0, 80.0], "alpha_end_deg": [90.0, 120.0, 100.0]},
+        "objective": {"weights": [0.8, 0.2], "energy_measure": "mean_absolute_power"},
+        "time": {"guess_s": 2.0, "min_s": 1.0, "max_s": 3.0},
+        "trajectory": {
+            "n_ctrl": 8,
+            "n_samples": 101,
+            "zero_acceleration": False,
+            "guess_shape": 0.0,
+        },
+        "limits": {"min_singularity": 0.1},
+        "robot": {},
+        "optimizer": {"method": "hybrid", "seed": 0},
+    },
+}
+
+_SCHEMA: dict[str, dict[str, tuple[type, ...]]] = {
+    "task": {
+        "alpha_start_deg": (list,),
+        "alpha_end_deg": (list,),
+        "position_start_mm": (list,),
+        "position_end_mm": (list,),
+    },
+    "objective": {"weights": (list,), "energy_measure": (str,)},
+    "time": {"guess_s": (int, float), "min_s": (int, float), "max_s": (int, float)},
+    "trajectory": {
+        "n_ctrl": (int,),
+        "n_samples": (int,),
+        "zero_acceleration": (bool,),
+        "guess_shape": (int, float),
+    },
+    "limits": {
+        "torque_max_nm": (int, float, list),
+        "torque_min_nm": (int, float, list),
+        "velocity_max_deg_s": (int, float),
+        "acceleration_max_deg_s2": (int, float),
+        "jerk_max_deg_s3": (int, float),
+        "min_singularity": (int, float),
+    },
+    "optimizer": {
+        "method": (str,),
+        "seed": (int,),
+        "budget": (int,),
+        "pop_size": (int,),
+        "generations": (int,),
+    },
+}
+
+
+@dataclass(frozen=True)
+class OptimizerConfig:
+    """The ``[optimizer]`` section: method name, seed and optional budget settings."""
+
+    method: str = "hybrid"
+    seed: int = 0
+    budget: int | None = None
+    pop_size: int | None = None
+    generations: int | None = None
+
+
+def _type_name(types: tuple[type, ...]) -> str:
+    names = {int: "integer", float: "number", list: "list", str: "string", bool: "true/false"}
+    return " or ".join(dict.fromkeys(names[t] for t in types))
+
+
+def _check_types(data: Mapping[str, Any]) -> None:
+    allowed_top = {"preset", "robot", *_SCHEMA}
+    for key in data:
+        if key not in allowed_top:
+            raise ParapathInputError(
+                f"unknown config key '{key}'; allowed sections: {', '.join(sorted(allowed_top))}"
+            )
+    for section, keys in _SCHEMA.items():
+        sec = data.get(section, {})
+        if not isinstance(sec, Mapping):
+            raise ParapathInputError(f"config '{section}' must be a table, got {sec!r}")
+        for key, value in sec.items():
+            if key not in keys:
+                raise ParapathInputError(
+                    f"unknown config key '{section}.{key}'; allowed: {', '.join(sorted(keys))}"
+                )
+            types = keys[key]
+            ok = isinstance(value, types) and not (isinstance(value, bool) and bool not in types)
+            if not ok:
+                raise ParapathInputError(
+                    f"config '{section}.{key}' = {value!r} has the wrong type: expected "
+                    f"{_type_name(types)}"
+                )
+
+
+def _merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
+    out = copy.deepcopy(base)
+    for key, value in over.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def _numbers(where: str, value: Any, n: int | None = 3) -> np.ndarray:
+    vals = value if isinstance(value, list) else [value]
+    if (n is not None and len(vals) != n) or not all(
+        isinstance(v, int | float) and not isinstance(v, bool) for v in vals
+    ):
+        raise ParapathInputError(
+            f"config '{where}' = {value!r} must be {n} numbers" if n else f"'{where}' numbers"
+        )
+    arr = np.asarray(vals, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise ParapathInputError(f"config '{where}' = {value!r} must be finite")
+    return arr
+
+
+def problem_from_config(
+    config: Mapping[str, Any] | None = None, base_dir: Path | None = None
+) -> tuple[TrajectoryProblem, OptimizerConfig]:
+    """Build the problem and optimizer settings from a config mapping.
+
+    Raises
+    ------
+    ParapathInputError
+        Unknown keys, wrong types, inverted bounds, bad weights, too few control points,
+        endpoints outside the limits: a one-line message naming key, value and range.
+    """
+    config = dict(config or {})
+    preset = config.pop("preset", "paper")
+    if preset not in PRESETS:
+        raise ParapathInputError(
+            f"preset = {preset!r} is not known; available: {', '.join(sorted(PRESETS))}"
+        )
+    _check_types(config)
+    data = _merge(PRESETS[preset], config)
+    task_in = data["task"]
+    if ("position_start_mm" in config.get("task", {})) != (
+        "position_end_mm" in config.get("task", {})
+    ):
+        raise ParapathInputError(
+            "config 'task' needs both position_start_mm and position_end_mm, or neither"
+        )
+
+    rob = dict(data.get("robot", {}))
+    if "file" in rob:
+        path = Path(rob.pop("file"))
+        if base_dir is not None and not path.is_absolute():
+            path = base_dir / path
+        if rob:
+            raise ParapathInputError("config 'robot' takes either 'file' or overrides, not both")
+        robot = load_robot(path)
+    else:
+        robot = robot_from_config(rob)
+
+    if "position_start_mm" in config.get("task", {}):
+        task = Task.from_positions(
+            robot,
+            _numbers("task.position_start_mm", task_in["position_start_mm"]) * 1e-3,
+            _numbers("task.position_end_mm", task_in["position_end_mm"]) * 1e-3,
+        )
+    else:
+        task = Task.from_degrees(
+            _numbers("task.alpha_start_deg", task_in["alpha_start_deg"]),
+            _numbers("task.alpha_end_deg", task_in["alpha_end_deg"]),
+        )
+
+    obj = data["objective"]
+    weights = _numbers("objective.weights", obj["weights"], n=2)
+    measure = EnergyMeasure.parse(obj["energy_measure"])
+
+    tm = data["time"]
+    t_min, t_max, t_guess = float(tm["min_s"]), float(tm["max_s"]), float(tm["guess_s"])
+    if not (math.isfinite(t_min) and math.isfinite(t_max)) or not (0.0 < t_min <= t_max):
+        raise ParapathInputError(
+            f"config time bounds min_s = {t_min:g}, max_s = {t_max:g} are not allowed: need "
+            "0 < min_s <= max_s"
+        )
+    lim_in = data["limits"]
+    deg = math.pi / 180.0
+
+    def opt(key: str, factor: float = 1.0) -> float | None:
+        return None if key not in lim_in else float(lim_in[key]) * factor
+
+    limits = Limits(
+        time_min=t_min,
+        time_max=t_max,
+        torque_min=(
+            None
+            if "torque_min_nm" not in lim_in
+            else np.broadcast_to(
+                _numbers("limits.torque_min_nm", lim_in["torque_min_nm"], None), 3
+            )
+        ),
+        torque_max=(
+            None
+            if "torque_max_nm" not in lim_in
+            else np.broadcast_to(
+                _numbers("limits.torque_max_nm", lim_in["torque_max_nm"], None), 3
+            )
+        ),
+        velocity_max=opt("velocity_max_deg_s", deg),
+        acceleration_max=opt("acceleration_max_deg_s2", deg),
+        jerk_max=opt("jerk_max_deg_s3", deg),
+        min_singularity=float(lim_in.get("min_singularity", 0.1)),
+    )
+    tr = data["trajectory"]
+    problem = TrajectoryProblem(
+        robot=robot,
+        task=task,
+        weights=(float(weights[0]), float(weights[1])),
+        energy_measure=measure,
+        limits=limits,
+        time_guess=t_guess,
+        n_ctrl=int(tr["n_ctrl"]),
+        n_samples=int(tr["n_samples"]),
+        zero_acceleration=bool(tr["zero_acceleration"]),
+        guess_shape=float(tr["guess_shape"]),
+    )
+    o = data["optimizer"]
+    for key in ("budget", "pop_size", "generations"):
+        if key in o and o[key] < 1:
+            raise ParapathInputError(f"config 'optimizer.{key}' = {o[key]} must be >= 1")
+    if o.get("seed", 0) < 0:
+        raise ParapathInputError(f"config 'optimizer.seed' = {o['seed']} must be >= 0")
+    opt_cfg = OptimizerConfig(
+        method=str(o.get("method", "hybrid")),
+        seed=int(o.get("seed", 0)),
+        budget=o.get("budget"),
+        pop_size=o.get("pop_size"),
+        generations=o.get("generations"),
+    )
+    return problem, opt_cfg
+
+
+def load_config(path: str | Path) -> tuple[TrajectoryProblem, OptimizerConfig]:
+    """Load a problem config file (TOML); see the module docstring for the layout."""
+    p = Path(path)
+    try:
+        with p.open("rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ParapathInputError(f"config file '{p}' does not exist") from None
+    except IsADirectoryError:
+        raise ParapathInputError(f"config path '{p}' is a directory, not a TOML file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParapathInputError(f"config file '{p}' is not valid TOML: {exc}") from None
+    return problem_from_config(data, base_dir=p.parent)
+
+
+def paper_problem(
+    weights: tuple[float, float] = (0.8, 0.2),
+    energy_measure: str | EnergyMeasure = EnergyMeasure.MEAN_ABSOLUTE_POWER,
+    **trajectory: Any,
+) -> TrajectoryProblem:
+    """The paper's Section 5 example with the given weighting and energy measure.
+
+    Extra keyword arguments override ``[trajectory]`` settings (``n_ctrl``, ``n_samples``,
+    ``zero_acceleration``, ``guess_shape``).
+    """
+    cfg: dict[str, Any] = {
+        "objective": {
+            "weights": [float(weights[0]), float(weights[1])],
+            "energy_measure": EnergyMeasure.parse(energy_measure).value,
+        }
+    }
+    if trajectory:
+        cfg["trajectory"] = dict(trajectory)
+    return problem_from_config(cfg)[0]

@@ -1,0 +1,361 @@
+"""One front for every optimizer: :func:`minimize`, and :func:`pareto` for the E-T front."""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from ..errors import ParapathInputError
+from .base import (
+    EvaluationCounter,
+    History,
+    OptimizationProblem,
+    Progress,
+    Result,
+    package_versions,
+)
+from .gaot import GaotSettings
+from .global_search import run_gaot, run_pymoo
+from .local import LocalSettings, slsqp_refine
+
+__all__ = ["METHODS", "Method", "ParetoResult", "minimize", "pareto"]
+
+Method = Literal["hybrid", "gaot", "ga", "de", "cmaes", "slsqp"]
+#: Every method :func:`minimize` accepts.
+METHODS: tuple[str, ...] = ("hybrid", "gaot", "ga", "de", "cmaes", "slsqp")
+
+#: Smoothing continuation of the local phase: (relative smoothing, SLSQP iterations).
+SMOOTHING_SCHEDULE: tuple[tuple[float, int], ...] = ((3e-1, 40), (3e-2, 40), (3e-3, 60))
+
+
+@contextlib.contextmanager
+def _progress_display(enabled: bool, description: str) -> Iterator[Callable | None]:
+    """A rich progress line (generation, evaluations, best f, violation), or nothing."""
+    if not enabled:
+        yield None
+        return
+    from rich.progress import Progress as RichProgress
+    from rich.progress import SpinnerColumn, TextColumn, TimeElapsedColumn
+
+    columns = (
+        SpinnerColumn(),
+        TextColumn("[bold]{task.description}"),
+        TextColumn("{task.fields[phase]:>6} it {task.fields[it]:>4}"),
+        TextColumn("evals {task.fields[evals]:>7}"),
+        TextColumn("best f {task.fields[best]:>10}"),
+        TextColumn("viol {task.fields[viol]:>8}"),
+        TimeElapsedColumn(),
+    )
+    with RichProgress(*columns, transient=True) as bar:
+        task = bar.add_task(description, total=None, phase="", it=0, evals=0, best="-", viol="-")
+
+        def update(info: Progress) -> None:
+            bar.update(
+                task,
+                phase=info.phase,
+                it=info.iteration,
+                evals=info.n_evaluations,
+                best=f"{info.best_f:.6f}",
+                viol=f"{info.best_violation:.1e}",
+            )
+
+        yield update
+
+
+def _check_budget(budget: int | None) -> None:
+    if budget is not None and (isinstance(budget, bool) or int(budget) != budget or budget < 1):
+        raise ParapathInputError(f"budget = {budget!r} must be a positive integer (evaluations)")
+
+
+def _exact(counter: EvaluationCounter, x: np.ndarray):
+    return counter.problem.evaluate(np.atleast_2d(x))
+
+
+def minimize(
+    problem: OptimizationProblem,
+    method: Method = "hybrid",
+    *,
+    seed: int = 0,
+    budget: int | None = None,
+    callback: Callable[[Progress], bool | None] | None = None,
+    progress: bool = False,
+    options: dict[str, Any] | None = None,
+) -> Result:
+    """Minimise the problem's cost under its constraints.
+
+    Parameters
+    ----------
+    problem : OptimizationProblem
+        E.g. :class:`parapath.problem.TrajectoryProblem`.
+    method : {"hybrid", "gaot", "ga", "de", "cmaes", "slsqp"}
+        ``hybrid`` (default): a short DE (guess in its initial population) followed by
+        SLSQP with a smoothing continuation; ``gaot``: the paper's GA (80 x 100 by default);
+        ``ga``, ``de``, ``cmaes``: pymoo at its defaults; ``slsqp``: local refinement of the
+        guess only.
+    seed : int
+        All randomness derives from it: same seed, same result.
+    budget : int, optional
+        Maximum number of trajectory evaluations.
+    callback : callable, optional
+        Called with a :class:`Progress` after every generation or iteration; returning
+        True stops the run (the best point so far is returned).
+    progress : bool
+        Show a rich progress line (for interactive runs).
+    options : dict, optional
+        Method settings: ``pop_size``, ``generations`` (gaot, ga, de, cmaes), ``global_pop``,
+        ``global_generations`` (hybrid), ``max_iter`` (slsqp), ``smoothing`` (a schedule of
+        (relative smoothing, iterations) pairs for hybrid and slsqp).
+
+    Returns
+    -------
+    Result
+        Frozen; ``Ctrl-C`` during a run returns the best point so far with
+        ``stopped_early=True``.
+    """
+    if method not in METHODS:
+        raise ParapathInputError(
+            f"method = {method!r} is not known; use one of: {', '.join(METHODS)}"
+        )
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise ParapathInputError(f"seed = {seed!r} must be a non-negative integer")
+    _check_budget(budget)
+    opts = dict(options or {})
+    with _progress_display(progress, method) as show:
+        counter = EvaluationCounter(problem, budget=budget, callback=callback, on_record=show)
+        try:
+            x, settings, message, stopped, kkt = _run(counter, method, int(seed), opts)
+        except KeyboardInterrupt:
+            x = counter.best_x if counter.best_x is not None else problem.x_guess
+            settings, message, stopped, kkt = dict(opts), "interrupted", True, None
+    ev = problem.evaluate(np.atleast_2d(x))
+    violations = ev.violations(0) if hasattr(ev, "violations") else {}
+    return Result(
+        x=np.asarray(x, dtype=float).copy(),
+        f=float(ev.f[0]),
+        energy=float(ev.energy[0]),
+        time=float(ev.time[0]),
+        cv=float(ev.cv[0]),
+        violations=violations,
+        n_evaluations=counter.n_evaluations,
+        wall_time=counter.wall_time,
+        history=counter.history(),
+        method=method,
+        settings=settings,
+        seed=int(seed),
+        first_order_optimality=kkt,
+        stopped_early=stopped,
+        message=message,
+        versions=package_versions(),
+        problem=problem,
+    )
+
+
+def _local(
+    counter: EvaluationCounter, x0: np.ndarray, schedule, settings: dict[str, Any]
+) -> tuple[np.ndarray, str, float | None]:
+    """SLSQP with the smoothing continuation; keeps the exact best of start and end."""
+    counter.phase = "local"
+    problem = counter.problem
+    x = x0
+    message, kkt = "", None
+    smooth_ok = _supports_smoothing(problem)
+    for rel, iters in schedule if smooth_ok else ((0.0, sum(i for _, i in schedule)),):
+        st = LocalSettings(max_iter=int(iters))
+        counter.smoothing = float(rel)
+        try:
+            out = slsqp_refine(counter, x, st)
+        finally:
+            counter.smoothing = 0.0
+        x, message, kkt = out.x, out.message, out.first_order_optimality
+        if counter.stop_requested or counter.remaining <= 0:
+            break
+    settings["local"] = {
+        "method": "SLSQP",
+        "finite_differences": "central, batched",
+        "smoothing_schedule": [list(s) for s in schedule] if smooth_ok else "none",
+    }
+    # Choose between start and end by exact, feasibility-first comparison.
+    ev = problem.evaluate(np.vstack([x0, x]))
+    order = np.lexsort((ev.f, np.maximum(ev.cv, 0.0)))
+    return (x if order[0] == 1 else x0), message, kkt
+
+
+def _supports_smoothing(problem: Any) -> bool:
+    try:
+        problem.evaluate(np.atleast_2d(problem.x_guess), smoothing=0.1)
+    except TypeError:
+        return False
+    return True
+
+
+def _run(counter: EvaluationCounter, method: str, seed: int, opts: dict[str, Any]):
+    schedule = tuple(tuple(s) for s in opts.get("smoothing", SMOOTHING_SCHEDULE))
+    settings: dict[str, Any] = {}
+    kkt = None
+    stopped = False
+    if method == "gaot":
+        st = GaotSettings(
+            pop_size=int(opts.get("pop_size", 80)), generations=int(opts.get("generations", 100))
+        )
+        out = run_gaot(counter, seed=seed, settings=st)
+        return out.x, out.settings, out.message, out.stopped_early, None
+    if method in ("ga", "de", "cmaes"):
+        out = run_pymoo(
+            counter,
+            method,  # type: ignore[arg-type]
+            seed=seed,
+            n_gen=opts.get("generations"),
+            pop_size=opts.get("pop_size"),
+            n_evals=counter.budget,
+        )
+        return out.x, out.settings, out.message, out.stopped_early, None
+    x0 = np.clip(counter.problem.x_guess, counter.problem.lower, counter.problem.upper)
+    if method == "hybrid":
+        out = run_pymoo(
+            counter,
+            "de",
+            seed=seed,
+            n_gen=int(opts.get("global_generations", 8)),
+            pop_size=int(opts.get("global_pop", 16)),
+        )
+        settings["global"] = {"method": "DE (pymoo)", **out.settings}
+        stopped = out.stopped_early
+        x0 = out.x
+        if stopped:
+            return x0, settings, out.message, True, None
+    elif "max_iter" in opts:
+        schedule = tuple((s, int(opts["max_iter"])) for s, _ in schedule)
+    x, message, kkt = _local(counter, x0, schedule, settings)
+    return x, settings, message, counter.stop_requested or stopped, kkt
+
+
+# ------------------------------------------------------------------------------ pareto
+
+
+@dataclass(frozen=True, eq=False)
+class ParetoResult:
+    """Non-dominated feasible designs in (E, T).
+
+    Attributes
+    ----------
+    x : ndarray (n, n_var)
+    energy, time : ndarray (n,)
+        Sorted by increasing time.
+    n_evaluations : int
+    wall_time : float, s
+    seed : int
+    settings : dict
+    versions : dict
+    """
+
+    x: np.ndarray
+    energy: np.ndarray
+    time: np.ndarray
+    n_evaluations: int
+    wall_time: float
+    seed: int
+    settings: dict[str, Any]
+    history: History
+    versions: dict[str, str] = field(default_factory=package_versions)
+    problem: Any = None
+
+    def distance(self, energy: float, time: float) -> float:
+        """Normalised distance of a point (E, T) to the front's piecewise-linear hull.
+
+        Energy and time are scaled by the front's ranges; 0 means on the front, negative
+        values (returned as 0) would mean the point dominates it.
+        """
+        e_span = max(float(np.ptp(self.energy)), 1e-300)
+        t_span = max(float(np.ptp(self.time)), 1e-300)
+        pts = np.column_stack([self.time / t_span, self.energy / e_span])
+        q = np.array([time / t_span, energy / e_span])
+        if len(pts) == 1:
+            return float(np.linalg.norm(pts[0] - q))
+        a, b = pts[:-1], pts[1:]
+        ab = b - a
+        t = np.clip(((q - a) * ab).sum(1) / np.maximum((ab * ab).sum(1), 1e-300), 0.0, 1.0)
+        d = np.linalg.norm(a + t[:, None] * ab - q, axis=1)
+        return float(d.min())
+
+
+def non_dominated(energy: np.ndarray, time: np.ndarray) -> np.ndarray:
+    """Boolean mask of the points not dominated in (energy, time) (both minimised)."""
+    e = np.asarray(energy, float)
+    t = np.asarray(time, float)
+    dom = (e[None, :] <= e[:, None]) & (t[None, :] <= t[:, None])
+    strict = (e[None, :] < e[:, None]) | (t[None, :] < t[:, None])
+    return ~np.any(dom & strict, axis=1)
+
+
+def pareto(
+    problem: OptimizationProblem,
+    *,
+    seed: int = 0,
+    pop_size: int = 60,
+    generations: int = 80,
+    seeds_x: np.ndarray | None = None,
+    progress: bool = False,
+    callback: Callable[[Progress], bool | None] | None = None,
+) -> ParetoResult:
+    """The energy-time trade-off by NSGA-II (pymoo) under the problem's constraints.
+
+    Parameters
+    ----------
+    problem : OptimizationProblem
+        Its ``evaluate`` must return ``energy`` and ``time``.
+    seed : int
+    pop_size, generations : int
+        NSGA-II settings (pop 60 x 80 generations by default).
+    seeds_x : ndarray (k, n_var), optional
+        Designs to add to the initial population (e.g. weighted optima).
+
+    Returns
+    -------
+    ParetoResult
+        The feasible non-dominated set, sorted by time.
+    """
+    if pop_size < 4 or generations < 1:
+        raise ParapathInputError(
+            f"pop_size = {pop_size} and generations = {generations}: need pop_size >= 4 and "
+            "generations >= 1"
+        )
+    with _progress_display(progress, "pareto") as show:
+        counter = EvaluationCounter(problem, callback=callback, on_record=show)
+        counter.phase = "nsga2"
+        archive: list[np.ndarray] = []
+        base_eval = counter.evaluate
+
+        def archived(x: np.ndarray, *, sample_constraints: bool = False):
+            archive.append(np.atleast_2d(np.asarray(x, float)).copy())
+            return base_eval(x, sample_constraints=sample_constraints)
+
+        counter.evaluate = archived  # type: ignore[method-assign]
+        if seeds_x is not None:
+            counter.evaluate(np.atleast_2d(seeds_x))
+        out = run_pymoo(counter, "nsga2", seed=seed, n_gen=generations, pop_size=pop_size)
+    xs = np.vstack(archive) if archive else np.zeros((0, problem.n_var))
+    ev = problem.evaluate(xs)
+    feas = np.asarray(ev.cv) <= 0.0
+    xs, e, t = xs[feas], np.asarray(ev.energy)[feas], np.asarray(ev.time)[feas]
+    keep = non_dominated(e, t)
+    xs, e, t = xs[keep], e[keep], t[keep]
+    # Drop duplicates and sort by time.
+    _, idx = np.unique(np.round(np.column_stack([e, t]), 12), axis=0, return_index=True)
+    xs, e, t = xs[idx], e[idx], t[idx]
+    order = np.argsort(t, kind="stable")
+    return ParetoResult(
+        x=xs[order],
+        energy=e[order],
+        time=t[order],
+        n_evaluations=counter.n_evaluations,
+        wall_time=counter.wall_time,
+        seed=int(seed),
+        settings={"method": "NSGA-II (pymoo)", **out.settings, "generations": generations},
+        history=counter.history(),
+        versions=package_versions(),
+        problem=problem,
+    )

@@ -1,0 +1,272 @@
+"""What every optimizer shares: the problem protocol, evaluation bookkeeping, the Result.
+
+The algorithms never import the robot: they see a problem only through
+:class:`OptimizationProblem` (bounds, a guess and a batched ``evaluate``).
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import platform
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+__all__ = [
+    "BudgetExhausted",
+    "EvaluationCounter",
+    "EvaluationLike",
+    "History",
+    "OptimizationProblem",
+    "Progress",
+    "Result",
+    "package_versions",
+]
+
+
+class EvaluationLike(Protocol):
+    """What an optimizer reads from a batched evaluation."""
+
+    f: np.ndarray  # (P,)
+    energy: np.ndarray  # (P,)
+    time: np.ndarray  # (P,)
+    cv: np.ndarray  # (P,) aggregate violation, 0 = feasible
+    g: np.ndarray | None  # (P, n_g) per-sample constraints (g <= 0), on request
+
+
+class OptimizationProblem(Protocol):
+    """The interface the optimizers need (see parapath.problem.TrajectoryProblem)."""
+
+    @property
+    def n_var(self) -> int: ...
+
+    @property
+    def lower(self) -> np.ndarray: ...
+
+    @property
+    def upper(self) -> np.ndarray: ...
+
+    @property
+    def x_guess(self) -> np.ndarray: ...
+
+    def evaluate(self, x: np.ndarray, *, sample_constraints: bool = False) -> EvaluationLike: ...
+
+
+class BudgetExhausted(Exception):
+    """Raised inside an evaluation when the evaluation budget is used up."""
+
+
+@dataclass(frozen=True)
+class Progress:
+    """Passed to a user callback after each generation or iteration."""
+
+    iteration: int
+    n_evaluations: int
+    best_f: float
+    best_violation: float
+    phase: str
+
+
+@dataclass(frozen=True, eq=False)
+class History:
+    """Per-generation (or per-iteration) history of a run.
+
+    Attributes
+    ----------
+    n_evaluations, best_f, mean_f, best_violation : ndarray (n_records,)
+        Evaluations so far; best f (feasibility first); mean f of the generation's
+        evaluated individuals; aggregate violation of the best.
+    phase : tuple of str
+        The phase of each record (e.g. ``"global"``, ``"local"``).
+    """
+
+    n_evaluations: np.ndarray
+    best_f: np.ndarray
+    mean_f: np.ndarray
+    best_violation: np.ndarray
+    phase: tuple[str, ...]
+
+    def to_dict(self) -> dict[str, list]:
+        """JSON-ready lists."""
+        return {
+            "n_evaluations": self.n_evaluations.tolist(),
+            "best_f": self.best_f.tolist(),
+            "mean_f": self.mean_f.tolist(),
+            "best_violation": self.best_violation.tolist(),
+            "phase": list(self.phase),
+        }
+
+
+def _better(f_a: float, cv_a: float, f_b: float, cv_b: float) -> bool:
+    """Feasibility-first order: a feasible point beats an infeasible one."""
+    if cv_a <= 0.0 and cv_b <= 0.0:
+        return f_a < f_b
+    if cv_a <= 0.0 or cv_b <= 0.0:
+        return cv_a <= 0.0
+    return cv_a < cv_b
+
+
+class EvaluationCounter:
+    """Wraps a problem: counts evaluations, keeps the best point, enforces a budget.
+
+    Every optimizer evaluates through one counter, so the evaluation count, the history,
+    the progress display and the best-so-far (returned on Ctrl-C) are handled once.
+    """
+
+    def __init__(
+        self,
+        problem: OptimizationProblem,
+        budget: int | None = None,
+        callback: Callable[[Progress], Any] | None = None,
+        on_record: Callable[[Progress], None] | None = None,
+    ) -> None:
+        self.problem = problem
+        self.budget = budget
+        self.callback = callback
+        self.on_record = on_record
+        self.n_evaluations = 0
+        self.best_x: np.ndarray | None = None
+        self.best_f = np.inf
+        self.best_cv = np.inf
+        self._records: list[tuple[int, float, float, float, str]] = []
+        self._batch_f: list[np.ndarray] = []
+        self.phase = "global"
+        self.smoothing = 0.0  # > 0: evaluate with smoothed energy (not tracked as best)
+        self.stop_requested = False
+        self.t_start = time.perf_counter()
+
+    @property
+    def remaining(self) -> float:
+        """Evaluations left in the budget (inf without one)."""
+        return np.inf if self.budget is None else self.budget - self.n_evaluations
+
+    def evaluate(self, x: np.ndarray, *, sample_constraints: bool = False) -> EvaluationLike:
+        """Evaluate a batch (P, n_var) and update the bookkeeping."""
+        x = np.atleast_2d(np.asarray(x, dtype=float))
+        if self.budget is not None and self.n_evaluations >= self.budget:
+            raise BudgetExhausted
+        if self.smoothing > 0.0:
+            ev = self.problem.evaluate(  # type: ignore[call-arg]
+                x, sample_constraints=sample_constraints, smoothing=self.smoothing
+            )
+        else:
+            ev = self.problem.evaluate(x, sample_constraints=sample_constraints)
+        self.n_evaluations += x.shape[0]
+        self._batch_f.append(np.asarray(ev.f))
+        if self.smoothing > 0.0:
+            return ev
+        order = np.lexsort((ev.f, np.maximum(ev.cv, 0.0)))
+        i = int(order[0])
+        if self.best_x is None or _better(
+            float(ev.f[i]), float(ev.cv[i]), self.best_f, self.best_cv
+        ):
+            self.best_x = x[i].copy()
+            self.best_f = float(ev.f[i])
+            self.best_cv = float(ev.cv[i])
+        return ev
+
+    def record(self) -> None:
+        """Close a generation/iteration: append a history row, call the callbacks."""
+        fs = np.concatenate(self._batch_f) if self._batch_f else np.array([np.nan])
+        self._batch_f = []
+        self._records.append(
+            (self.n_evaluations, self.best_f, float(np.mean(fs)), self.best_cv, self.phase)
+        )
+        info = Progress(
+            iteration=len(self._records) - 1,
+            n_evaluations=self.n_evaluations,
+            best_f=self.best_f,
+            best_violation=self.best_cv,
+            phase=self.phase,
+        )
+        if self.on_record is not None:
+            self.on_record(info)
+        if self.callback is not None and self.callback(info) is True:
+            self.stop_requested = True
+
+    def history(self) -> History:
+        """The records so far."""
+        if not self._records:
+            return History(np.zeros(0, int), np.zeros(0), np.zeros(0), np.zeros(0), ())
+        n, bf, mf, bv, ph = zip(*self._records, strict=True)
+        return History(np.array(n), np.array(bf), np.array(mf), np.array(bv), tuple(ph))
+
+    @property
+    def wall_time(self) -> float:
+        """Seconds since the counter was created."""
+        return time.perf_counter() - self.t_start
+
+
+def package_versions() -> dict[str, str]:
+    """Versions of parapath, Python and the numerical dependencies."""
+    out = {"python": platform.python_version()}
+    for name in ("parapath", "numpy", "scipy", "pymoo", "matplotlib", "rich", "mujoco"):
+        try:
+            out[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class Result:
+    """Outcome of :func:`parapath.minimize`.
+
+    Attributes
+    ----------
+    x : ndarray (n_var,)
+        Best design vector (feasibility first).
+    f, energy, time, cv : float
+        Cost, energy (unit of the problem's measure), travel time (s), aggregate violation.
+    violations : dict of str to float
+        Per constraint group (see ``parapath.problem.CONSTRAINT_NAMES``).
+    n_evaluations : int
+        Trajectory evaluations spent (each row of a batch counts once).
+    wall_time : float, s
+    history : History
+    method : str
+    settings : dict
+        The method's settings, as run.
+    seed : int
+    first_order_optimality : float or None
+        KKT residual ||grad f + A^T lambda||_inf / max(1, ||grad f||_inf) at x (with
+        lambda >= 0 on the active constraints and bounds); None if not computed.
+    stopped_early : bool
+        Interrupted (Ctrl-C) or stopped by the callback.
+    message : str
+    versions : dict of str to str
+    problem : object
+        The problem solved (for ``trajectory`` and reproduction).
+    """
+
+    x: np.ndarray
+    f: float
+    energy: float
+    time: float
+    cv: float
+    violations: dict[str, float]
+    n_evaluations: int
+    wall_time: float
+    history: History
+    method: str
+    settings: dict[str, Any]
+    seed: int
+    first_order_optimality: float | None
+    stopped_early: bool
+    message: str
+    versions: dict[str, str] = field(default_factory=package_versions)
+    problem: Any = None
+
+    @property
+    def feasible(self) -> bool:
+        """No constraint violated."""
+        return self.cv <= 0.0
+
+    @property
+    def trajectory(self) -> Any:
+        """The optimal trajectory (a ``SplineTrajectory``), if the problem builds one."""
+        build = getattr(self.problem, "trajectory", None)
+        return None if build is None else build(self.x)[0]

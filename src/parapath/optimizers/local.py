@@ -1,0 +1,186 @@
+"""Gradient-based local refinement: SLSQP with batched finite differences, and KKT checks.
+
+One gradient costs one batched evaluation of 2 n + 1 design vectors (central
+differences of the cost and of every per-sample constraint at once).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import Bounds, minimize, nnls
+
+from .base import BudgetExhausted, EvaluationCounter
+
+__all__ = ["LocalSettings", "first_order_optimality", "slsqp_refine"]
+
+
+@dataclass(frozen=True)
+class LocalSettings:
+    """Settings of the SLSQP refinement.
+
+    Attributes
+    ----------
+    max_iter : int
+        SLSQP iterations.
+    ftol : float
+        SLSQP's tolerance on the cost decrease.
+    fd_step : float
+        Central-difference step in design units (rad, s).
+    active_tol : float
+        A normalised constraint g > -active_tol counts as active in the KKT check.
+    """
+
+    max_iter: int = 100
+    ftol: float = 1e-10
+    fd_step: float = 1e-6
+    active_tol: float = 1e-6
+
+    def __post_init__(self) -> None:
+        if self.max_iter < 1:
+            raise ValueError(f"max_iter = {self.max_iter} must be >= 1")
+        if not (0.0 < self.ftol < 1.0):
+            raise ValueError(f"ftol = {self.ftol} must be in (0, 1)")
+        if not (0.0 < self.fd_step < 1e-2):
+            raise ValueError(f"fd_step = {self.fd_step} must be in (0, 1e-2)")
+
+
+class _Model:
+    """Cached cost, constraints and their central-difference derivatives at points x."""
+
+    def __init__(self, counter: EvaluationCounter, h: float) -> None:
+        self.counter = counter
+        self.h = h
+        self._key: bytes | None = None
+        self._val: tuple[float, np.ndarray] | None = None
+        self._dkey: bytes | None = None
+        self._der: tuple[np.ndarray, np.ndarray] | None = None
+        self.last_x: np.ndarray | None = None
+
+    def values(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        self.last_x = np.array(x, dtype=float)
+        key = x.tobytes()
+        if key != self._key:
+            ev = self.counter.evaluate(x[None, :], sample_constraints=True)
+            self._key, self._val = key, (float(ev.f[0]), np.asarray(ev.g)[0])
+        return self._val  # type: ignore[return-value]
+
+    def derivatives(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        key = x.tobytes()
+        if key != self._dkey:
+            n = x.size
+            steps = self.h * np.eye(n)
+            xs = np.vstack([x[None, :], x + steps, x - steps])
+            ev = self.counter.evaluate(xs, sample_constraints=True)
+            g = np.asarray(ev.g)
+            grad = (ev.f[1 : n + 1] - ev.f[n + 1 :]) / (2.0 * self.h)
+            jac = ((g[1 : n + 1] - g[n + 1 :]) / (2.0 * self.h)).T  # (n_g, n)
+            self._dkey, self._der = key, (grad, jac)
+            self._key, self._val = key, (float(ev.f[0]), g[0])
+        return self._der  # type: ignore[return-value]
+
+
+def first_order_optimality(
+    grad: np.ndarray,
+    g: np.ndarray,
+    jac: np.ndarray,
+    x: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    active_tol: float = 1e-6,
+) -> float:
+    """KKT residual of ``min f s.t. g <= 0, lower <= x <= upper`` at x.
+
+    Solves ``min ||grad + A^T lam||`` over ``lam >= 0`` (non-negative least squares) for the
+    gradients A of the active constraints and bounds, and returns the residual's infinity
+    norm divided by ``max(1, ||grad||_inf)``. Zero at an exact KKT point.
+    """
+    span = np.maximum(upper - lower, 1e-300)
+    rows = [jac[g > -active_tol]]
+    at_lo = (x - lower) <= 1e-9 * span
+    at_hi = (upper - x) <= 1e-9 * span
+    eye = np.eye(x.size)
+    rows.append(-eye[at_lo])
+    rows.append(eye[at_hi])
+    a = np.vstack(rows)
+    if a.shape[0] == 0:
+        res = grad
+    else:
+        lam, _ = nnls(a.T, -grad, maxiter=50 * max(1, a.shape[0]))
+        res = grad + a.T @ lam
+    return float(np.max(np.abs(res)) / max(1.0, float(np.max(np.abs(grad)))))
+
+
+@dataclass(frozen=True)
+class LocalOutcome:
+    """What the refinement returns."""
+
+    x: np.ndarray
+    n_iter: int
+    success: bool
+    message: str
+    first_order_optimality: float | None
+
+
+def slsqp_refine(
+    counter: EvaluationCounter,
+    x0: np.ndarray,
+    settings: LocalSettings | None = None,
+) -> LocalOutcome:
+    """Refine ``x0`` by SLSQP with per-sample constraints and batched FD gradients.
+
+    The evaluations go through ``counter`` (budget, history, best-so-far). Returns SLSQP's
+    final iterate (or the last point evaluated, on budget exhaustion or a stop request);
+    the caller compares it with the start by an exact evaluation.
+    """
+    st = settings or LocalSettings()
+    problem = counter.problem
+    lower, upper = np.asarray(problem.lower, float), np.asarray(problem.upper, float)
+    model = _Model(counter, st.fd_step)
+    x0 = np.clip(np.asarray(x0, dtype=float), lower, upper)
+    n_iter = 0
+
+    def cb(xk: np.ndarray) -> None:
+        nonlocal n_iter
+        n_iter += 1
+        counter.record()
+        if counter.stop_requested:
+            raise StopIteration
+
+    message = ""
+    success = False
+    x_end = x0
+    try:
+        res = minimize(
+            lambda x: model.values(x)[0],
+            x0,
+            jac=lambda x: model.derivatives(x)[0],
+            method="SLSQP",
+            bounds=Bounds(lower, upper),
+            constraints=[
+                {
+                    "type": "ineq",
+                    "fun": lambda x: -model.values(x)[1],
+                    "jac": lambda x: -model.derivatives(x)[1],
+                }
+            ],
+            callback=cb,
+            options={"maxiter": st.max_iter, "ftol": st.ftol},
+        )
+        success = bool(res.success)
+        message = str(res.message)
+        x_end = np.clip(res.x, lower, upper)
+    except BudgetExhausted:
+        message = "evaluation budget exhausted"
+    except StopIteration:
+        message = "stopped by callback"
+    if x_end is x0 and model.last_x is not None:
+        x_end = model.last_x
+    x_best = x_end
+    kkt = None
+    if counter.remaining >= 2 * x_best.size + 1:
+        grad, jac = model.derivatives(x_best)
+        _, g = model.values(x_best)
+        kkt = first_order_optimality(grad, g, jac, x_best, lower, upper, st.active_tol)
+    return LocalOutcome(x_best, n_iter, success, message, kkt)
