@@ -294,7 +294,7 @@ def test_invalid_robot_toml(tmp_path):
 
 # ------------------------------------------------------------------------------ known src bugs
 
-SRC_BUGS = {
+MORE_BAD_CONFIGS = {
     # config.py does not type-check the [robot] section: dict(3) / dict("x.toml").
     "robot not a table (int)": ({"robot": 3}, ["robot"]),
     "robot not a table (str)": ({"robot": "robot.toml"}, ["robot"]),
@@ -313,9 +313,8 @@ SRC_BUGS = {
 }
 
 
-@pytest.mark.xfail(strict=True, reason="src bug in config.py validation (see SRC_BUGS)")
-@pytest.mark.parametrize(("config", "expected"), SRC_BUGS.values(), ids=SRC_BUGS.keys())
-def test_src_bug_config_validation(config, expected):
+@pytest.mark.parametrize(("config", "expected"), MORE_BAD_CONFIGS.values(), ids=MORE_BAD_CONFIGS.keys())
+def test_more_bad_config_classes(config, expected):
     with pytest.raises(ParapathInputError) as info:
         problem_from_config(config)
     msg = str(info.value)

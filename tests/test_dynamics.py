@@ -399,11 +399,6 @@ def test_invalid_configuration_gives_nan_torques():
     assert np.isnan(mechanical_energy(robot, a, np.ones(3)).total[0])
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="src bug: inverse_dynamics leaves tau_legs finite where valid is False, although "
-    "the InverseDynamics docstring says the torques are NaN there",
-)
 def test_invalid_configuration_gives_nan_leg_share():
     geo = dataclasses.replace(GEO, crank=0.3, follower=0.3, platform_radius=0.05)
     robot = Robot(geo, ROBOT.masses, ROBOT.gravity)

@@ -490,11 +490,6 @@ def test_invalid_configuration_motion_strokes_and_rotation_are_nan():
         assert np.isnan(getattr(ms, name)).all(), name
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="src bug: motion_kinematics leaves the z components of joint_velocity, "
-    "joint_acceleration, velocity and acceleration finite where valid is False",
-)
 def test_invalid_configuration_motion_has_no_silent_numbers():
     ms = motion_kinematics(BAD_GEO, BAD_ALPHA, np.ones(3), np.ones(3))
     for name in ("joint_velocity", "joint_acceleration", "velocity", "acceleration"):

@@ -452,10 +452,6 @@ def test_task_rejects_non_finite():
 # ------------------------------------------------------------------------------ known src bugs
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="src bug: a zero torque bound makes the torque scale 0 (cv = inf, g = +-inf/nan)",
-)
 def test_zero_torque_bound_gives_finite_cv():
     base = problem()
     lim = Limits(torque_min=np.full(3, -1.0), torque_max=np.zeros(3))

@@ -238,12 +238,6 @@ def test_bad_config_raises_with_key(config, pattern):
         robot_from_config(config)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=ValueError,
-    reason="src bug: non-numeric com_mm / inertia_kg_m2 / gravity lists raise numpy's plain "
-    "ValueError ('could not convert string to float') without the key, not ParapathInputError",
-)
 @pytest.mark.parametrize(
     "config",
     [

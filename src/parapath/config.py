@@ -56,6 +56,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ParapathInputError
+from .kinematics import inverse_kinematics_position
 from .problem import EnergyMeasure, Limits, Task, TrajectoryProblem
 from .robot import load_robot, robot_from_config
 
@@ -175,6 +176,10 @@ def _merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
 
 def _numbers(where: str, value: Any, n: int | None = 3) -> np.ndarray:
     vals = value if isinstance(value, list) else [value]
+    if n is None and len(vals) not in (1, 3):
+        raise ParapathInputError(
+            f"config '{where}' = {value!r} must be one number or a list of 3 (one per crank)"
+        )
     if (n is not None and len(vals) != n) or not all(
         isinstance(v, int | float) and not isinstance(v, bool) for v in vals
     ):
@@ -214,6 +219,10 @@ def problem_from_config(
             "config 'task' needs both position_start_mm and position_end_mm, or neither"
         )
 
+    if not isinstance(data.get("robot", {}), Mapping):
+        raise ParapathInputError(
+            f"config 'robot' must be a table of robot overrides, got {data['robot']!r}"
+        )
     rob = dict(data.get("robot", {}))
     if "file" in rob:
         path = Path(rob.pop("file"))
@@ -226,11 +235,14 @@ def problem_from_config(
         robot = robot_from_config(rob)
 
     if "position_start_mm" in config.get("task", {}):
-        task = Task.from_positions(
-            robot,
-            _numbers("task.position_start_mm", task_in["position_start_mm"]) * 1e-3,
-            _numbers("task.position_end_mm", task_in["position_end_mm"]) * 1e-3,
-        )
+        p_start = _numbers("task.position_start_mm", task_in["position_start_mm"]) * 1e-3
+        p_end = _numbers("task.position_end_mm", task_in["position_end_mm"]) * 1e-3
+        for key, point in (("position_start_mm", p_start), ("position_end_mm", p_end)):
+            try:
+                inverse_kinematics_position(robot.geometry, point)
+            except ParapathInputError as exc:
+                raise ParapathInputError(f"config 'task.{key}': {exc}") from None
+        task = Task.from_positions(robot, p_start, p_end)
     else:
         task = Task.from_degrees(
             _numbers("task.alpha_start_deg", task_in["alpha_start_deg"]),
@@ -249,6 +261,11 @@ def problem_from_config(
             "0 < min_s <= max_s"
         )
     lim_in = data["limits"]
+    for key in ("velocity_max_deg_s", "acceleration_max_deg_s2", "jerk_max_deg_s3"):
+        if key in lim_in and not (math.isfinite(lim_in[key]) and lim_in[key] > 0):
+            raise ParapathInputError(
+                f"config 'limits.{key}' = {lim_in[key]!r} must be finite and > 0"
+            )
     deg = math.pi / 180.0
 
     def opt(key: str, factor: float = 1.0) -> float | None:

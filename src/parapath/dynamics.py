@@ -83,7 +83,10 @@ def _dynamics_core(
         *(_kernel.to_leg_first(x) for x in (alpha, alpha_dot, alpha_ddot)),
     )
     out = {k: _kernel.from_leg_first(raw[k], batch) for k in ("tau", "tau_p", "tau_m", "stroke")}
-    out["valid"] = np.isfinite(out["stroke"]).all(axis=-1) & np.isfinite(out["tau"]).all(-1)
+    valid = np.isfinite(out["stroke"]).all(axis=-1) & np.isfinite(out["tau"]).all(-1)
+    for key in ("tau", "tau_p", "tau_m", "stroke"):
+        out[key] = np.where(valid[..., None], out[key], np.nan)
+    out["valid"] = valid
     return out
 
 

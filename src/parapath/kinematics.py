@@ -295,6 +295,10 @@ def motion_kinematics(
     with np.errstate(invalid="ignore", divide="ignore"):
         k = _motion_core(geometry, alpha, alpha_dot, alpha_ddot)
     valid = k["valid"]
+    for key, value in k.items():  # NaN everywhere a configuration does not assemble
+        if key != "valid":
+            mask = valid.reshape(valid.shape + (1,) * (value.ndim - valid.ndim))
+            k[key] = np.where(mask, value, np.nan)
     joints = k["joints"]
     pose = Pose(
         alpha=alpha,
@@ -375,7 +379,7 @@ def _modes_array(modes: str | Sequence[LegMode] | np.ndarray, shape: tuple[int, 
         modes = (modes,) * 3  # type: ignore[assignment]
     arr = np.asarray(modes)
     if arr.dtype.kind in "US":
-        bad = [m for m in np.unique(arr) if m not in ("acute", "obtuse")]
+        bad = [str(m) for m in np.unique(arr) if m not in ("acute", "obtuse")]
         if bad:
             raise ParapathInputError(
                 f"leg mode {bad[0]!r} is not allowed: use 'acute' (alpha <= 90 deg) or "
@@ -505,21 +509,25 @@ def inverse_kinematics_position(
         )
     alpha, _ = inverse_kinematics_plane(geometry, np.full(8, tgt[2]), 0.0, 0.0, _ALL_MODES)
     zeros = np.zeros_like(alpha)
-    converged = np.zeros(8, dtype=bool)
+
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        # Newton until the step itself is negligible (not merely the residual), so the
+        # angles are accurate even where dH/dalpha is ill-conditioned.
+        done = np.zeros(8, dtype=bool)
         for _ in range(max_iter):
             k = _motion_core(geometry, alpha, zeros, zeros)
             res = k["centre"] - tgt
             err = np.linalg.norm(res, axis=-1)
-            converged = err < tol
-            if np.all(converged | ~np.isfinite(err)):
-                break
             jac = k["position_jacobian"]
-            ok = np.isfinite(jac).all(axis=(-2, -1)) & (np.linalg.cond(jac) < 1e14)
+            ok = np.isfinite(jac).all(axis=(-2, -1)) & np.isfinite(err)
+            ok &= np.linalg.cond(np.where(ok[..., None, None], jac, np.eye(3))) < 1e14
             step = np.zeros_like(alpha)
             step[ok] = np.linalg.solve(jac[ok], res[ok][..., None])[..., 0]
             step = np.clip(step, -0.2, 0.2)
-            alpha = np.where((converged | ~ok)[..., None], alpha, alpha - step)
+            alpha = np.where((done | ~ok)[..., None], alpha, alpha - step)
+            done |= ~ok | ((err < tol) & (np.abs(step).max(axis=-1) < 1e-13))
+            if np.all(done):
+                break
         k = _motion_core(geometry, alpha, zeros, zeros)
         err = np.linalg.norm(k["centre"] - tgt, axis=-1)
         cond = np.linalg.cond(np.nan_to_num(k["position_jacobian"]))

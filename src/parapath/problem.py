@@ -372,8 +372,8 @@ class TrajectoryProblem:
             self.task.alpha_start, self.task.alpha_end, self.n_ctrl, self.guess_shape
         )
         if self.zero_acceleration:
-            # The guess polynomial has nonzero end accelerations; use the quintic-like
-            # shape inside the space by least squares on the free points (documented).
+            # The guess polynomial has nonzero end accelerations: set the two extra fixed
+            # control points (p2 = p0, p_{m-3} = p_{m-1}) to the endpoints (docs/problem.md).
             guess_cp = _zero_acc_guess(rest, guess_cp)
         x0 = np.concatenate([rest.free_points(guess_cp).ravel(), [self.time_guess]])
         object.__setattr__(self, "_x_guess", x0)
@@ -574,8 +574,7 @@ class TrajectoryProblem:
                 viol[:, 4], pos((lim.torque_min[:, None, None] - tau).max(axis=(0, 2)))
             )
         if lim.torque_max is not None or lim.torque_min is not None:
-            tmax = lim.torque_max if lim.torque_max is not None else -lim.torque_min
-            scale[4] = float(np.max(np.abs(tmax)))
+            scale[4] = _torque_scale(lim)
         for col, key, bound in (
             (5, "alpha_dot", lim.velocity_max),
             (6, "alpha_ddot", lim.acceleration_max),
@@ -610,9 +609,9 @@ class TrajectoryProblem:
         parts.append(np.where(ok, lim.min_singularity - d["det_ratio"], 1.0)[None])
         tau = np.where(ok[None], d["tau"], 0.0)
         if lim.torque_max is not None:
-            parts.append((tau - lim.torque_max[:, None, None]) / np.abs(lim.torque_max).max())
+            parts.append((tau - lim.torque_max[:, None, None]) / _torque_scale(lim))
         if lim.torque_min is not None:
-            parts.append((lim.torque_min[:, None, None] - tau) / np.abs(lim.torque_min).max())
+            parts.append((lim.torque_min[:, None, None] - tau) / _torque_scale(lim))
         for key, bound in (
             ("alpha_dot", lim.velocity_max),
             ("alpha_ddot", lim.acceleration_max),
@@ -635,6 +634,12 @@ class TrajectoryProblem:
         out = {k: np.moveaxis(v[:, 0], 0, -1) for k, v in d.items() if v.ndim == 3}
         out["t"] = np.linspace(0.0, float(x[0, -1]), n_samples)
         return out
+
+
+def _torque_scale(lim: Limits) -> float:
+    """Normalisation of torque violations: the largest |bound| given, at least 1 mN m."""
+    vals = [np.abs(b).max() for b in (lim.torque_min, lim.torque_max) if b is not None]
+    return float(max([*vals, 1e-3]))
 
 
 def _zero_acc_guess(rest: RestToRest, cp: np.ndarray) -> np.ndarray:

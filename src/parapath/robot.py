@@ -317,6 +317,17 @@ def _check_number(where: str, value: Any) -> float:
     return float(value)
 
 
+def _check_vector(where: str, value: Any, n: int) -> np.ndarray:
+    ok = (
+        isinstance(value, list | tuple)
+        and len(value) == n
+        and all(isinstance(v, int | float) and not isinstance(v, bool) for v in value)
+    )
+    if not ok:
+        raise ParapathInputError(f"{where} = {value!r} must be a list of {n} numbers")
+    return np.asarray(value, dtype=float)
+
+
 def _merge(base: dict[str, Any], override: Mapping[str, Any], where: str = "") -> dict[str, Any]:
     out = dict(base)
     for key, value in override.items():
@@ -363,9 +374,10 @@ def robot_from_config(config: Mapping[str, Any] | None = None) -> Robot:
     for name in BODY_NAMES:
         sec = data[name]
         mass = _check_number(f"{name}.mass_kg", sec["mass_kg"])
-        com = np.asarray(sec["com_mm"], dtype=float) * 1e-3
-        bodies[name] = RigidBody(mass, com, np.asarray(sec["inertia_kg_m2"], float), name=name)
-    gravity = np.asarray(data["gravity"]["vector_m_s2"], dtype=float)
+        com = _check_vector(f"{name}.com_mm", sec["com_mm"], 3) * 1e-3
+        inertia = _check_vector(f"{name}.inertia_kg_m2", sec["inertia_kg_m2"], 9)
+        bodies[name] = RigidBody(mass, com, inertia, name=name)
+    gravity = _check_vector("gravity.vector_m_s2", data["gravity"]["vector_m_s2"], 3)
     return Robot(geometry, MassModel(**bodies), gravity)
 
 

@@ -68,20 +68,24 @@ class PopulationOutcome:
 def _make_algorithm(
     method: str, counter: EvaluationCounter, rng: np.random.Generator, pop_size: int | None
 ):
-    from pymoo.algorithms.soo.nonconvex.cmaes import CMAES
-    from pymoo.algorithms.soo.nonconvex.de import DE
-    from pymoo.algorithms.soo.nonconvex.ga import GA
-
+    # Import only the algorithm used: pymoo's CMAES imports the cma package, which pulls in
+    # scipy.stats and matplotlib.pyplot (seconds of start-up).
     if method == "ga":
+        from pymoo.algorithms.soo.nonconvex.ga import GA
+
         size = pop_size or 100  # pymoo's default
         return GA(pop_size=size, sampling=initial_population(counter, size, rng)), {
             "pop_size": size
         }
     if method == "de":
+        from pymoo.algorithms.soo.nonconvex.de import DE
+
         size = pop_size or 100
         alg = DE(pop_size=size, sampling=initial_population(counter, size, rng))
         return alg, {"pop_size": size, "variant": "DE/best/1/bin"}
     if method == "cmaes":
+        from pymoo.algorithms.soo.nonconvex.cmaes import CMAES
+
         x0 = np.clip(counter.problem.x_guess, counter.problem.lower, counter.problem.upper)
         kw: dict[str, Any] = {"x0": x0, "sigma": 0.1, "restarts": 0}
         if pop_size:

@@ -7,6 +7,7 @@ differences of the cost and of every per-sample constraint at once).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from scipy.optimize import Bounds, minimize, nnls
@@ -27,7 +28,10 @@ class LocalSettings:
     ftol : float
         SLSQP's tolerance on the cost decrease.
     fd_step : float
-        Central-difference step in design units (rad, s).
+        Finite-difference step in design units (rad, s).
+    fd_scheme : {"forward", "central"}
+        Differences for the SLSQP iterations (n + 1 or 2 n + 1 points per gradient); the
+        final KKT check always uses central differences.
     active_tol : float
         A normalised constraint g > -active_tol counts as active in the KKT check.
     """
@@ -35,6 +39,7 @@ class LocalSettings:
     max_iter: int = 100
     ftol: float = 1e-10
     fd_step: float = 1e-6
+    fd_scheme: Literal["forward", "central"] = "forward"
     active_tol: float = 1e-6
 
     def __post_init__(self) -> None:
@@ -44,14 +49,17 @@ class LocalSettings:
             raise ValueError(f"ftol = {self.ftol} must be in (0, 1)")
         if not (0.0 < self.fd_step < 1e-2):
             raise ValueError(f"fd_step = {self.fd_step} must be in (0, 1e-2)")
+        if self.fd_scheme not in ("forward", "central"):
+            raise ValueError(f"fd_scheme = {self.fd_scheme!r}: use 'forward' or 'central'")
 
 
 class _Model:
     """Cached cost, constraints and their central-difference derivatives at points x."""
 
-    def __init__(self, counter: EvaluationCounter, h: float) -> None:
+    def __init__(self, counter: EvaluationCounter, h: float, central: bool) -> None:
         self.counter = counter
         self.h = h
+        self.central = central
         self._key: bytes | None = None
         self._val: tuple[float, np.ndarray] | None = None
         self._dkey: bytes | None = None
@@ -71,13 +79,18 @@ class _Model:
         if key != self._dkey:
             n = x.size
             steps = self.h * np.eye(n)
-            xs = np.vstack([x[None, :], x + steps, x - steps])
-            ev = self.counter.evaluate(xs, sample_constraints=True)
+            parts = [x[None, :], x + steps] + ([x - steps] if self.central else [])
+            ev = self.counter.evaluate(np.vstack(parts), sample_constraints=True)
             g = np.asarray(ev.g)
-            grad = (ev.f[1 : n + 1] - ev.f[n + 1 :]) / (2.0 * self.h)
-            jac = ((g[1 : n + 1] - g[n + 1 :]) / (2.0 * self.h)).T  # (n_g, n)
+            f = np.asarray(ev.f)
+            if self.central:
+                grad = (f[1 : n + 1] - f[n + 1 :]) / (2.0 * self.h)
+                jac = ((g[1 : n + 1] - g[n + 1 :]) / (2.0 * self.h)).T  # (n_g, n)
+            else:
+                grad = (f[1:] - f[0]) / self.h
+                jac = ((g[1:] - g[0]) / self.h).T
             self._dkey, self._der = key, (grad, jac)
-            self._key, self._val = key, (float(ev.f[0]), g[0])
+            self._key, self._val = key, (float(f[0]), g[0])
         return self._der  # type: ignore[return-value]
 
 
@@ -137,7 +150,7 @@ def slsqp_refine(
     st = settings or LocalSettings()
     problem = counter.problem
     lower, upper = np.asarray(problem.lower, float), np.asarray(problem.upper, float)
-    model = _Model(counter, st.fd_step)
+    model = _Model(counter, st.fd_step, central=st.fd_scheme == "central")
     x0 = np.clip(np.asarray(x0, dtype=float), lower, upper)
     n_iter = 0
 
@@ -180,7 +193,8 @@ def slsqp_refine(
     x_best = x_end
     kkt = None
     if counter.remaining >= 2 * x_best.size + 1:
-        grad, jac = model.derivatives(x_best)
-        _, g = model.values(x_best)
+        check = _Model(counter, st.fd_step, central=True)
+        grad, jac = check.derivatives(x_best)
+        _, g = check.values(x_best)
         kkt = first_order_optimality(grad, g, jac, x_best, lower, upper, st.active_tol)
     return LocalOutcome(x_best, n_iter, success, message, kkt)
