@@ -313,7 +313,9 @@ MORE_BAD_CONFIGS = {
 }
 
 
-@pytest.mark.parametrize(("config", "expected"), MORE_BAD_CONFIGS.values(), ids=MORE_BAD_CONFIGS.keys())
+@pytest.mark.parametrize(
+    ("config", "expected"), MORE_BAD_CONFIGS.values(), ids=MORE_BAD_CONFIGS.keys()
+)
 def test_more_bad_config_classes(config, expected):
     with pytest.raises(ParapathInputError) as info:
         problem_from_config(config)

@@ -13,10 +13,10 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
+from functools import lru_cache
 from typing import Literal
 
 import numpy as np
-from scipy.integrate import simpson
 
 from . import _kernel
 from .errors import ParapathInputError
@@ -38,6 +38,7 @@ __all__ = [
     "Task",
     "TrajectoryProblem",
     "energy_from_power",
+    "simpson_weights",
 ]
 
 
@@ -229,6 +230,23 @@ class Evaluation:
         return {n: float(self.violation[index, i]) for i, n in enumerate(CONSTRAINT_NAMES)}
 
 
+@lru_cache(maxsize=32)
+def simpson_weights(n_samples: int) -> np.ndarray:
+    """Composite Simpson weights for n (odd) uniform samples with unit spacing, (n,).
+
+    (1, 4, 2, 4, ..., 2, 4, 1) / 3; the same rule as ``scipy.integrate.simpson`` for odd n
+    (checked in the tests), as a vector so that the quadrature is one matrix product.
+    """
+    if n_samples < 3 or n_samples % 2 == 0:
+        raise ParapathInputError(f"n_samples = {n_samples} must be odd and >= 3 for Simpson")
+    w = np.full(n_samples, 2.0)
+    w[1::2] = 4.0
+    w[0] = w[-1] = 1.0
+    w /= 3.0
+    w.setflags(write=False)
+    return w
+
+
 def energy_from_power(
     power: np.ndarray,
     tau: np.ndarray,
@@ -266,7 +284,7 @@ def energy_from_power(
         integrand = (np.sqrt(power * power + eps * eps) - eps).sum(axis=-1)
     else:
         integrand = np.abs(power).sum(axis=-1)
-    energy = simpson(integrand, dx=1.0, axis=-1) * dt
+    energy = (integrand @ simpson_weights(n)) * dt
     if measure is EnergyMeasure.MEAN_ABSOLUTE_POWER:
         energy = energy / duration
     return energy
@@ -420,6 +438,18 @@ class TrajectoryProblem:
     def x_guess(self) -> np.ndarray:
         """Design vector of the guess trajectory (f = 1 there)."""
         return self._x_guess.copy()  # type: ignore[attr-defined]
+
+    @property
+    def x_starts(self) -> np.ndarray:
+        """Starting designs for optimizers: the guess shape at T0, T_min and T_max, (3, n_var).
+
+        The energy hardly depends on the time scaling for a gravity-dominated robot, so the
+        cheapest good starts are the guess stretched to either time bound.
+        """
+        xs = np.repeat(self.x_guess[None, :], 3, axis=0)
+        xs[1, -1] = self.limits.time_min
+        xs[2, -1] = self.limits.time_max
+        return xs
 
     @property
     def energy_guess(self) -> float:

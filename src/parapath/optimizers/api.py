@@ -29,7 +29,11 @@ Method = Literal["hybrid", "gaot", "ga", "de", "cmaes", "slsqp"]
 METHODS: tuple[str, ...] = ("hybrid", "gaot", "ga", "de", "cmaes", "slsqp")
 
 #: Smoothing continuation of the local phase: (relative smoothing, SLSQP iterations).
-SMOOTHING_SCHEDULE: tuple[tuple[float, int], ...] = ((3e-1, 40), (3e-2, 40), (3e-3, 60))
+#: First-order optimality below which the local phase stops after its schedule, and the
+#: most extra SLSQP iterations it may spend to get there.
+KKT_TOL = 1e-2
+MAX_EXTRA_ITER = 100
+SMOOTHING_SCHEDULE: tuple[tuple[float, int], ...] = ((3e-2, 25), (3e-3, 25))
 
 
 @contextlib.contextmanager
@@ -163,7 +167,10 @@ def _local(
     x = x0
     message, kkt = "", None
     smooth_ok = _supports_smoothing(problem)
-    for rel, iters in schedule if smooth_ok else ((0.0, sum(i for _, i in schedule)),):
+    stages = list(schedule if smooth_ok else ((0.0, sum(i for _, i in schedule)),))
+    extra = 0
+    while stages:
+        rel, iters = stages.pop(0)
         st = LocalSettings(max_iter=int(iters))
         counter.smoothing = float(rel)
         try:
@@ -173,10 +180,17 @@ def _local(
         x, message, kkt = out.x, out.message, out.first_order_optimality
         if counter.stop_requested or counter.remaining <= 0:
             break
+        # Not yet first-order optimal after the schedule: keep refining at the final
+        # smoothing, in blocks, up to MAX_EXTRA_ITER more iterations.
+        if not stages and kkt is not None and kkt > KKT_TOL and extra < MAX_EXTRA_ITER:
+            stages.append((rel, 25))
+            extra += 25
     settings["local"] = {
         "method": "SLSQP",
         "finite_differences": "central, batched",
         "smoothing_schedule": [list(s) for s in schedule] if smooth_ok else "none",
+        "kkt_tolerance": KKT_TOL,
+        "extra_iterations": extra,
     }
     # Choose between start and end by exact, feasibility-first comparison.
     ev = problem.evaluate(np.vstack([x0, x]))
@@ -219,8 +233,8 @@ def _run(counter: EvaluationCounter, method: str, seed: int, opts: dict[str, Any
             counter,
             "de",
             seed=seed,
-            n_gen=int(opts.get("global_generations", 8)),
-            pop_size=int(opts.get("global_pop", 16)),
+            n_gen=int(opts.get("global_generations", 4)),
+            pop_size=int(opts.get("global_pop", 12)),
         )
         settings["global"] = {"method": "DE (pymoo)", **out.settings}
         stopped = out.stopped_early

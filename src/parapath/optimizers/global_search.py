@@ -24,11 +24,16 @@ PymooMethod = Literal["ga", "de", "cmaes"]
 def initial_population(
     counter: EvaluationCounter, size: int, rng: np.random.Generator
 ) -> np.ndarray:
-    """The guess followed by uniform random points within the bounds, shape (size, n_var)."""
+    """Starting designs, then uniform random points within the bounds, shape (size, n_var).
+
+    The starts are the problem's ``x_starts`` if it has them (e.g. the guess at several
+    travel times), else its ``x_guess``.
+    """
     problem = counter.problem
     lo, hi = np.asarray(problem.lower, float), np.asarray(problem.upper, float)
     pop = rng.uniform(lo, hi, size=(size, lo.size))
-    pop[0] = np.clip(problem.x_guess, lo, hi)
+    starts = np.atleast_2d(getattr(problem, "x_starts", problem.x_guess))[:size]
+    pop[: len(starts)] = np.clip(starts, lo, hi)
     return pop
 
 
@@ -168,7 +173,8 @@ def run_gaot(
         counter.record()
         return counter.stop_requested
 
-    init = np.clip(problem.x_guess, problem.lower, problem.upper)[None, :]
+    starts = np.atleast_2d(getattr(problem, "x_starts", problem.x_guess))[: st.pop_size]
+    init = np.clip(starts, problem.lower, problem.upper)
     try:
         out = gaot_minimize(
             evaluate,
@@ -196,6 +202,6 @@ def run_gaot(
             "generations": st.generations,
             "q": st.q,
             "nonuniform_b": st.nonuniform_b,
-            "initial_population": "guess + uniform random",
+            "initial_population": "problem starts (guess at T0, T_min, T_max) + uniform random",
         },
     )

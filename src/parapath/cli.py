@@ -1,0 +1,445 @@
+"""Command-line interface: ``parapath fk | ik | torques | verify | optimize | pareto | paper``.
+
+Angles and lengths are in degrees and millimetres here; bad input gives a one-line error
+(exit code 2) naming the value and the allowed range, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import NoReturn
+
+import numpy as np
+
+from .errors import ParapathInputError
+
+__all__ = ["main"]
+
+EXIT_INPUT = 2
+EXIT_FAILED_CHECK = 1
+EXIT_INTERRUPTED = 130
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_INPUT, f"{self.prog}: error: {message} (see '{self.prog} --help')\n")
+
+
+def _number(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def _count(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text} must be >= 0")
+    return value
+
+
+def _three(values: Sequence[float], what: str) -> list[float]:
+    if len(values) != 3:
+        got = " ".join(f"{v:g}" for v in values)
+        raise ParapathInputError(f"expected 3 {what}, got {len(values)}: {got}")
+    return list(values)
+
+
+def _console():
+    from rich.console import Console
+
+    return Console(highlight=False, width=max(100, Console().width))
+
+
+def _table(title: str, columns: Sequence[str], rows: Sequence[Sequence[str]]):
+    from rich.table import Table
+
+    t = Table(title=title)
+    for c in columns:
+        t.add_column(c, justify="right" if c != columns[0] else "left")
+    for r in rows:
+        t.add_row(*r)
+    return t
+
+
+def _robot(path: str | None):
+    from .robot import load_robot
+
+    return load_robot(path)
+
+
+def _check_angles_deg(robot, alpha_deg: Sequence[float], name: str) -> np.ndarray:
+    geo = robot.geometry
+    lo, hi = math.degrees(geo.alpha_min), math.degrees(geo.alpha_max)
+    for k, a in enumerate(alpha_deg, start=1):
+        if not (lo <= a <= hi):
+            raise ParapathInputError(
+                f"{name} alpha{k} = {a:g} deg is outside the crank range [{lo:g}, {hi:g}] deg"
+            )
+    return np.radians(alpha_deg)
+
+
+# ---------------------------------------------------------------------------- commands
+
+
+def _cmd_fk(args: argparse.Namespace) -> int:
+    from .kinematics import check_configuration, forward_kinematics
+
+    robot = _robot(args.robot)
+    args.alpha_deg = _three(args.alpha_deg, "crank angles in degrees (ALPHA1 ALPHA2 ALPHA3)")
+    alpha = _check_angles_deg(robot, args.alpha_deg, "crank angle")
+    pose = forward_kinematics(robot.geometry, alpha)
+    if not pose.valid:
+        raise ParapathInputError(
+            f"crank angles {args.alpha_deg} deg admit no assembly of the platform"
+        )
+    rep = check_configuration(robot.geometry, alpha)
+    yaw, pitch, roll = np.degrees(pose.euler_zyx)
+    rows = [(f"s{k + 1}", f"{pose.stroke[k] * 1e3:.4f} mm") for k in range(3)]
+    rows += [(c, f"{v * 1e3:.4f} mm") for c, v in zip("xyz", pose.position, strict=True)]
+    rows += [("yaw", f"{yaw:.4f} deg"), ("pitch", f"{pitch:.4f} deg"), ("roll", f"{roll:.4f} deg")]
+    lo, hi = robot.geometry.stroke_limits
+    rows.append(
+        ("strokes in limits", "yes" if rep.stroke_ok else f"NO ([{lo * 1e3:g}, {hi * 1e3:g}] mm)")
+    )
+    rows.append(("closure condition number", f"{rep.constraint_condition:.3f}"))
+    title = f"forward kinematics, alpha = ({', '.join(f'{a:g}' for a in args.alpha_deg)}) deg"
+    _console().print(_table(title, ("quantity", "value"), rows))
+    return 0
+
+
+def _cmd_ik(args: argparse.Namespace) -> int:
+    from .kinematics import forward_kinematics, inverse_kinematics_position
+
+    robot = _robot(args.robot)
+    args.position_mm = _three(args.position_mm, "coordinates in millimetres (X Y Z)")
+    target = np.asarray(args.position_mm) * 1e-3
+    ref = None if args.near is None else np.radians(args.near)
+    sols = inverse_kinematics_position(robot.geometry, target, reference=ref)
+    rows = []
+    for i, (a, res, modes) in enumerate(zip(sols.alpha, sols.residual, sols.modes, strict=True)):
+        s = forward_kinematics(robot.geometry, a).stroke
+        rows.append(
+            (
+                str(i + 1),
+                *(f"{v:.6f}" for v in np.degrees(a)),
+                *(f"{v * 1e3:.3f}" for v in s),
+                "/".join(m[0] for m in modes),
+                f"{res:.1e}",
+            )
+        )
+    title = f"inverse kinematics, H = ({', '.join(f'{v:g}' for v in args.position_mm)}) mm"
+    cols = (
+        "#",
+        "alpha1 [deg]",
+        "alpha2 [deg]",
+        "alpha3 [deg]",
+        "s1 [mm]",
+        "s2 [mm]",
+        "s3 [mm]",
+        "modes",
+        "residual [m]",
+    )
+    _console().print(_table(title, cols, rows))
+    return 0
+
+
+def _cmd_torques(args: argparse.Namespace) -> int:
+    from .problem import ENERGY_UNITS, EnergyMeasure, Limits, Task, TrajectoryProblem
+
+    robot = _robot(args.robot)
+    _check_angles_deg(robot, args.start, "start")
+    _check_angles_deg(robot, args.end, "end")
+    if not (args.time > 0):
+        raise ParapathInputError(f"--time = {args.time:g} s must be > 0")
+    rows = []
+    peak = None
+    for m in EnergyMeasure:
+        p = TrajectoryProblem(
+            robot=robot,
+            task=Task.from_degrees(args.start, args.end),
+            energy_measure=m,
+            limits=Limits(time_min=args.time, time_max=args.time),
+            time_guess=args.time,
+            n_samples=1001,
+        )
+        ev = p.evaluate(p.x_guess)
+        peak = ev.peak_torque[0]
+        rows.append((m.value, f"{ev.energy[0]:.6g}", ENERGY_UNITS[m]))
+        if ev.cv[0] > 0:
+            bad = {k: v for k, v in ev.violations(0).items() if v > 0}
+            raise ParapathInputError(f"the move violates constraints: {bad}")
+    con = _console()
+    con.print(
+        _table(
+            f"rest-to-rest move in {args.time:g} s (guess polynomial 3u^2 - 2u^3)",
+            ("crank", "peak |tau| [N m]"),
+            [(str(k + 1), f"{peak[k]:.5f}") for k in range(3)],
+        )
+    )
+    con.print(_table("energies", ("measure", "value", "unit"), rows))
+    return 0
+
+
+def _cmd_verify(args: argparse.Namespace) -> int:
+    from .checks import run_checks
+    from .verification import simulate_tracking
+
+    robot = _robot(args.robot)
+    checks = run_checks(robot, seed=args.seed, mujoco=True)
+    rows = [
+        (
+            c.name,
+            f"{c.value:.2e}",
+            f"{c.tolerance:.0e}",
+            "PASS" if c.passed else "FAIL",
+            c.description,
+        )
+        for c in checks
+    ]
+    con = _console()
+    con.print(
+        _table("model verification", ("check", "figure", "tolerance", "result", "what"), rows)
+    )
+    if not args.no_simulation:
+        ff = simulate_tracking(robot, feedforward=True)
+        pd = simulate_tracking(robot, feedforward=False)
+        con.print(
+            _table(
+                "MuJoCo forward simulation of the paper move (feed-forward + PD demo)",
+                ("controller", "max error [deg]", "PD share of torque (RMS)"),
+                [
+                    (
+                        "parapath feed-forward + PD",
+                        f"{math.degrees(ff.max_error):.2e}",
+                        f"{ff.pd_share:.2e}",
+                    ),
+                    ("PD only", f"{math.degrees(pd.max_error):.2e}", f"{pd.pd_share:.2e}"),
+                ],
+            )
+        )
+    return 0 if all(c.passed for c in checks) else EXIT_FAILED_CHECK
+
+
+def _optimizer_budget(args, cfg):
+    return args.budget if args.budget is not None else cfg.budget
+
+
+def _cmd_optimize(args: argparse.Namespace) -> int:
+    from .config import load_config
+    from .optimizers import minimize
+    from .paper import _staging
+    from .reporting.outputs import result_to_dict, write_json, write_trajectory_csv
+
+    problem, cfg = load_config(args.config)
+    method = args.method or cfg.method
+    seed = cfg.seed if args.seed is None else args.seed
+    options = {
+        k: v for k, v in (("pop_size", cfg.pop_size), ("generations", cfg.generations)) if v
+    }
+    res = minimize(
+        problem,
+        method,  # type: ignore[arg-type]
+        seed=seed,
+        budget=_optimizer_budget(args, cfg),
+        progress=not args.quiet,
+        options=options or None,
+    )
+    out = Path(args.out or Path("results") / Path(args.config).stem)
+    with _staging(out) as tmp:
+        write_trajectory_csv(tmp / "trajectory.csv", problem, res.x)
+        write_json(tmp / "result.json", result_to_dict(res))
+    con = _console()
+    status = "feasible" if res.feasible else f"INFEASIBLE (violation {res.cv:.3g})"
+    rows = [
+        ("f", f"{res.f:.6f}"),
+        ("E", f"{res.energy:.6g} {problem.energy_unit} (E0 = {problem.energy_guess:.6g})"),
+        ("T", f"{res.time:.4f} s (T0 = {problem.time_guess:g})"),
+        ("status", status + (", stopped early" if res.stopped_early else "")),
+        ("evaluations", str(res.n_evaluations)),
+        ("wall time", f"{res.wall_time:.2f} s"),
+    ]
+    if res.first_order_optimality is not None:
+        rows.append(("first-order optimality", f"{res.first_order_optimality:.1e}"))
+    con.print(_table(f"{method} on {args.config}", ("quantity", "value"), rows))
+    con.print(f"wrote {out}/trajectory.csv and {out}/result.json")
+    return 0
+
+
+def _cmd_pareto(args: argparse.Namespace) -> int:
+    from .config import load_config
+    from .optimizers import pareto
+    from .paper import _staging
+    from .reporting.figures import pareto_figure, save_figure
+    from .reporting.outputs import write_json
+
+    problem, cfg = load_config(args.config)
+    seed = cfg.seed if args.seed is None else args.seed
+    front = pareto(
+        problem,
+        seed=seed,
+        pop_size=args.pop,
+        generations=args.generations,
+        progress=not args.quiet,
+    )
+    out = Path(args.out or Path("results") / f"{Path(args.config).stem}_pareto")
+    with _staging(out) as tmp:
+        import csv
+
+        with (tmp / "pareto.csv").open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(
+                [
+                    "time_s",
+                    f"energy_{problem.energy_unit}",
+                    *[f"x{i}" for i in range(problem.n_var)],
+                ]
+            )
+            for t, e, x in zip(front.time, front.energy, front.x, strict=True):
+                w.writerow([repr(float(t)), repr(float(e)), *(repr(float(v)) for v in x)])
+        write_json(
+            tmp / "pareto.json",
+            {
+                "energy": front.energy,
+                "time_s": front.time,
+                "x": front.x,
+                "seed": seed,
+                "settings": front.settings,
+                "versions": front.versions,
+            },
+        )
+        fig = pareto_figure(
+            front.energy,
+            front.time,
+            energy_label=f"E, {problem.energy_measure.value} [{problem.energy_unit}]",
+            guess=(problem.energy_guess, problem.time_guess),
+        )
+        save_figure(fig, tmp / "pareto.png")
+    _console().print(
+        f"{len(front.energy)} non-dominated points, T in [{front.time.min():.3f}, "
+        f"{front.time.max():.3f}] s; wrote {out}/pareto.csv, pareto.json, pareto.png"
+    )
+    return 0
+
+
+def _cmd_paper(args: argparse.Namespace) -> int:
+    from .paper import PaperSettings, reproduce_paper
+
+    st = PaperSettings(seed=args.seed, method=args.method, budget=args.budget)
+    if args.quick:
+        st = PaperSettings(
+            seed=args.seed,
+            method=args.method,
+            budget=args.budget,
+            pareto_pop=16,
+            pareto_generations=5,
+            gaot_generations=5,
+            mujoco=False,
+        )
+    con = _console()
+    log = None if args.quiet else con.print
+    run = reproduce_paper(args.out, st, progress=not args.quiet, log=log)
+    con.print(
+        f"parapath paper: done in {run.wall_time:.1f} s; report: {Path(args.out) / 'report.html'}"
+    )
+    return 0
+
+
+# ------------------------------------------------------------------------------ parser
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (exposed for documentation and tests)."""
+    from . import __version__
+
+    p = _Parser(prog="parapath", description="Energy- and time-optimal trajectories for CaPaMan.")
+    p.add_argument("--version", action="version", version=f"parapath {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    def robot_opt(sp):
+        sp.add_argument("--robot", metavar="FILE", help="robot TOML overriding the prototype")
+
+    sp = sub.add_parser("fk", help="forward kinematics of crank angles (deg)")
+    sp.add_argument("alpha_deg", nargs="+", type=_number, metavar="ALPHA_DEG")
+    robot_opt(sp)
+    sp.set_defaults(func=_cmd_fk)
+
+    sp = sub.add_parser("ik", help="every crank-angle solution for a platform centre (mm)")
+    sp.add_argument("position_mm", nargs="+", type=_number, metavar="MM", help="X Y Z in mm")
+    sp.add_argument("--near", nargs=3, type=_number, metavar="DEG", help="order by nearness")
+    robot_opt(sp)
+    sp.set_defaults(func=_cmd_ik)
+
+    sp = sub.add_parser("torques", help="peak torques and energies of a rest-to-rest move")
+    sp.add_argument("--start", nargs=3, type=_number, metavar="DEG", default=[60.0, 50.0, 80.0])
+    sp.add_argument("--end", nargs=3, type=_number, metavar="DEG", default=[90.0, 120.0, 100.0])
+    sp.add_argument("--time", type=_number, default=2.0, metavar="S", help="travel time, s")
+    robot_opt(sp)
+    sp.set_defaults(func=_cmd_torques)
+
+    sp = sub.add_parser("verify", help="physics checks and MuJoCo agreement (PASS/FAIL)")
+    sp.add_argument("--seed", type=_count, default=0)
+    sp.add_argument("--no-simulation", action="store_true", help="skip the tracking demo")
+    robot_opt(sp)
+    sp.set_defaults(func=_cmd_verify)
+
+    from .optimizers import METHODS
+
+    sp = sub.add_parser("optimize", help="optimise a task given by a TOML config")
+    sp.add_argument("config", metavar="CONFIG.toml")
+    sp.add_argument("--out", metavar="DIR")
+    sp.add_argument("--method", choices=METHODS)
+    sp.add_argument("--seed", type=_count)
+    sp.add_argument("--budget", type=_count, metavar="N", help="evaluation budget")
+    sp.add_argument("--quiet", action="store_true")
+    sp.set_defaults(func=_cmd_optimize)
+
+    sp = sub.add_parser("pareto", help="energy-time front of a TOML config (NSGA-II)")
+    sp.add_argument("config", metavar="CONFIG.toml")
+    sp.add_argument("--out", metavar="DIR")
+    sp.add_argument("--seed", type=_count)
+    sp.add_argument("--pop", type=_count, default=60)
+    sp.add_argument("--generations", type=_count, default=80)
+    sp.add_argument("--quiet", action="store_true")
+    sp.set_defaults(func=_cmd_pareto)
+
+    sp = sub.add_parser("paper", help="reproduce Table 2 and Figures 5-10 of the paper")
+    sp.add_argument("--out", default="results/paper", metavar="DIR")
+    sp.add_argument("--seed", type=_count, default=0)
+    sp.add_argument("--method", choices=METHODS, default="hybrid")
+    sp.add_argument("--budget", type=_count, metavar="N", help="evaluation budget per case")
+    sp.add_argument("--quick", action="store_true", help="small Pareto/GAOT budgets, no MuJoCo")
+    sp.add_argument("--quiet", action="store_true")
+    sp.set_defaults(func=_cmd_paper)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``parapath`` console script; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ParapathInputError as exc:
+        print(f"parapath: error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        print("parapath: interrupted; no partial output was written", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,362 @@
+"""Reproduction of the paper's Section 5: Table 2, Figures 5-10, and what it did not show.
+
+:func:`reproduce_paper` solves the example for the three weightings with the paper preset
+(``mean_absolute_power``) and again with ``absolute``, and writes the tables, figures,
+trajectory files, result records and a self-contained HTML report into one folder. The
+folder is assembled under a temporary name and renamed into place at the end, so an
+interrupted or failed run leaves nothing behind.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import os
+import shutil
+import tempfile
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .checks import CheckResult, run_checks
+from .config import PAPER_WEIGHTS, paper_problem
+from .optimizers import METHODS, ParetoResult, Result, minimize, pareto
+from .optimizers.base import package_versions
+from .problem import EnergyMeasure, TrajectoryProblem
+
+__all__ = [
+    "PAPER_TABLE2",
+    "TABLE2_COLUMNS",
+    "PaperRun",
+    "PaperSettings",
+    "case_folder",
+    "reproduce_paper",
+]
+
+#: The paper's printed Table 2: (w1, w2) -> (f, E, T) at the optimum; E0 = 36.50, T0 = 2.
+PAPER_TABLE2 = {
+    (0.8, 0.2): (0.81, 23.50, 3.0),
+    (0.5, 0.5): (0.98, 35.77, 2.0),
+    (0.2, 0.8): (0.81, 71.30, 1.0),
+}
+PAPER_E0 = 36.50
+
+TABLE2_COLUMNS = (
+    "energy_measure",
+    "w1",
+    "w2",
+    "f_initial",
+    "f_optimum",
+    "energy_initial",
+    "energy_optimum",
+    "energy_unit",
+    "time_initial_s",
+    "time_optimum_s",
+    "f_index_pct",
+    "energy_index_pct",
+    "time_index_pct",
+)
+
+MEASURES = (EnergyMeasure.MEAN_ABSOLUTE_POWER, EnergyMeasure.ABSOLUTE)
+
+
+@dataclass(frozen=True)
+class PaperSettings:
+    """Settings of the reproduction run.
+
+    Attributes
+    ----------
+    seed : int
+    method : str
+        Optimizer for the six weighted cases (default ``hybrid``).
+    budget : int or None
+        Evaluation budget per case.
+    pareto_pop, pareto_generations : int
+        NSGA-II settings of the energy-time front.
+    gaot_generations : int
+        Generations of the comparison run of the paper's GAOT (population 80).
+    mujoco : bool
+        Include the MuJoCo agreement figure in the report.
+    """
+
+    seed: int = 0
+    method: str = "hybrid"
+    budget: int | None = None
+    pareto_pop: int = 60
+    pareto_generations: int = 80
+    gaot_generations: int = 100
+    mujoco: bool = True
+
+    def __post_init__(self) -> None:
+        from .errors import ParapathInputError
+
+        if self.method not in METHODS:
+            raise ParapathInputError(
+                f"method = {self.method!r} is not known; use one of: {', '.join(METHODS)}"
+            )
+        if self.seed < 0:
+            raise ParapathInputError(f"seed = {self.seed} must be >= 0")
+        if self.budget is not None and self.budget < 1:
+            raise ParapathInputError(f"budget = {self.budget} must be >= 1")
+        for name in ("pareto_pop", "pareto_generations", "gaot_generations"):
+            if getattr(self, name) < 1:
+                raise ParapathInputError(f"{name} = {getattr(self, name)} must be >= 1")
+        if self.pareto_pop < 4:
+            raise ParapathInputError(f"pareto_pop = {self.pareto_pop} must be >= 4")
+
+
+@dataclass(frozen=True, eq=False)
+class PaperRun:
+    """What :func:`reproduce_paper` computed and where it wrote it."""
+
+    out_dir: Path
+    results: dict[tuple[str, tuple[float, float]], Result]
+    rows: list[dict[str, Any]]
+    pareto: ParetoResult
+    gaot: Result
+    checks: list[CheckResult]
+    wall_time: float
+    files: list[Path] = field(default_factory=list)
+
+
+def case_folder(measure: str, weights: tuple[float, float]) -> str:
+    """Folder name of one case, e.g. ``mean_absolute_power_w1_0.80_w2_0.20``."""
+    return f"{measure}_w1_{weights[0]:.2f}_w2_{weights[1]:.2f}"
+
+
+def _index(initial: float, optimum: float) -> float:
+    """The paper's performance index: improvement relative to the initial value, %."""
+    return 100.0 * (initial - optimum) / initial
+
+
+def _row(problem: TrajectoryProblem, res: Result) -> dict[str, Any]:
+    e0, t0 = problem.energy_guess, problem.time_guess
+    return {
+        "energy_measure": problem.energy_measure.value,
+        "w1": problem.weights[0],
+        "w2": problem.weights[1],
+        "f_initial": 1.0,
+        "f_optimum": res.f,
+        "energy_initial": e0,
+        "energy_optimum": res.energy,
+        "energy_unit": problem.energy_unit,
+        "time_initial_s": t0,
+        "time_optimum_s": res.time,
+        "f_index_pct": _index(1.0, res.f),
+        "energy_index_pct": _index(e0, res.energy),
+        "time_index_pct": _index(t0, res.time),
+    }
+
+
+def _fmt(v: Any, digits: int = 6) -> str:
+    if isinstance(v, float):
+        return f"{v:.{digits}g}"
+    return str(v)
+
+
+def table2_csv(rows: list[dict[str, Any]]) -> str:
+    """table2.csv text."""
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=TABLE2_COLUMNS, lineterminator="\n")
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: (repr(float(v)) if isinstance(v, float) else v) for k, v in r.items()})
+    return buf.getvalue()
+
+
+def table2_markdown(rows: list[dict[str, Any]]) -> str:
+    """table2.md: our results beside the paper's printed Table 2, with the caveats."""
+    lines = [
+        "# Table 2: the paper's values and parapath's",
+        "",
+        "Performance indices as the paper defines them: improvement relative to the initial",
+        "(guess) value, in per cent; negative means the quantity increased.",
+        "",
+        "| weighting (w1, w2) | source | f | E | E unit | E/E0 | T [s] | f index | E index "
+        "| T index |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for w, (f, e, t) in PAPER_TABLE2.items():
+        lines.append(
+            f'| ({w[0]}, {w[1]}) | paper (printed) | {f:.2f} | {e:.2f} | "Nm/s^2" | '
+            f"{e / PAPER_E0:.3f} | {t:.1f} | {_index(1.0, f):.1f} % | "
+            f"{_index(PAPER_E0, e):.1f} % | {_index(2.0, t):.1f} % |"
+        )
+        for r in rows:
+            if (r["w1"], r["w2"]) != w:
+                continue
+            lines.append(
+                f"| ({w[0]}, {w[1]}) | parapath, {r['energy_measure']} | {r['f_optimum']:.4f} | "
+                f"{r['energy_optimum']:.5g} | {r['energy_unit']} | "
+                f"{r['energy_optimum'] / r['energy_initial']:.3f} | "
+                f"{r['time_optimum_s']:.4f} | {r['f_index_pct']:.1f} % | "
+                f"{r['energy_index_pct']:.1f} % | {r['time_index_pct']:.1f} % |"
+            )
+    lines += [
+        "",
+        "## What can and cannot be compared",
+        "",
+        "- The paper publishes no masses or inertias (paper-notes section 6); parapath uses",
+        "  documented estimates (`parapath/data/capaman.toml`). Absolute energies therefore",
+        '  differ from the paper\'s (whose unit is printed as "Nm/s^2"); compare E/E0, the',
+        "  performance indices and which time bound is active.",
+        "- Eq. (9) taken literally (`net`) is the same for every rest-to-rest trajectory",
+        "  between the same endpoints (work-energy theorem), so it cannot be what the paper",
+        "  minimised. Its Table 2 energies scale as 1/T, which is what the mean absolute",
+        "  actuator power gives for a gravity-dominated robot: the paper preset",
+        "  `mean_absolute_power` reproduces the pattern (T at 3 s, near 2 s and at 1 s).",
+        "- With `absolute` (actuator work in J, the physically meaningful default) the energy",
+        "  hardly depends on T, so every weighting drives T to its lower bound: a different",
+        "  answer from the paper's, and a finding rather than a bug.",
+        "- The paper's (0.5, 0.5) optimum at exactly 2.0 s and (0.2, 0.8) at exactly 1.0 s",
+        "  assume a negligible inertial share; with the estimated masses the optimum of",
+        "  (0.5, 0.5) sits slightly below 2 s (docs/problem.md).",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+@contextlib.contextmanager
+def _staging(out_dir: Path) -> Iterator[Path]:
+    """A temporary folder beside ``out_dir``, renamed to it on success, removed on failure."""
+    out_dir = Path(out_dir)
+    parent = out_dir.resolve().parent
+    parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.partial-", dir=parent))
+    try:
+        yield tmp
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    old = None
+    if out_dir.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.old-", dir=parent))
+        os.replace(out_dir, old / "previous")
+    os.replace(tmp, out_dir)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def reproduce_paper(
+    out_dir: str | Path = "results/paper",
+    settings: PaperSettings | None = None,
+    *,
+    progress: bool = False,
+    log: Callable[[str], None] | None = None,
+) -> PaperRun:
+    """Solve the paper's example and write every output into ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : path
+        Destination folder (replaced as a whole when the run succeeds).
+    settings : PaperSettings, optional
+    progress : bool
+        Show progress lines while optimising.
+    log : callable, optional
+        Receives one-line status messages.
+    """
+    from .reporting.outputs import result_to_dict, write_json, write_trajectory_csv
+    from .reporting.paper_report import write_figures_and_report
+
+    st = settings or PaperSettings()
+    say = log or (lambda msg: None)
+    t0 = time.perf_counter()
+    results: dict[tuple[str, tuple[float, float]], Result] = {}
+    rows = []
+    for measure in MEASURES:
+        for w in PAPER_WEIGHTS:
+            problem = paper_problem(w, measure)
+            res = minimize(problem, st.method, seed=st.seed, budget=st.budget, progress=progress)
+            results[(measure.value, w)] = res
+            rows.append(_row(problem, res))
+            say(
+                f"{measure.value:20s} w = ({w[0]:.1f}, {w[1]:.1f}): f = {res.f:.4f}, "
+                f"E = {res.energy:.5g} {problem.energy_unit}, T = {res.time:.3f} s, "
+                f"{res.n_evaluations} evaluations, {res.wall_time:.2f} s"
+            )
+    key = (EnergyMeasure.MEAN_ABSOLUTE_POWER.value, PAPER_WEIGHTS[0])
+    main_problem: TrajectoryProblem = results[key].problem
+    gaot = minimize(
+        main_problem,
+        "gaot",
+        seed=st.seed,
+        options={"generations": st.gaot_generations},
+        progress=progress,
+    )
+    say(f"GAOT (paper's GA), w = (0.8, 0.2): f = {gaot.f:.4f}, {gaot.n_evaluations} evaluations")
+    seeds = np.vstack(
+        [results[(EnergyMeasure.MEAN_ABSOLUTE_POWER.value, w)].x for w in PAPER_WEIGHTS]
+    )
+    front = pareto(
+        main_problem,
+        seed=st.seed,
+        pop_size=st.pareto_pop,
+        generations=st.pareto_generations,
+        seeds_x=seeds,
+        progress=progress,
+    )
+    say(f"Pareto front (NSGA-II): {len(front.energy)} non-dominated points")
+    checks = run_checks(main_problem.robot, seed=st.seed, mujoco=st.mujoco)
+    say("verification: " + ", ".join(f"{c.name} {c.value:.1e}" for c in checks))
+
+    from .reporting.html import atomic_write_text
+
+    files: list[Path] = []
+    with _staging(Path(out_dir)) as tmp:
+        atomic_write_text(tmp / "table2.csv", table2_csv(rows))
+        atomic_write_text(tmp / "table2.md", table2_markdown(rows))
+        for (measure, w), res in results.items():
+            folder = tmp / case_folder(measure, w)
+            folder.mkdir()
+            write_trajectory_csv(folder / "trajectory.csv", res.problem, res.x)
+            write_json(folder / "result.json", result_to_dict(res))
+        (tmp / "guess").mkdir()
+        write_trajectory_csv(tmp / "guess" / "trajectory.csv", main_problem, main_problem.x_guess)
+        write_json(
+            tmp / "run.json",
+            {
+                "command": "parapath paper",
+                "settings": st.__dict__,
+                "versions": package_versions(),
+                "gaot": result_to_dict(gaot)["result"] | {"n_evaluations": gaot.n_evaluations},
+                "pareto": {
+                    "energy": front.energy,
+                    "time_s": front.time,
+                    "settings": front.settings,
+                    "n_evaluations": front.n_evaluations,
+                },
+                "checks": [
+                    {"name": c.name, "value": c.value, "tolerance": c.tolerance} for c in checks
+                ],
+            },
+        )
+        wall = time.perf_counter() - t0
+        write_figures_and_report(
+            tmp,
+            results=results,
+            rows=rows,
+            pareto=front,
+            gaot=gaot,
+            checks=checks,
+            settings=st,
+            wall_time=wall,
+            table2_md=table2_markdown(rows),
+        )
+        files = sorted(p.relative_to(tmp) for p in tmp.rglob("*") if p.is_file())
+    out = Path(out_dir)
+    return PaperRun(
+        out_dir=out,
+        results=results,
+        rows=rows,
+        pareto=front,
+        gaot=gaot,
+        checks=checks,
+        wall_time=time.perf_counter() - t0,
+        files=[out / f for f in files],
+    )

@@ -1,0 +1,1 @@
+"""Reporting: figures and self-contained HTML reports for parapath results."""

@@ -1,0 +1,429 @@
+"""Self-contained HTML reports and atomic file writes.
+
+:func:`render_report` turns a title, a short "markdown-ish" introduction and a sequence of
+:class:`ReportSection` into ONE HTML page. Figures are read from their PNG files and embedded as
+base64 ``data:`` URIs, so the page still works when it is moved or mailed alone; each figure also
+carries its file name (``data-file`` attribute and caption) so the report can be traced back to
+the files on disk. All user text is escaped with :func:`html.escape`.
+
+:func:`atomic_write_bytes` / :func:`atomic_write_text` write a file atomically: the data go to a
+temporary file in the destination directory, which then replaces the destination with
+:func:`os.replace`. On any error the temporary file is removed and an existing destination is left
+untouched.
+
+This module depends only on the standard library (no matplotlib).
+"""
+
+from __future__ import annotations
+
+import base64
+import contextlib
+import html
+import os
+import re
+import tempfile
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from parapath import __version__
+
+__all__ = [
+    "FigureRef",
+    "ReportSection",
+    "Table",
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "render_report",
+]
+
+_DEFAULT_FILE_MODE = 0o644
+
+
+# --------------------------------------------------------------------------------------------
+# Atomic writes
+# --------------------------------------------------------------------------------------------
+
+
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically.
+
+    The bytes are written to a temporary file in the same directory as ``path`` (so the final
+    :func:`os.replace` is an atomic rename on the same file system), flushed and fsynced, then
+    moved over ``path``. Missing parent directories are created.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Destination file.
+    data : bytes
+        Content to write (any bytes-like object: ``bytes``, ``bytearray``, ``memoryview``).
+
+    Returns
+    -------
+    pathlib.Path
+        The destination path.
+
+    Raises
+    ------
+    TypeError
+        If ``data`` is not bytes-like.
+    OSError
+        If the file cannot be written or moved into place. In every error case the temporary file
+        is removed and a pre-existing ``path`` keeps its previous content.
+    """
+    dest = Path(path)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        mode = dest.stat().st_mode & 0o777
+    except FileNotFoundError:
+        mode = _DEFAULT_FILE_MODE
+    fd, tmp_name = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp_name, mode)
+        os.replace(tmp_name, dest)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp_name)
+        raise
+    return dest
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str, *, encoding: str = "utf-8") -> Path:
+    """Write ``text`` to ``path`` atomically (see :func:`atomic_write_bytes`).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Destination file.
+    text : str
+        Content to write.
+    encoding : str, optional
+        Text encoding, UTF-8 by default.
+
+    Returns
+    -------
+    pathlib.Path
+        The destination path.
+    """
+    if not isinstance(text, str):
+        raise TypeError(f"text must be a str, got {type(text).__name__}")
+    return atomic_write_bytes(path, text.encode(encoding))
+
+
+# --------------------------------------------------------------------------------------------
+# Report model
+# --------------------------------------------------------------------------------------------
+
+
+def _as_str_tuple(values: Iterable[object] | str, what: str) -> tuple[str, ...]:
+    """Coerce a single string or an iterable of values into a tuple of strings."""
+    if isinstance(values, str):
+        return (values,)
+    try:
+        return tuple(str(v) for v in values)
+    except TypeError:
+        raise TypeError(f"{what} must be a string or an iterable of strings") from None
+
+
+@dataclass(frozen=True)
+class Table:
+    """A table of strings.
+
+    Parameters
+    ----------
+    columns : tuple of str
+        Header cells.
+    rows : tuple of tuple of str
+        Body rows; each must have ``len(columns)`` cells. Non-string cells are converted with
+        :class:`str`; lists are accepted and stored as tuples.
+    caption : str, optional
+        Caption shown above the table.
+    """
+
+    columns: tuple[str, ...]
+    rows: tuple[tuple[str, ...], ...]
+    caption: str = ""
+
+    def __post_init__(self) -> None:
+        columns = _as_str_tuple(self.columns, "Table.columns")
+        if not columns:
+            raise ValueError("Table.columns must not be empty")
+        rows = tuple(_as_str_tuple(row, "Table row") for row in self.rows)
+        for i, row in enumerate(rows):
+            if len(row) != len(columns):
+                raise ValueError(
+                    f"Table row {i} has {len(row)} cells, expected {len(columns)} "
+                    f"(columns {columns!r})"
+                )
+        object.__setattr__(self, "columns", columns)
+        object.__setattr__(self, "rows", rows)
+        object.__setattr__(self, "caption", str(self.caption))
+
+    @classmethod
+    def from_rows(cls, rows: Sequence[Sequence[object]], caption: str = "") -> Table:
+        """Build a table from a list of rows whose first row is the header.
+
+        Parameters
+        ----------
+        rows : sequence of sequence
+            ``rows[0]`` is the header, ``rows[1:]`` the body.
+        caption : str, optional
+            Table caption.
+
+        Returns
+        -------
+        Table
+        """
+        if len(rows) == 0:
+            raise ValueError("Table.from_rows needs at least a header row")
+        return cls(columns=tuple(rows[0]), rows=tuple(tuple(r) for r in rows[1:]), caption=caption)
+
+
+@dataclass(frozen=True)
+class FigureRef:
+    """A figure stored as an image file (normally PNG) to embed in a report.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        Image file; it is read and embedded as a base64 data URI when the report is rendered.
+    caption : str
+        Caption shown under the figure (the file name is appended unless the caption is it).
+    alt : str, optional
+        Alternative text for the image; defaults to the caption.
+    """
+
+    path: Path
+    caption: str
+    alt: str = ""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "path", Path(self.path))
+        object.__setattr__(self, "caption", str(self.caption))
+        object.__setattr__(self, "alt", str(self.alt) if self.alt else str(self.caption))
+
+
+@dataclass(frozen=True)
+class ReportSection:
+    """One ``<section>`` of a report: heading, then paragraphs, tables, figures and code blocks.
+
+    Parameters
+    ----------
+    heading : str
+        Section heading.
+    paragraphs : tuple of str, optional
+        Plain-text paragraphs (escaped, no markup).
+    tables : tuple of Table, optional
+    figures : tuple of FigureRef, optional
+    code : tuple of str, optional
+        Preformatted blocks (commands, JSON, logs), shown verbatim.
+    """
+
+    heading: str
+    paragraphs: tuple[str, ...] = ()
+    tables: tuple[Table, ...] = ()
+    figures: tuple[FigureRef, ...] = ()
+    code: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "heading", str(self.heading))
+        object.__setattr__(self, "paragraphs", _as_str_tuple(self.paragraphs, "paragraphs"))
+        object.__setattr__(self, "code", _as_str_tuple(self.code, "code"))
+        tables = (self.tables,) if isinstance(self.tables, Table) else tuple(self.tables)
+        figures = (self.figures,) if isinstance(self.figures, FigureRef) else tuple(self.figures)
+        for t in tables:
+            if not isinstance(t, Table):
+                raise TypeError(f"tables must contain Table objects, got {type(t).__name__}")
+        for f in figures:
+            if not isinstance(f, FigureRef):
+                raise TypeError(f"figures must contain FigureRef objects, got {type(f).__name__}")
+        object.__setattr__(self, "tables", tables)
+        object.__setattr__(self, "figures", figures)
+
+
+# --------------------------------------------------------------------------------------------
+# Rendering
+# --------------------------------------------------------------------------------------------
+
+_CSS = """
+body { font-family: system-ui, -apple-system, "Segoe UI", Roboto, sans-serif; line-height: 1.5;
+       color: #222; background: #fff; max-width: 60rem; margin: 2rem auto; padding: 0 1rem; }
+h1 { font-size: 1.8rem; border-bottom: 2px solid #ccc; padding-bottom: .3rem; }
+h2 { font-size: 1.35rem; margin-top: 2.2rem; border-bottom: 1px solid #ddd; }
+nav ul { columns: 2; padding-left: 1.2rem; }
+table { border-collapse: collapse; margin: 1rem 0; font-size: .92rem; }
+caption { caption-side: top; text-align: left; font-weight: 600; padding-bottom: .3rem; }
+th, td { border: 1px solid #ccc; padding: .25rem .6rem; text-align: left; vertical-align: top; }
+th { background: #f3f3f3; }
+tbody tr:nth-child(even) { background: #fafafa; }
+figure { margin: 1.2rem 0; }
+figure img { max-width: 100%; height: auto; border: 1px solid #eee; }
+figcaption { font-size: .9rem; color: #444; }
+.file { font-family: ui-monospace, Menlo, Consolas, monospace; color: #777; }
+pre { background: #f6f8fa; border: 1px solid #e1e4e8; padding: .6rem .8rem; overflow-x: auto;
+      font-size: .85rem; }
+code { font-family: ui-monospace, Menlo, Consolas, monospace; }
+footer { margin-top: 3rem; font-size: .8rem; color: #888; }
+""".strip()
+
+_MAGIC_MIME: tuple[tuple[bytes, str], ...] = (
+    (b"\x89PNG\r\n\x1a\n", "image/png"),
+    (b"\xff\xd8\xff", "image/jpeg"),
+    (b"GIF87a", "image/gif"),
+    (b"GIF89a", "image/gif"),
+)
+
+
+def _esc(text: str) -> str:
+    return html.escape(text, quote=True)
+
+
+def _slug(text: str, used: set[str]) -> str:
+    base = re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-") or "section"
+    slug, n = base, 2
+    while slug in used:
+        slug, n = f"{base}-{n}", n + 1
+    used.add(slug)
+    return slug
+
+
+def _image_mime(path: Path, data: bytes) -> str:
+    for magic, mime in _MAGIC_MIME:
+        if data.startswith(magic):
+            return mime
+    if path.suffix.lower() == ".svg":
+        return "image/svg+xml"
+    raise ValueError(f"figure file {str(path)!r} is not a PNG, JPEG, GIF or SVG image")
+
+
+def _data_uri(path: Path) -> str:
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise FileNotFoundError(f"figure file not found: {str(path)!r}") from None
+    mime = _image_mime(path, data)
+    return f"data:{mime};base64,{base64.b64encode(data).decode('ascii')}"
+
+
+def _inline(escaped: str) -> str:
+    """Apply ``code`` and **bold** markup to already escaped text."""
+    escaped = re.sub(r"`([^`]+)`", r"<code>\1</code>", escaped)
+    return re.sub(r"\*\*(.+?)\*\*", r"<strong>\1</strong>", escaped)
+
+
+def _markdownish(text: str) -> str:
+    """Convert a tiny markdown subset to HTML.
+
+    Blank lines separate blocks; a block whose lines all start with ``- `` or ``* `` is a bulleted
+    list; other blocks are paragraphs. Inline ```code``` and ``**bold**`` are supported. The text
+    is escaped before any markup is added.
+    """
+    out: list[str] = []
+    for block in re.split(r"\n\s*\n", text.strip()):
+        lines = [ln.strip() for ln in block.strip().splitlines() if ln.strip()]
+        if not lines:
+            continue
+        if all(ln.startswith(("- ", "* ")) for ln in lines):
+            items = "".join(f"<li>{_inline(_esc(ln[2:].strip()))}</li>" for ln in lines)
+            out.append(f"<ul>{items}</ul>")
+        else:
+            out.append(f"<p>{_inline(_esc(' '.join(lines)))}</p>")
+    return "\n".join(out)
+
+
+def _render_table(table: Table) -> str:
+    parts = ["<table>"]
+    if table.caption:
+        parts.append(f"<caption>{_esc(table.caption)}</caption>")
+    head = "".join(f'<th scope="col">{_esc(c)}</th>' for c in table.columns)
+    parts.append(f"<thead><tr>{head}</tr></thead>")
+    parts.append("<tbody>")
+    for row in table.rows:
+        parts.append("<tr>" + "".join(f"<td>{_esc(c)}</td>" for c in row) + "</tr>")
+    parts.append("</tbody></table>")
+    return "\n".join(parts)
+
+
+def _render_figure(fig: FigureRef) -> str:
+    name = fig.path.name
+    file_span = f'<span class="file">({_esc(name)})</span>'
+    if not fig.caption:
+        caption = file_span
+    elif fig.caption.strip() == name:
+        caption = f'<span class="file">{_esc(name)}</span>'
+    else:
+        caption = f"{_esc(fig.caption)} {file_span}"
+    return (
+        f'<figure data-file="{_esc(name)}">\n'
+        f'<img src="{_data_uri(fig.path)}" alt="{_esc(fig.alt)}">\n'
+        f"<figcaption>{caption}</figcaption>\n"
+        "</figure>"
+    )
+
+
+def _render_section(section: ReportSection, slug: str) -> str:
+    parts = [f'<section id="{slug}">', f"<h2>{_esc(section.heading)}</h2>"]
+    parts.extend(f"<p>{_esc(p)}</p>" for p in section.paragraphs)
+    parts.extend(_render_table(t) for t in section.tables)
+    parts.extend(_render_figure(f) for f in section.figures)
+    parts.extend(f"<pre><code>{_esc(c)}</code></pre>" for c in section.code)
+    parts.append("</section>")
+    return "\n".join(parts)
+
+
+def render_report(*, title: str, intro_markdownish: str, sections: Sequence[ReportSection]) -> str:
+    """Render a complete, self-contained HTML page.
+
+    Parameters
+    ----------
+    title : str
+        Page title (``<title>`` and ``<h1>``).
+    intro_markdownish : str
+        Introduction in a tiny markdown subset: blank-line separated paragraphs, ``- `` bullet
+        lists, inline ```code``` and ``**bold**``. Escaped before markup is applied.
+    sections : sequence of ReportSection
+        Sections in display order; a table of contents links to them.
+
+    Returns
+    -------
+    str
+        The HTML document. Figures are embedded as base64 ``data:`` URIs (files are read now),
+        inline CSS only, no external resources.
+
+    Raises
+    ------
+    FileNotFoundError
+        If a figure file does not exist.
+    ValueError
+        If a figure file is not a recognised image.
+    """
+    sections = tuple(sections)
+    for s in sections:
+        if not isinstance(s, ReportSection):
+            raise TypeError(f"sections must contain ReportSection objects, got {type(s).__name__}")
+    used: set[str] = set()
+    slugs = [_slug(s.heading, used) for s in sections]
+    body: list[str] = [f"<h1>{_esc(title)}</h1>"]
+    if intro_markdownish.strip():
+        body.append(_markdownish(intro_markdownish))
+    if len(sections) > 1:
+        links = "".join(
+            f'<li><a href="#{slug}">{_esc(s.heading)}</a></li>'
+            for s, slug in zip(sections, slugs, strict=True)
+        )
+        body.append(f'<nav aria-label="Contents"><ul>{links}</ul></nav>')
+    body.extend(_render_section(s, slug) for s, slug in zip(sections, slugs, strict=True))
+    body.append(f"<footer>Generated by parapath {_esc(__version__)}.</footer>")
+    return (
+        "<!DOCTYPE html>\n"
+        '<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">\n'
+        f"<title>{_esc(title)}</title>\n<style>\n{_CSS}\n</style>\n</head>\n<body>\n"
+        + "\n".join(body)
+        + "\n</body>\n</html>\n"
+    )

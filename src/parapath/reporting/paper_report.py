@@ -1,0 +1,229 @@
+"""Figures 5-10, the Pareto and convergence plots, and report.html of ``parapath paper``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..kinematics import forward_kinematics
+from ..optimizers import ParetoResult, Result
+from ..optimizers.base import package_versions
+from ..problem import EnergyMeasure, TrajectoryProblem
+from ..robot import robot_to_config
+from .figures import (
+    convergence_figure,
+    pareto_figure,
+    platform_path_figure,
+    save_figure,
+    time_series_figure,
+)
+from .html import FigureRef, ReportSection, Table, atomic_write_text, render_report
+
+__all__ = ["FIGURE_FILES", "write_figures_and_report"]
+
+#: Figure files written by :func:`write_figures_and_report`.
+FIGURE_FILES = (
+    "fig5_platform_path.png",
+    "fig6_angles.png",
+    "fig7_velocities.png",
+    "fig8_accelerations.png",
+    "fig9_jerks.png",
+    "fig10_torques.png",
+    "pareto.png",
+    "convergence.png",
+)
+
+_SERIES = (
+    ("fig6_angles.png", "alpha", "angle", "Fig. 6: crank angles"),
+    ("fig7_velocities.png", "alpha_dot", "velocity", "Fig. 7: crank velocities"),
+    ("fig8_accelerations.png", "alpha_ddot", "acceleration", "Fig. 8: crank accelerations"),
+    ("fig9_jerks.png", "jerk", "jerk", "Fig. 9: crank jerks"),
+    ("fig10_torques.png", "tau", "torque", "Fig. 10: actuator torques"),
+)
+
+
+def _states(problem: TrajectoryProblem, x: np.ndarray, n: int = 401) -> dict[str, np.ndarray]:
+    st = problem.states(x, n)
+    st["xyz"] = forward_kinematics(problem.robot.geometry, st["alpha"]).position
+    return st
+
+
+def write_figures_and_report(
+    out: Path,
+    *,
+    results: dict[tuple[str, tuple[float, float]], Result],
+    rows: list[dict[str, Any]],
+    pareto: ParetoResult,
+    gaot: Result,
+    checks: list,
+    settings: Any,
+    wall_time: float,
+    table2_md: str,
+) -> list[Path]:
+    """Write the eight figures and report.html into ``out``; returns the figure paths."""
+    key = (EnergyMeasure.MEAN_ABSOLUTE_POWER.value, (0.8, 0.2))
+    main = results[key]
+    problem: TrajectoryProblem = main.problem
+    guess = _states(problem, problem.x_guess)
+    opt = _states(problem, main.x)
+    paths: list[Path] = []
+    tag = "(w1, w2) = (0.8, 0.2), mean_absolute_power"
+    fig = platform_path_figure(
+        guess["xyz"], opt["xyz"], title=f"Fig. 5: platform centre path, {tag}"
+    )
+    paths.append(save_figure(fig, out / FIGURE_FILES[0]))
+    for name, key_s, quantity, title in _SERIES:
+        fig = time_series_figure(
+            guess["t"],
+            guess[key_s],
+            opt["t"],
+            opt[key_s],
+            quantity=quantity,
+            title=f"{title}, {tag}",
+        )
+        paths.append(save_figure(fig, out / name))
+    weighted = [
+        (res.energy, res.time, f"w = ({w[0]}, {w[1]})")
+        for (m, w), res in results.items()
+        if m == EnergyMeasure.MEAN_ABSOLUTE_POWER.value
+    ]
+    fig = pareto_figure(
+        pareto.energy,
+        pareto.time,
+        energy_label="E, mean absolute power [W]",
+        weighted=weighted,
+        guess=(problem.energy_guess, problem.time_guess),
+    )
+    paths.append(save_figure(fig, out / "pareto.png"))
+    hist = {
+        f"hybrid, w = ({w[0]}, {w[1]})": (res.history.n_evaluations, res.history.best_f)
+        for (m, w), res in results.items()
+        if m == EnergyMeasure.MEAN_ABSOLUTE_POWER.value
+    }
+    hist["GAOT (paper's GA), w = (0.8, 0.2)"] = (gaot.history.n_evaluations, gaot.history.best_f)
+    fig = convergence_figure(hist, title="Convergence, mean_absolute_power")
+    paths.append(save_figure(fig, out / "convergence.png"))
+
+    distances = [(label, pareto.distance(e, t)) for e, t, label in weighted]
+    sections = [
+        ReportSection(
+            heading="Table 2: the paper's values beside parapath's",
+            paragraphs=tuple(p for p in table2_md.split("\n\n")[1:2]),
+            tables=(
+                Table(
+                    columns=(
+                        "measure",
+                        "w1",
+                        "w2",
+                        "f",
+                        "E",
+                        "unit",
+                        "E/E0",
+                        "T [s]",
+                        "f index %",
+                        "E index %",
+                        "T index %",
+                    ),
+                    rows=tuple(
+                        (
+                            r["energy_measure"],
+                            f"{r['w1']:.2f}",
+                            f"{r['w2']:.2f}",
+                            f"{r['f_optimum']:.4f}",
+                            f"{r['energy_optimum']:.5g}",
+                            r["energy_unit"],
+                            f"{r['energy_optimum'] / r['energy_initial']:.3f}",
+                            f"{r['time_optimum_s']:.4f}",
+                            f"{r['f_index_pct']:.1f}",
+                            f"{r['energy_index_pct']:.1f}",
+                            f"{r['time_index_pct']:.1f}",
+                        )
+                        for r in rows
+                    ),
+                    caption="parapath, seed and settings in run.json",
+                ),
+                Table(
+                    columns=("w1", "w2", "f", 'E ["Nm/s^2"]', "E/E0", "T [s]"),
+                    rows=(
+                        ("0.8", "0.2", "0.81", "23.50", "0.644", "3.0"),
+                        ("0.5", "0.5", "0.98", "35.77", "0.980", "2.0"),
+                        ("0.2", "0.8", "0.81", "71.30", "1.953", "1.0"),
+                    ),
+                    caption="The paper's printed Table 2 (E0 = 36.50, T0 = 2.0 s)",
+                ),
+            ),
+            code=(table2_md.split("## What can and cannot be compared")[-1].strip(),),
+        ),
+        ReportSection(
+            heading="Figures 5-10 (w1 = 0.8, w2 = 0.2, paper preset)",
+            paragraphs=("Guess dashed, optimum solid.",),
+            figures=tuple(FigureRef(path=p, caption=p.name, alt=p.stem) for p in paths[:6]),
+        ),
+        ReportSection(
+            heading="Beyond the paper: the energy-time front and convergence",
+            paragraphs=(
+                f"NSGA-II ({pareto.settings.get('pop_size')} x "
+                f"{pareto.settings.get('generations')}) found {len(pareto.energy)} "
+                "non-dominated feasible points. Normalised distance of each weighted optimum "
+                "to the front (0 = on it): "
+                + "; ".join(f"{lbl}: {d:.3g}" for lbl, d in distances),
+                f"The paper's GA (GAOT, own implementation, population 80): f = {gaot.f:.4f} "
+                f"after {gaot.n_evaluations} evaluations, against the hybrid's "
+                f"f = {main.f:.4f} after {main.n_evaluations}.",
+            ),
+            figures=(
+                FigureRef(path=paths[6], caption="pareto.png", alt="Pareto front"),
+                FigureRef(path=paths[7], caption="convergence.png", alt="convergence"),
+            ),
+        ),
+        ReportSection(
+            heading="Verification of the model",
+            tables=(
+                Table(
+                    columns=("check", "figure", "tolerance", "result", "what"),
+                    rows=tuple(
+                        (
+                            c.name,
+                            f"{c.value:.2e}",
+                            f"{c.tolerance:.0e}",
+                            "PASS" if c.passed else "FAIL",
+                            c.description,
+                        )
+                        for c in checks
+                    ),
+                ),
+            ),
+        ),
+        ReportSection(
+            heading="Model parameters",
+            paragraphs=(
+                "Geometry from Table 1; masses are documented estimates "
+                "(parapath/data/capaman.toml).",
+            ),
+            code=(json.dumps(robot_to_config(problem.robot), indent=2),),
+        ),
+        ReportSection(
+            heading="How to reproduce",
+            code=(
+                f"parapath paper --seed {settings.seed} --method {settings.method}"
+                + (f" --budget {settings.budget}" if settings.budget else ""),
+                json.dumps(package_versions(), indent=2),
+            ),
+            paragraphs=(f"This run took {wall_time:.1f} s.",),
+        ),
+    ]
+    html = render_report(
+        title="parapath: reproduction of CaPaMan trajectory optimisation (Table 2, Figs. 5-10)",
+        intro_markdownish=(
+            "Oliveira, Saramago, Carvalho and Ceccarelli plan a rest-to-rest motion of CaPaMan "
+            "with degree-4 B-splines, minimising f = w1 E/E0 + w2 T/T0 with a genetic "
+            "algorithm. This page compares their Table 2 and Figures 5-10 with parapath's "
+            "verified model, and adds the energy-time front."
+        ),
+        sections=sections,
+    )
+    atomic_write_text(out / "report.html", html)
+    return paths
