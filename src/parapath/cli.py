@@ -58,6 +58,11 @@ def _three(values: Sequence[float], what: str) -> list[float]:
     return list(values)
 
 
+def _interactive(args: argparse.Namespace) -> bool:
+    """Progress bars only for a terminal and without --quiet."""
+    return not args.quiet and sys.stderr.isatty()
+
+
 def _console():
     from rich.console import Console
 
@@ -255,7 +260,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         method,  # type: ignore[arg-type]
         seed=seed,
         budget=_optimizer_budget(args, cfg),
-        progress=not args.quiet,
+        progress=_interactive(args),
         options=options or None,
     )
     out = Path(args.out or Path("results") / Path(args.config).stem)
@@ -275,6 +280,8 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     if res.first_order_optimality is not None:
         rows.append(("first-order optimality", f"{res.first_order_optimality:.1e}"))
     con.print(_table(f"{method} on {args.config}", ("quantity", "value"), rows))
+    if res.stopped_early:
+        con.print(f"stopped early ({res.message}): saved the best design found so far")
     con.print(f"wrote {out}/trajectory.csv and {out}/result.json")
     return 0
 
@@ -293,7 +300,7 @@ def _cmd_pareto(args: argparse.Namespace) -> int:
         seed=seed,
         pop_size=args.pop,
         generations=args.generations,
-        progress=not args.quiet,
+        progress=_interactive(args),
     )
     out = Path(args.out or Path("results") / f"{Path(args.config).stem}_pareto")
     with _staging(out) as tmp:
@@ -350,8 +357,8 @@ def _cmd_paper(args: argparse.Namespace) -> int:
             mujoco=False,
         )
     con = _console()
-    log = None if args.quiet else con.print
-    run = reproduce_paper(args.out, st, progress=not args.quiet, log=log)
+    log = None if args.quiet else (lambda msg: con.print(msg, soft_wrap=True))
+    run = reproduce_paper(args.out, st, progress=_interactive(args), log=log)
     con.print(
         f"parapath paper: done in {run.wall_time:.1f} s; report: {Path(args.out) / 'report.html'}"
     )

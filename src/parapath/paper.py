@@ -221,6 +221,12 @@ def table2_markdown(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def _stop_if_interrupted(res: Result) -> None:
+    """A Ctrl-C inside one optimisation stops the whole reproduction (nothing is written)."""
+    if res.stopped_early and res.message == "interrupted":
+        raise KeyboardInterrupt
+
+
 @contextlib.contextmanager
 def _staging(out_dir: Path) -> Iterator[Path]:
     """A temporary folder beside ``out_dir``, renamed to it on success, removed on failure."""
@@ -273,6 +279,7 @@ def reproduce_paper(
         for w in PAPER_WEIGHTS:
             problem = paper_problem(w, measure)
             res = minimize(problem, st.method, seed=st.seed, budget=st.budget, progress=progress)
+            _stop_if_interrupted(res)
             results[(measure.value, w)] = res
             rows.append(_row(problem, res))
             say(
@@ -289,6 +296,7 @@ def reproduce_paper(
         options={"generations": st.gaot_generations},
         progress=progress,
     )
+    _stop_if_interrupted(gaot)
     say(f"GAOT (paper's GA), w = (0.8, 0.2): f = {gaot.f:.4f}, {gaot.n_evaluations} evaluations")
     seeds = np.vstack(
         [results[(EnergyMeasure.MEAN_ABSOLUTE_POWER.value, w)].x for w in PAPER_WEIGHTS]

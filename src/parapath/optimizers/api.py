@@ -54,7 +54,9 @@ def _progress_display(enabled: bool, description: str) -> Iterator[Callable | No
         TextColumn("viol {task.fields[viol]:>8}"),
         TimeElapsedColumn(),
     )
-    with RichProgress(*columns, transient=True) as bar:
+    from rich.console import Console
+
+    with RichProgress(*columns, transient=True, console=Console(stderr=True)) as bar:
         task = bar.add_task(description, total=None, phase="", it=0, evals=0, best="-", viol="-")
 
         def update(info: Progress) -> None:

@@ -157,6 +157,14 @@ def slsqp_refine(
     def cb(xk: np.ndarray) -> None:
         nonlocal n_iter
         n_iter += 1
+        if counter.smoothing > 0.0:
+            # One exact evaluation of the iterate per iteration: keeps the history, the
+            # progress display and the best-so-far (returned on Ctrl-C) in exact terms.
+            smoothing, counter.smoothing = counter.smoothing, 0.0
+            try:
+                counter.evaluate(np.clip(xk, lower, upper)[None, :])
+            finally:
+                counter.smoothing = smoothing
         counter.record()
         if counter.stop_requested:
             raise StopIteration

@@ -1,0 +1,177 @@
+"""Shared helpers of the benchmark scripts: timing, machine description, JSON and tables.
+
+Not part of the package and never run by the test suite. Every script writes its results
+as JSON (``--json``, default ``benchmarks/results/<name>.json``) and prints rich tables.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from rich.console import Console
+
+RESULTS_DIR = Path(__file__).resolve().parent / "results"
+
+
+def console() -> Console:
+    """A console wide enough for the tables when the output is not a terminal."""
+    c = Console()
+    if not c.is_terminal:
+        c = Console(width=180)
+    return c
+
+
+def parser(name: str, description: str) -> argparse.ArgumentParser:
+    """Argument parser with the flags every benchmark has: --quick, --json, --seed."""
+    ap = argparse.ArgumentParser(prog=f"{name}.py", description=description)
+    ap.add_argument("--quick", action="store_true", help="fast smoke run (fewer repeats)")
+    ap.add_argument(
+        "--json",
+        default=str(RESULTS_DIR / f"{name}.json"),
+        help="where to write the results (default: benchmarks/results/%(prog)s -> .json)",
+    )
+    ap.add_argument("--seed", type=int, default=0, help="seed of all random inputs")
+    return ap
+
+
+def machine() -> dict[str, Any]:
+    """The machine and software the numbers were measured on."""
+    from parapath.optimizers.base import package_versions
+
+    threads = None
+    try:
+        from parapath import _kernel
+
+        threads = _kernel._threads()
+    except Exception:  # pragma: no cover - informative only
+        pass
+    return {
+        "platform": platform.platform(),
+        "machine": platform.machine(),
+        "processor": platform.processor() or _cpu_model(),
+        "cpu_count": os.cpu_count(),
+        "python": sys.version.split()[0],
+        "numpy": np.__version__,
+        "versions": package_versions(),
+        "parapath_threads": threads,
+        "PARAPATH_THREADS": os.environ.get("PARAPATH_THREADS"),
+        "load_average_1_5_15min": load_average(),
+    }
+
+
+def load_average() -> list[float] | None:
+    """System load (other processes share the CPUs: the numbers are noisier when high)."""
+    try:
+        return [round(x, 2) for x in os.getloadavg()]
+    except OSError:  # pragma: no cover - not on every platform
+        return None
+
+
+def _cpu_model() -> str:
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return ""
+
+
+def time_call(
+    fn: Callable[[], Any], *, repeat: int = 5, min_time: float = 0.2
+) -> dict[str, float]:
+    """timeit-style timing: calibrate a loop count, then ``repeat`` timed loops.
+
+    The loop count is the smallest power of ten (times 1, 2 or 5) for which one loop takes
+    at least ``min_time`` seconds, like ``timeit.Timer.autorange``. Returns the best and
+    median seconds per call over the repeats, the loop count and the repeat count.
+    """
+    fn()  # warm-up (caches, lazy imports, thread pool)
+    number, base = 1, 1
+    while number < 10**7:
+        if _loop(fn, number) >= min_time:
+            break
+        for k in (2, 5, 10):  # 1, 2, 5, 10, 20, 50, ... like timeit.Timer.autorange
+            if base * k > number:
+                number = base * k
+                break
+        if number == base * 10:
+            base = number
+    per_call = [_loop(fn, number) / number for _ in range(repeat)]
+    return {
+        "best_s": min(per_call),
+        "median_s": statistics.median(per_call),
+        "number": number,
+        "repeat": repeat,
+    }
+
+
+def _loop(fn: Callable[[], Any], number: int) -> float:
+    t0 = time.perf_counter()
+    for _ in range(number):
+        fn()
+    return time.perf_counter() - t0
+
+
+def verdict(value: float, target: float, higher_is_better: bool = True) -> str:
+    """PASS or MISS against a target."""
+    ok = value >= target if higher_is_better else value <= target
+    return "PASS" if ok else "MISS"
+
+
+def write_json(path: str | Path, name: str, args: argparse.Namespace, payload: dict) -> Path:
+    """Write the results with the command line, date and machine; returns the path."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    record = {
+        "benchmark": name,
+        "command": " ".join([Path(sys.executable).name, *sys.argv]),
+        "date": datetime.datetime.now().isoformat(timespec="seconds"),
+        "quick": bool(getattr(args, "quick", False)),
+        "seed": getattr(args, "seed", None),
+        "machine": machine(),
+        **payload,
+    }
+    with p.open("w") as fh:
+        json.dump(record, fh, indent=2, default=_json_default)
+        fh.write("\n")
+    return p
+
+
+def _json_default(o: Any) -> Any:
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def si(x: float) -> str:
+    """A rate such as 2.31e6 as '2.31 M'."""
+    for scale, unit in ((1e9, " G"), (1e6, " M"), (1e3, " k")):
+        if abs(x) >= scale:
+            return f"{x / scale:.3g}{unit}"
+    return f"{x:.3g}"
+
+
+def machine_line(m: dict[str, Any]) -> str:
+    """One-line description of the machine for the console."""
+    return (
+        f"{m['platform']} | {m['processor']} | {m['cpu_count']} CPUs | python {m['python']}"
+        f" | numpy {m['numpy']} | parapath threads {m['parapath_threads']}"
+        f" | load avg {m['load_average_1_5_15min']}"
+    )
