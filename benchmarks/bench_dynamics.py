@@ -23,6 +23,8 @@ import subprocess
 import sys
 
 import numpy as np
+from rich.table import Table
+
 from _common import (
     console,
     load_average,
@@ -34,7 +36,6 @@ from _common import (
     verdict,
     write_json,
 )
-from rich.table import Table
 
 NAME = "bench_dynamics"
 TARGET = 2e6  # states/s at 1e5
@@ -143,7 +144,9 @@ def main() -> None:
         "target",
     ):
         table.add_column(col, justify="left" if col == "path" else "right")
-    for r in sorted(rows, key=lambda r: (r["path"] != "inverse_dynamics", r["batch"], r["threads"])):
+    for r in sorted(
+        rows, key=lambda r: (r["path"] != "inverse_dynamics", r["batch"], r["threads"])
+    ):
         tgt = f">= {si(r['target'])}/s {r['verdict']}" if "target" in r else ""
         table.add_row(
             r["path"],

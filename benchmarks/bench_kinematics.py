@@ -20,9 +20,9 @@ uniform over the crank range (all assemble), rates N(0, 1) rad/s, N(0, 5) rad/s^
 from __future__ import annotations
 
 import numpy as np
-from _common import console, machine, machine_line, parser, si, time_call, verdict, write_json
 from rich.table import Table
 
+from _common import console, machine, machine_line, parser, si, time_call, verdict, write_json
 from parapath import _kernel
 from parapath.kinematics import forward_kinematics, motion_kinematics
 from parapath.robot import default_robot

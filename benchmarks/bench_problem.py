@@ -21,6 +21,8 @@ import pstats
 from pathlib import Path
 
 import numpy as np
+from rich.table import Table
+
 from _common import (
     console,
     load_average,
@@ -32,8 +34,6 @@ from _common import (
     verdict,
     write_json,
 )
-from rich.table import Table
-
 from parapath.config import paper_problem
 
 NAME = "bench_problem"

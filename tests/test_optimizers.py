@@ -97,11 +97,11 @@ def test_gaot_same_seed_identical_and_seeds_differ(problems, gaot_small):
     assert not np.array_equal(other.x, gaot_small.x)
 
 
-@pytest.mark.parametrize("method", ["ga", "de", "cmaes"])
-def test_pymoo_same_seed_identical(problems, method):
+@pytest.mark.parametrize(("method", "seed"), [("ga", 0), ("de", 0), ("cmaes", 1)])
+def test_pymoo_same_seed_identical(problems, method, seed):
     p = problems["mean_absolute_power/0.8,0.2"]
-    a = minimize(p, method, seed=0, budget=600)
-    b = minimize(p, method, seed=0, budget=600)
+    a = minimize(p, method, seed=seed, budget=600)
+    b = minimize(p, method, seed=seed, budget=600)
     assert_identical(a, b)
     # Budget: ga/de stop at 600 exactly (pymoo's n_evals termination); CMA-ES may finish
     # its generation (population 11 for 13 variables): at most one batch over.
@@ -110,6 +110,18 @@ def test_pymoo_same_seed_identical(problems, method):
     if method == "de":
         c = minimize(p, "de", seed=1, budget=600)
         assert not np.array_equal(c.history.mean_f, a.history.mean_f)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="src bug: cma treats seed 0 as 'seed from the clock', so cmaes with seed=0 is not "
+    "reproducible (run_pymoo passes the user seed straight to cma)",
+)
+def test_cmaes_seed_zero_reproducible(problems):
+    p = problems["mean_absolute_power/0.8,0.2"]
+    a = minimize(p, "cmaes", seed=0, budget=120)
+    b = minimize(p, "cmaes", seed=0, budget=120)
+    assert_identical(a, b)
 
 
 # ------------------------------------------------------------- paper cases: quality
@@ -188,7 +200,8 @@ def test_pareto_front_non_dominated_feasible_sorted(problems, front):
     assert np.all(np.diff(t) >= 0.0)
     ev = problems["mean_absolute_power/0.8,0.2"].evaluate(front.x)
     assert np.all(ev.cv == 0.0)
-    np.testing.assert_array_equal(ev.energy, e)
+    # Re-evaluated in another batch: equal up to round-off (measured 1.9e-16 relative).
+    np.testing.assert_allclose(ev.energy, e, rtol=1e-12)
     np.testing.assert_array_equal(ev.time, t)
     assert front.n_evaluations == 3 + 24 * 15
 

@@ -462,3 +462,25 @@ def test_zero_torque_bound_gives_finite_cv():
         g = prob.sample_constraints(prob.x_guess)
     assert np.isfinite(ev.cv).all()
     assert np.isfinite(g).all()
+
+
+def test_energy_converged_at_reference_optima():
+    """At the six reference optima, N = 101 and N = 201 samples agree to 1e-4 (relative).
+
+    Source of the optima: tests/reference_optima.json (benchmarks/reference_optima.py).
+    Measured agreement is <= 1.4e-5; the tolerance 1e-4 is the issue's criterion.
+    """
+    import json
+    from pathlib import Path
+
+    from parapath.config import paper_problem
+
+    ref = json.loads((Path(__file__).parent / "reference_optima.json").read_text())["cases"]
+    for key, case in ref.items():
+        measure, w = key.split("/")
+        weights = tuple(float(v) for v in w.split(","))
+        problem = paper_problem(weights, measure)
+        x = np.asarray(case["x"])
+        e101 = problem.evaluate(x, n_samples=101).energy[0]
+        e201 = problem.evaluate(x, n_samples=201).energy[0]
+        assert abs(e101 / e201 - 1.0) <= 1e-4, (key, e101, e201)

@@ -46,6 +46,14 @@ class CheckResult:
         """The figure is finite and within the tolerance."""
         return bool(np.isfinite(self.value) and self.value <= self.tolerance)
 
+    #: Column names of :meth:`row`.
+    COLUMNS = ("check", "figure", "tolerance", "result", "what")
+
+    def row(self) -> tuple[str, str, str, str, str]:
+        """The check as table cells: name, figure, tolerance, PASS/FAIL, description."""
+        verdict = "PASS" if self.passed else "FAIL"
+        return (self.name, f"{self.value:.2e}", f"{self.tolerance:.0e}", verdict, self.description)
+
 
 def _sinusoids(seed: int):
     rng = np.random.default_rng(seed)

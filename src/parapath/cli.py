@@ -200,25 +200,14 @@ def _cmd_torques(args: argparse.Namespace) -> int:
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
-    from .checks import run_checks
+    from .checks import CheckResult, run_checks
     from .verification import simulate_tracking
 
     robot = _robot(args.robot)
     checks = run_checks(robot, seed=args.seed, mujoco=True)
-    rows = [
-        (
-            c.name,
-            f"{c.value:.2e}",
-            f"{c.tolerance:.0e}",
-            "PASS" if c.passed else "FAIL",
-            c.description,
-        )
-        for c in checks
-    ]
+    rows = [c.row() for c in checks]
     con = _console()
-    con.print(
-        _table("model verification", ("check", "figure", "tolerance", "result", "what"), rows)
-    )
+    con.print(_table("model verification", CheckResult.COLUMNS, rows))
     if not args.no_simulation:
         ff = simulate_tracking(robot, feedforward=True)
         pd = simulate_tracking(robot, feedforward=False)

@@ -47,7 +47,6 @@ from __future__ import annotations
 
 import copy
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -55,7 +54,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ParapathInputError
+from .errors import ParapathInputError, read_toml
 from .kinematics import inverse_kinematics_position
 from .problem import EnergyMeasure, Limits, Task, TrajectoryProblem
 from .robot import load_robot, robot_from_config
@@ -324,17 +323,8 @@ def problem_from_config(
 
 def load_config(path: str | Path) -> tuple[TrajectoryProblem, OptimizerConfig]:
     """Load a problem config file (TOML); see the module docstring for the layout."""
-    p = Path(path)
-    try:
-        with p.open("rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise ParapathInputError(f"config file '{p}' does not exist") from None
-    except IsADirectoryError:
-        raise ParapathInputError(f"config path '{p}' is a directory, not a TOML file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ParapathInputError(f"config file '{p}' is not valid TOML: {exc}") from None
-    return problem_from_config(data, base_dir=p.parent)
+    data = read_toml(path, "config file")
+    return problem_from_config(data, base_dir=Path(path).parent)
 
 
 def paper_problem(

@@ -14,7 +14,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
 from functools import lru_cache
-from typing import Literal
 
 import numpy as np
 
@@ -82,10 +81,6 @@ CONSTRAINT_NAMES = (
     "acceleration",
     "jerk",
 )
-
-ConstraintName = Literal[
-    "assembly", "alpha", "stroke", "singularity", "torque", "velocity", "acceleration", "jerk"
-]
 
 
 def _vec3(value: float | Sequence[float], name: str) -> np.ndarray:

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ParapathInputError
+from .errors import ParapathInputError, read_toml
 
 __all__ = [
     "BODY_NAMES",
@@ -155,6 +155,15 @@ class Geometry:
         return (self.stroke_min, self.stroke_max)
 
 
+def _frozen_vector3(name: str, value: Any) -> np.ndarray:
+    """A read-only float copy of a 3-vector; ParapathInputError if not 3 finite numbers."""
+    arr = np.array(value, dtype=float)
+    if arr.shape != (3,) or not np.all(np.isfinite(arr)):
+        raise ParapathInputError(f"{name} = {value!r} must be 3 finite numbers")
+    arr.setflags(write=False)
+    return arr
+
+
 def _as_inertia(name: str, value: Any) -> np.ndarray:
     arr = np.asarray(value, dtype=float)
     if arr.shape == (9,):
@@ -206,12 +215,7 @@ class RigidBody:
             raise ParapathInputError(
                 f"{self.name}.mass = {self.mass!r} kg is not allowed: it must be finite and >= 0"
             )
-        com = np.asarray(self.com, dtype=float)
-        if com.shape != (3,) or not np.all(np.isfinite(com)):
-            raise ParapathInputError(f"{self.name}.com = {self.com!r} must be 3 finite numbers")
-        com = com.copy()
-        com.setflags(write=False)
-        object.__setattr__(self, "com", com)
+        object.__setattr__(self, "com", _frozen_vector3(f"{self.name}.com", self.com))
         object.__setattr__(self, "inertia", _as_inertia(self.name, self.inertia))
 
     def scaled(self, factor: float) -> RigidBody:
@@ -280,12 +284,7 @@ class Robot:
     gravity: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, -9.80665]))
 
     def __post_init__(self) -> None:
-        g = np.asarray(self.gravity, dtype=float)
-        if g.shape != (3,) or not np.all(np.isfinite(g)):
-            raise ParapathInputError(f"gravity = {self.gravity!r} must be 3 finite numbers")
-        g = g.copy()
-        g.setflags(write=False)
-        object.__setattr__(self, "gravity", g)
+        object.__setattr__(self, "gravity", _frozen_vector3("gravity", self.gravity))
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Robot):
@@ -389,14 +388,7 @@ def load_robot(path: str | Path | None = None) -> Robot:
     """
     if path is None:
         return robot_from_config(None)
-    p = Path(path)
-    try:
-        with p.open("rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise ParapathInputError(f"robot file '{p}' does not exist") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ParapathInputError(f"robot file '{p}' is not valid TOML: {exc}") from None
+    data = read_toml(path, "robot file")
     return robot_from_config(data.get("robot", data))
 
 

@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from ..checks import CheckResult
 from ..kinematics import forward_kinematics
 from ..optimizers import ParetoResult, Result
 from ..optimizers.base import package_versions
@@ -181,21 +182,7 @@ def write_figures_and_report(
         ),
         ReportSection(
             heading="Verification of the model",
-            tables=(
-                Table(
-                    columns=("check", "figure", "tolerance", "result", "what"),
-                    rows=tuple(
-                        (
-                            c.name,
-                            f"{c.value:.2e}",
-                            f"{c.tolerance:.0e}",
-                            "PASS" if c.passed else "FAIL",
-                            c.description,
-                        )
-                        for c in checks
-                    ),
-                ),
-            ),
+            tables=(Table(columns=CheckResult.COLUMNS, rows=tuple(c.row() for c in checks)),),
         ),
         ReportSection(
             heading="Model parameters",
