@@ -25,8 +25,9 @@ from parapath.config import PAPER_WEIGHTS, paper_problem
 from parapath.errors import ParapathInputError
 from parapath.optimizers import Result, minimize, non_dominated, pareto
 from parapath.optimizers.api import KKT_TOL
+from parapath.optimizers.base import EvaluationCounter
 from parapath.optimizers.gaot import GaotSettings
-from parapath.optimizers.local import first_order_optimality
+from parapath.optimizers.local import LocalSettings, first_order_optimality, slsqp_refine
 
 REFERENCE = json.loads((Path(__file__).parent / "reference_optima.json").read_text())["cases"]
 MEASURES = ("mean_absolute_power", "absolute")
@@ -35,8 +36,8 @@ MAP = "mean_absolute_power"
 #: Relative tolerance on f* (the brief's stated tolerance; hybrid seed 0 measured: at most
 #: 2.1e-4 relative, on absolute/(0.2, 0.8)).
 F_STAR_RTOL = 1e-3
-#: Evaluations of the largest batch each method sends: SLSQP's central-difference KKT
-#: check (2 n + 1), GAOT's changed individuals of a generation, pymoo's population.
+#: Design variables of the paper example (13); SLSQP's largest batch, the central-difference
+#: KKT check, has 2 n + 1 points.
 N_VAR = paper_problem().n_var
 
 
@@ -112,11 +113,6 @@ def test_pymoo_same_seed_identical(problems, method, seed):
         assert not np.array_equal(c.history.mean_f, a.history.mean_f)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="src bug: cma treats seed 0 as 'seed from the clock', so cmaes with seed=0 is not "
-    "reproducible (run_pymoo passes the user seed straight to cma)",
-)
 def test_cmaes_seed_zero_reproducible(problems):
     p = problems["mean_absolute_power/0.8,0.2"]
     a = minimize(p, "cmaes", seed=0, budget=120)
@@ -203,7 +199,8 @@ def test_pareto_front_non_dominated_feasible_sorted(problems, front):
     # Re-evaluated in another batch: equal up to round-off (measured 1.9e-16 relative).
     np.testing.assert_allclose(ev.energy, e, rtol=1e-12)
     np.testing.assert_array_equal(ev.time, t)
-    assert front.n_evaluations == 3 + 24 * 15
+    # the three seeds sit inside the initial population: exactly 24 x 15 evaluations
+    assert front.n_evaluations == 24 * 15
 
 
 @pytest.mark.parametrize("w", PAPER_WEIGHTS)
@@ -273,11 +270,6 @@ def test_keyboard_interrupt_gaot(problems):
     assert len(r.history.best_f) == 4
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="src bug: run_gaot reports 'stopped early' for a Ctrl-C (gaot_minimize swallows "
-    "the KeyboardInterrupt), not 'interrupted' as hybrid/ga/de/cmaes do",
-)
 def test_keyboard_interrupt_gaot_message(problems):
     r = minimize(
         problems["mean_absolute_power/0.8,0.2"],
@@ -343,17 +335,36 @@ ON_CONSTRAINT = Quadratic((2.0, 1.0), (1.0, 1.0), 2.0, (-3.0, -3.0), (3.0, 3.0),
 ON_BOUND = Quadratic((4.0, 1.0), (1.0, 1.0), 10.0, (0.0, 0.0), (3.0, 3.0), (1.0, 2.0))
 
 
-@pytest.mark.parametrize(
-    ("problem", "x_star"), [(ON_CONSTRAINT, (1.5, 0.5)), (ON_BOUND, (3.0, 1.0))]
-)
-def test_slsqp_finds_analytic_optimum(problem, x_star):
-    r = minimize(problem, "slsqp")
-    # Forward differences (h = 1e-6) bias the gradient by h f'' / 2 = 1e-6: x within 1e-5.
-    np.testing.assert_allclose(r.x, x_star, atol=1e-5)
-    assert r.f == pytest.approx(((np.asarray(x_star) - problem.target) ** 2).sum(), abs=1e-8)
-    assert r.feasible
-    # KKT residual ~0 (central differences are exact on a quadratic up to round-off).
+def test_slsqp_refine_finds_constrained_optimum():
+    counter = EvaluationCounter(ON_CONSTRAINT)
+    out = slsqp_refine(counter, ON_CONSTRAINT.x_guess, LocalSettings(max_iter=50))
+    # Closed form x* = (1.5, 0.5); measured exactly (1.5, 0.5) to round-off.
+    np.testing.assert_allclose(out.x, (1.5, 0.5), atol=1e-8)
+    ev = ON_CONSTRAINT.evaluate(out.x, sample_constraints=True)
+    assert ev.f[0] == pytest.approx(0.5, abs=1e-12)
+    assert ev.g[0, 0] <= 1e-12  # active: satisfied up to round-off (measured +4.4e-16)
+    # KKT residual ~0: central differences are exact on a quadratic (measured 4e-11).
+    assert out.first_order_optimality is not None and out.first_order_optimality < 1e-6
+
+
+def test_minimize_slsqp_optimum_on_bound():
+    r = minimize(ON_BOUND, "slsqp")
+    # Closed form x* = (3, 1), x0 on its upper bound. SLSQP's forward differences
+    # (h = 1e-6) stop where 2 (x1 - 1) + h = 0, i.e. x1 = 1 - h / 2: tolerance 1e-5.
+    np.testing.assert_allclose(r.x, (3.0, 1.0), atol=1e-5)
+    assert r.x[0] == 3.0  # exactly on the bound
+    assert r.f == pytest.approx(1.0, abs=1e-8)
+    assert r.feasible and r.settings["local"]["smoothing_schedule"] == "none"
+    # The bound's multiplier absorbs grad_0 = -2; what is left is the forward-difference
+    # bias, (h / 2) * 2 / max|grad| = 5e-7 (measured 5.0e-7).
     assert r.first_order_optimality is not None and r.first_order_optimality < 1e-6
+
+
+def test_minimize_slsqp_optimum_on_constraint():
+    r = minimize(ON_CONSTRAINT, "slsqp")
+    np.testing.assert_allclose(r.x, (1.5, 0.5), atol=1e-5)
+    assert r.f == pytest.approx(0.5, abs=1e-8)
+    assert r.cv <= 1e-12
 
 
 def _kkt(problem, x):
@@ -410,11 +421,6 @@ def test_progress_display_does_not_change_result(problems, capsys):
     capsys.readouterr()
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="src bug: _local records finite_differences='central, batched' but SLSQP runs "
-    "LocalSettings' default fd_scheme='forward' (only the KKT check is central)",
-)
 def test_local_settings_record_actual_fd_scheme(problems):
     r = minimize(ON_CONSTRAINT, "slsqp")
     assert r.settings["local"]["finite_differences"].startswith("forward")

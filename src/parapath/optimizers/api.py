@@ -16,6 +16,7 @@ from .base import (
     OptimizationProblem,
     Progress,
     Result,
+    best_index,
     package_versions,
 )
 from .gaot import GaotSettings
@@ -189,15 +190,20 @@ def _local(
             extra += 25
     settings["local"] = {
         "method": "SLSQP",
-        "finite_differences": "central, batched",
+        "finite_differences": "forward for the iterations, central for the KKT check; batched",
         "smoothing_schedule": [list(s) for s in schedule] if smooth_ok else "none",
         "kkt_tolerance": KKT_TOL,
         "extra_iterations": extra,
     }
-    # Choose between start and end by exact, feasibility-first comparison.
-    ev = problem.evaluate(np.vstack([x0, x]))
-    order = np.lexsort((ev.f, np.maximum(ev.cv, 0.0)))
-    return (x if order[0] == 1 else x0), message, kkt
+    # Choose among the end, the start and the best exactly evaluated iterate, by exact,
+    # feasibility-first comparison (feasible within FEASIBILITY_TOL: an optimum on an
+    # active constraint violates it by round-off). The KKT figure belongs to the end point.
+    cands = [x, x0] + ([counter.best_x] if counter.best_x is not None else [])
+    ev = problem.evaluate(np.vstack(cands))
+    i = best_index(ev.f, ev.cv)
+    if i != 0 and np.array_equal(cands[i], x):
+        i = 0
+    return cands[i], message, (kkt if i == 0 else None)
 
 
 def _supports_smoothing(problem: Any) -> bool:
@@ -327,7 +333,8 @@ def pareto(
     pop_size, generations : int
         NSGA-II settings (pop 60 x 80 generations by default).
     seeds_x : ndarray (k, n_var), optional
-        Designs to add to the initial population (e.g. weighted optima).
+        Designs placed in the initial population after the problem's starts (e.g. the
+        weighted optima), so the front is sure to contain points at least as good.
 
     Returns
     -------
@@ -350,9 +357,10 @@ def pareto(
             return base_eval(x, sample_constraints=sample_constraints)
 
         counter.evaluate = archived  # type: ignore[method-assign]
-        if seeds_x is not None:
-            counter.evaluate(np.atleast_2d(seeds_x))
-        out = run_pymoo(counter, "nsga2", seed=seed, n_gen=generations, pop_size=pop_size)
+        extra = None if seeds_x is None else np.atleast_2d(np.asarray(seeds_x, dtype=float))
+        out = run_pymoo(
+            counter, "nsga2", seed=seed, n_gen=generations, pop_size=pop_size, extra_starts=extra
+        )
     xs = np.vstack(archive) if archive else np.zeros((0, problem.n_var))
     ev = problem.evaluate(xs)
     feas = np.asarray(ev.cv) <= 0.0

@@ -16,6 +16,7 @@ from typing import Any, Protocol
 import numpy as np
 
 __all__ = [
+    "FEASIBILITY_TOL",
     "BudgetExhausted",
     "EvaluationCounter",
     "EvaluationLike",
@@ -23,6 +24,9 @@ __all__ = [
     "OptimizationProblem",
     "Progress",
     "Result",
+    "best_index",
+    "better",
+    "is_feasible",
     "package_versions",
 ]
 
@@ -53,6 +57,16 @@ class OptimizationProblem(Protocol):
     def x_guess(self) -> np.ndarray: ...
 
     def evaluate(self, x: np.ndarray, *, sample_constraints: bool = False) -> EvaluationLike: ...
+
+
+#: Aggregate violation below which a design counts as feasible. Normalised violations are
+#: dimensionless; an optimum on an active constraint violates it by round-off (~1e-14).
+FEASIBILITY_TOL = 1e-9
+
+
+def is_feasible(cv: float) -> bool:
+    """Feasible within :data:`FEASIBILITY_TOL`."""
+    return cv <= FEASIBILITY_TOL
 
 
 class BudgetExhausted(Exception):
@@ -100,13 +114,20 @@ class History:
         }
 
 
-def _better(f_a: float, cv_a: float, f_b: float, cv_b: float) -> bool:
-    """Feasibility-first order: a feasible point beats an infeasible one."""
-    if cv_a <= 0.0 and cv_b <= 0.0:
+def better(f_a: float, cv_a: float, f_b: float, cv_b: float) -> bool:
+    """Feasibility-first order (feasible within FEASIBILITY_TOL beats infeasible)."""
+    fa, fb = is_feasible(cv_a), is_feasible(cv_b)
+    if fa and fb:
         return f_a < f_b
-    if cv_a <= 0.0 or cv_b <= 0.0:
-        return cv_a <= 0.0
+    if fa or fb:
+        return fa
     return cv_a < cv_b
+
+
+def best_index(f: np.ndarray, cv: np.ndarray) -> int:
+    """Index of the best design of a batch in the feasibility-first order."""
+    cv_key = np.where(np.asarray(cv) <= FEASIBILITY_TOL, 0.0, np.asarray(cv))
+    return int(np.lexsort((np.asarray(f), cv_key))[0])
 
 
 class EvaluationCounter:
@@ -124,6 +145,8 @@ class EvaluationCounter:
         on_record: Callable[[Progress], None] | None = None,
     ) -> None:
         self.problem = problem
+        self._lower = np.asarray(problem.lower, dtype=float)
+        self._upper = np.asarray(problem.upper, dtype=float)
         self.budget = budget
         self.callback = callback
         self.on_record = on_record
@@ -158,9 +181,14 @@ class EvaluationCounter:
         self._batch_f.append(np.asarray(ev.f))
         if self.smoothing > 0.0:
             return ev
-        order = np.lexsort((ev.f, np.maximum(ev.cv, 0.0)))
-        i = int(order[0])
-        if self.best_x is None or _better(
+        # Only designs within the bounds can become the best (finite-difference stencils
+        # may step just outside them).
+        inside = np.all((x >= self._lower) & (x <= self._upper), axis=1)
+        if not inside.any():
+            return ev
+        cv = np.where(inside, np.asarray(ev.cv, dtype=float), np.inf)
+        i = best_index(np.where(inside, ev.f, np.inf), cv)
+        if self.best_x is None or better(
             float(ev.f[i]), float(ev.cv[i]), self.best_f, self.best_cv
         ):
             self.best_x = x[i].copy()
@@ -262,8 +290,8 @@ class Result:
 
     @property
     def feasible(self) -> bool:
-        """No constraint violated."""
-        return self.cv <= 0.0
+        """No constraint violated (within FEASIBILITY_TOL, i.e. up to round-off)."""
+        return is_feasible(self.cv)
 
     @property
     def trajectory(self) -> Any:

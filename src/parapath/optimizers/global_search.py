@@ -22,7 +22,10 @@ PymooMethod = Literal["ga", "de", "cmaes"]
 
 
 def initial_population(
-    counter: EvaluationCounter, size: int, rng: np.random.Generator
+    counter: EvaluationCounter,
+    size: int,
+    rng: np.random.Generator,
+    extra_starts: np.ndarray | None = None,
 ) -> np.ndarray:
     """Starting designs, then uniform random points within the bounds, shape (size, n_var).
 
@@ -32,7 +35,10 @@ def initial_population(
     problem = counter.problem
     lo, hi = np.asarray(problem.lower, float), np.asarray(problem.upper, float)
     pop = rng.uniform(lo, hi, size=(size, lo.size))
-    starts = np.atleast_2d(getattr(problem, "x_starts", problem.x_guess))[:size]
+    starts = np.atleast_2d(getattr(problem, "x_starts", problem.x_guess))
+    if extra_starts is not None:
+        starts = np.vstack([starts, extra_starts])
+    starts = starts[:size]
     pop[: len(starts)] = np.clip(starts, lo, hi)
     return pop
 
@@ -107,6 +113,7 @@ def run_pymoo(
     n_evals: int | None = None,
     n_gen: int | None = None,
     pop_size: int | None = None,
+    extra_starts: np.ndarray | None = None,
 ) -> PopulationOutcome:
     """Run a pymoo algorithm generation by generation (Ctrl-C and budgets stop cleanly).
 
@@ -117,7 +124,9 @@ def run_pymoo(
         from pymoo.algorithms.moo.nsga2 import NSGA2
 
         size = pop_size or 100
-        algorithm = NSGA2(pop_size=size, sampling=initial_population(counter, size, rng))
+        algorithm = NSGA2(
+            pop_size=size, sampling=initial_population(counter, size, rng, extra_starts)
+        )
         settings: dict[str, Any] = {"pop_size": size}
         adapter = _PymooAdapter(counter, "energy_time")
     else:
@@ -129,8 +138,9 @@ def run_pymoo(
     elif n_gen is not None:
         termination = ("n_gen", int(n_gen))
     settings.update(termination=termination or "pymoo default")
-    # pymoo seeds its own operators from this integer.
-    algorithm.setup(adapter, termination=termination, seed=int(seed), verbose=False)
+    # pymoo seeds its own operators from this integer; cma (behind CMAES) treats 0 as
+    # "seed from the clock", so every method gets seed + 1 (never 0).
+    algorithm.setup(adapter, termination=termination, seed=int(seed) + 1, verbose=False)
     generations = 0
     message = "termination criterion met"
     stopped = False
@@ -187,7 +197,7 @@ def run_gaot(
         )
         generations, stopped = out.n_generations, out.stopped_early
         if stopped:
-            message = "stopped early"
+            message = "stopped by callback" if counter.stop_requested else "interrupted"
     except BudgetExhausted:
         generations, stopped = len(counter.history().best_f), False
         message = "evaluation budget exhausted"

@@ -1,7 +1,8 @@
 """Gradient-based local refinement: SLSQP with batched finite differences, and KKT checks.
 
-One gradient costs one batched evaluation of 2 n + 1 design vectors (central
-differences of the cost and of every per-sample constraint at once).
+One gradient costs one batched evaluation of n + 1 design vectors (forward differences of
+the cost and of every per-sample constraint at once); the final KKT check uses central
+differences (2 n + 1 vectors).
 """
 
 from __future__ import annotations
@@ -190,7 +191,7 @@ def slsqp_refine(
             options={"maxiter": st.max_iter, "ftol": st.ftol},
         )
         success = bool(res.success)
-        message = str(res.message)
+        message = "stopped by callback" if counter.stop_requested else str(res.message)
         x_end = np.clip(res.x, lower, upper)
     except BudgetExhausted:
         message = "evaluation budget exhausted"

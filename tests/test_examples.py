@@ -1,0 +1,69 @@
+"""The scripts and configs in examples/ run as part of the test suite (README)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import parapath as pp
+from parapath.config import load_config
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+CONFIGS = sorted(EXAMPLES.glob("*.toml"))
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def test_examples_present():
+    assert {p.name for p in CONFIGS} >= {"paper.toml", "cartesian.toml", "torque_limits.toml"}
+    assert (EXAMPLES / "quickstart.py").is_file()
+
+
+@pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.name)
+def test_config_example_optimizes(path):
+    problem, cfg = load_config(path)
+    res = pp.minimize(problem, "hybrid", budget=600)
+    assert np.isfinite([res.f, res.energy, res.time, res.cv]).all()
+    assert np.all(np.isfinite(res.x)) and res.x.shape == (problem.n_var,)
+    assert res.feasible, res.violations
+    # The travel time respects the config's bounds (bound-constrained variable, 1e-12 s).
+    assert problem.limits.time_min - 1e-12 <= res.time <= problem.limits.time_max + 1e-12
+    # The guess is in the initial population, so the best point is no worse than it (f = 1).
+    assert res.f <= 1.0 + 1e-12
+    assert cfg.method == "hybrid"
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="bug: minimize(budget=N) can exceed N by part of a batch (EvaluationCounter admits "
+    "a whole batch while n_evaluations < budget); the docstring calls budget the maximum",
+)
+def test_budget_is_a_maximum():
+    problem, _ = load_config(EXAMPLES / "torque_limits.toml")
+    assert pp.minimize(problem, "hybrid", budget=600).n_evaluations <= 600
+
+
+def test_quickstart_runs_headless(tmp_path):
+    out = tmp_path / "quickstart_out"
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    env.pop("DISPLAY", None)
+    proc = subprocess.run(
+        [sys.executable, str(EXAMPLES / "quickstart.py"), str(out)],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env=env,
+        timeout=120,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "Traceback" not in proc.stderr
+    png = out / "torques.png"
+    assert png.read_bytes()[:8] == PNG_SIGNATURE
+    assert [p.name for p in out.iterdir()] == ["torques.png"]
+    # Writes only into the given folder (cwd untouched apart from it).
+    assert [p.name for p in tmp_path.iterdir()] == ["quickstart_out"]
+    assert "f = " in proc.stdout and "feasible True" in proc.stdout
