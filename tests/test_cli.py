@@ -175,11 +175,6 @@ def test_torques_prints_peak_torques_and_energies(capsys):
         assert energies[name][1] == unit
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="bug: `torques` builds a TrajectoryProblem for every measure, and the 'net' "
-    "measure's E0 < 0 for a descending move, so the whole command fails with exit 2",
-)
 def test_torques_descending_move(capsys):
     # The paper's move backwards: a valid rest-to-rest move inside every limit.
     code, out, err = run_cli(
@@ -282,18 +277,9 @@ def test_bad_input_one_line_exit_2(capsys, tmp_path, monkeypatch, argv):
     assert list(tmp_path.iterdir()) == []  # nothing written, not even results/
 
 
-_UNCHECKED_METHOD = pytest.mark.xfail(
-    strict=True,
-    reason="bug: load_config accepts an unknown [optimizer] method; only minimize() rejects "
-    "it, so `parapath pareto` (NSGA-II, which ignores the method) runs on a bad config",
-)
-
-
 @pytest.mark.parametrize("command", ["optimize", "pareto"])
 @pytest.mark.parametrize("config", [*sorted(BAD_CONFIGS), "missing.toml", "."])
-def test_bad_config_writes_nothing(request, capsys, tmp_path, bad_config_dir, command, config):
-    if (command, config) == ("pareto", "method.toml"):
-        request.applymarker(_UNCHECKED_METHOD)
+def test_bad_config_writes_nothing(capsys, tmp_path, bad_config_dir, command, config):
     out_dir = tmp_path / "out"
     argv = [command, bad_config_dir / config, "--out", out_dir, "--quiet"]
     if command == "pareto":

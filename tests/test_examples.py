@@ -37,11 +37,6 @@ def test_config_example_optimizes(path):
     assert cfg.method == "hybrid"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="bug: minimize(budget=N) can exceed N by part of a batch (EvaluationCounter admits "
-    "a whole batch while n_evaluations < budget); the docstring calls budget the maximum",
-)
 def test_budget_is_a_maximum():
     problem, _ = load_config(EXAMPLES / "torque_limits.toml")
     assert pp.minimize(problem, "hybrid", budget=600).n_evaluations <= 600

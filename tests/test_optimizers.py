@@ -287,8 +287,9 @@ def test_keyboard_interrupt_gaot_message(problems):
 def test_budget_respected(problems, method, batch):
     assert GaotSettings().max_new_per_generation == 28
     r = minimize(problems["mean_absolute_power/0.8,0.2"], method, budget=150)
-    # The counter refuses a batch once the budget is reached: at most one batch over.
-    assert 150 <= r.n_evaluations <= 150 + batch
+    # The counter refuses a batch that would exceed the budget (the budget is a maximum),
+    # so the run ends within one batch below it.
+    assert 150 - batch <= r.n_evaluations <= 150
     assert r.feasible and r.f < 1.0
 
 

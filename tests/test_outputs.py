@@ -175,11 +175,6 @@ def test_result_to_dict_non_finite_values_stay_strict_json(solved):
     assert data["result"]["f"] == "inf" and data["result"]["constraint_violation"] == "nan"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="bug: robot_to_config converts m -> mm by '* 1e3', robot_from_config mm -> m by "
-    "'* 1e-3'; the round trip is not exact for some lengths (e.g. bar 109.615 mm)",
-)
 def test_robot_round_trip_exact_for_any_length():
     robot = robot_from_config({"geometry": {"bar_mm": 109.615}})
     again = robot_from_config(json.loads(json.dumps(robot_to_config(robot))))

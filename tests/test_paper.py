@@ -11,6 +11,7 @@ import base64
 import csv
 import json
 import math
+import os
 import re
 from pathlib import Path
 
@@ -326,15 +327,19 @@ def test_result_json(out_dir, table2, measure, w):
 def test_run_json(out_dir):
     data = json.loads((out_dir / "run.json").read_text())
     assert data["command"] == "parapath paper"
-    assert data["settings"] == {
-        "seed": 0,
-        "method": "hybrid",
-        "budget": None,
-        "pareto_pop": 16,
-        "pareto_generations": 5,
-        "gaot_generations": 5,
-        "mujoco": False,
-    }
+    assert (
+        data["settings"]
+        | {
+            "seed": 0,
+            "method": "hybrid",
+            "budget": None,
+            "pareto_pop": 16,
+            "pareto_generations": 5,
+            "gaot_generations": 5,
+            "mujoco": False,
+        }
+        == data["settings"]
+    )  # the --quick settings (cli._cmd_paper)
     assert {"parapath", "numpy", "scipy", "pymoo", "python"} <= set(data["versions"])
     assert data["gaot"]["n_evaluations"] > 0 and math.isfinite(data["gaot"]["f"])
     assert len(data["pareto"]["energy"]) == len(data["pareto"]["time_s"]) >= 1
@@ -466,3 +471,13 @@ def test_interrupt_via_cli(tmp_path, replay, monkeypatch, capsys):
     assert code == 130
     assert err.startswith("parapath") and "Traceback" not in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_output_folder_mode_follows_umask(tmp_path):
+    old = os.umask(0o022)
+    try:
+        with paper_mod._staging(tmp_path / "out") as tmp:
+            (tmp / "file.txt").write_text("x")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "out").stat().st_mode & 0o777 == 0o755

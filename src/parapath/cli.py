@@ -163,30 +163,43 @@ def _cmd_ik(args: argparse.Namespace) -> int:
 
 
 def _cmd_torques(args: argparse.Namespace) -> int:
-    from .problem import ENERGY_UNITS, EnergyMeasure, Limits, Task, TrajectoryProblem
+    from .problem import (
+        ENERGY_UNITS,
+        EnergyMeasure,
+        Limits,
+        Task,
+        TrajectoryProblem,
+        energy_from_power,
+    )
 
     robot = _robot(args.robot)
     _check_angles_deg(robot, args.start, "start")
     _check_angles_deg(robot, args.end, "end")
     if not (args.time > 0):
         raise ParapathInputError(f"--time = {args.time:g} s must be > 0")
+    if np.allclose(args.start, args.end, rtol=0.0, atol=1e-12):
+        raise ParapathInputError("--start and --end are the same configuration: no move")
+    # One problem (absolute energy, defined for every real move) for the samples and the
+    # constraint check; every measure is then integrated from the same samples.
+    p = TrajectoryProblem(
+        robot=robot,
+        task=Task.from_degrees(args.start, args.end),
+        energy_measure=EnergyMeasure.ABSOLUTE,
+        limits=Limits(time_min=args.time, time_max=args.time),
+        time_guess=args.time,
+        n_samples=1001,
+    )
+    ev = p.evaluate(p.x_guess)
+    if ev.cv[0] > 0:
+        bad = {k: f"{v:.3g}" for k, v in ev.violations(0).items() if v > 0}
+        raise ParapathInputError(f"the move violates constraints: {bad}")
+    st = p.states(p.x_guess, p.n_samples)
+    power = (st["tau"] * st["alpha_dot"])[None]
     rows = []
-    peak = None
     for m in EnergyMeasure:
-        p = TrajectoryProblem(
-            robot=robot,
-            task=Task.from_degrees(args.start, args.end),
-            energy_measure=m,
-            limits=Limits(time_min=args.time, time_max=args.time),
-            time_guess=args.time,
-            n_samples=1001,
-        )
-        ev = p.evaluate(p.x_guess)
-        peak = ev.peak_torque[0]
-        rows.append((m.value, f"{ev.energy[0]:.6g}", ENERGY_UNITS[m]))
-        if ev.cv[0] > 0:
-            bad = {k: v for k, v in ev.violations(0).items() if v > 0}
-            raise ParapathInputError(f"the move violates constraints: {bad}")
+        e = energy_from_power(power, st["tau"][None], np.array([args.time]), m)[0]
+        rows.append((m.value, f"{e:.6g}", ENERGY_UNITS[m]))
+    peak = ev.peak_torque[0]
     con = _console()
     con.print(
         _table(

@@ -306,6 +306,13 @@ def problem_from_config(
         guess_shape=float(tr["guess_shape"]),
     )
     o = data["optimizer"]
+    from .optimizers.api import METHODS
+
+    if o.get("method", "hybrid") not in METHODS:
+        raise ParapathInputError(
+            f"config 'optimizer.method' = {o['method']!r} is not known; use one of: "
+            f"{', '.join(METHODS)}"
+        )
     for key in ("budget", "pop_size", "generations"):
         if key in o and o[key] < 1:
             raise ParapathInputError(f"config 'optimizer.{key}' = {o[key]} must be >= 1")

@@ -397,23 +397,35 @@ def default_robot() -> Robot:
     return robot_from_config(None)
 
 
+def _exact_edge(value: float, factor: float, back: Any) -> float:
+    """value * factor, nudged by a few ulps so that back(result) == value exactly."""
+    edge = value * factor
+    for _ in range(8):
+        if back(edge) == value:
+            return edge
+        edge = float(np.nextafter(edge, np.inf if back(edge) < value else -np.inf))
+    return value * factor
+
+
 def robot_to_config(robot: Robot) -> dict[str, Any]:
     """The robot as a config mapping (mm, deg, kg) that :func:`robot_from_config` reloads."""
     geo = robot.geometry
     out: dict[str, Any] = {"geometry": {}}
     for key, attr in _GEOMETRY_KEYS.items():
-        value = getattr(geo, attr)
+        value = float(getattr(geo, attr))
         if key.endswith("_mm"):
-            value *= 1e3
+            edge = _exact_edge(value, 1e3, lambda v: v * 1e-3)
         elif key.endswith("_deg"):
-            value = math.degrees(value)
-        out["geometry"][key] = float(value)
+            edge = _exact_edge(value, 180.0 / math.pi, math.radians)
+        else:
+            edge = value
+        out["geometry"][key] = edge
     out["gravity"] = {"vector_m_s2": [float(v) for v in robot.gravity]}
     for name in BODY_NAMES:
         body: RigidBody = getattr(robot.masses, name)
         out[name] = {
             "mass_kg": float(body.mass),
-            "com_mm": [float(v) * 1e3 for v in body.com],
+            "com_mm": [_exact_edge(float(v), 1e3, lambda e: e * 1e-3) for v in body.com],
             "inertia_kg_m2": [float(v) for v in body.inertia.ravel()],
         }
     return out

@@ -169,8 +169,8 @@ class EvaluationCounter:
     def evaluate(self, x: np.ndarray, *, sample_constraints: bool = False) -> EvaluationLike:
         """Evaluate a batch (P, n_var) and update the bookkeeping."""
         x = np.atleast_2d(np.asarray(x, dtype=float))
-        if self.budget is not None and self.n_evaluations >= self.budget:
-            raise BudgetExhausted
+        if self.budget is not None and self.n_evaluations + x.shape[0] > self.budget:
+            raise BudgetExhausted  # a batch that does not fit is not evaluated at all
         if self.smoothing > 0.0:
             ev = self.problem.evaluate(  # type: ignore[call-arg]
                 x, sample_constraints=sample_constraints, smoothing=self.smoothing
