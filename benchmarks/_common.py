@@ -39,7 +39,7 @@ def parser(name: str, description: str) -> argparse.ArgumentParser:
     ap.add_argument(
         "--json",
         default=str(RESULTS_DIR / f"{name}.json"),
-        help="where to write the results (default: benchmarks/results/%(prog)s -> .json)",
+        help=f"where to write the results (default: benchmarks/results/{name}.json)",
     )
     ap.add_argument("--seed", type=int, default=0, help="seed of all random inputs")
     return ap

@@ -22,7 +22,17 @@ from __future__ import annotations
 import numpy as np
 from rich.table import Table
 
-from _common import console, machine, machine_line, parser, si, time_call, verdict, write_json
+from _common import (
+    console,
+    load_average,
+    machine,
+    machine_line,
+    parser,
+    si,
+    time_call,
+    verdict,
+    write_json,
+)
 from parapath import _kernel
 from parapath.kinematics import forward_kinematics, motion_kinematics
 from parapath.robot import default_robot
@@ -69,8 +79,8 @@ def main() -> None:
     rng = np.random.default_rng(args.seed)
     geometry = default_robot().geometry
     con = console()
-    m = machine()
-    con.print(f"[bold]{NAME}[/]  {machine_line(m)}")
+    load_start = load_average()
+    con.print(f"[bold]{NAME}[/]  {machine_line(machine())}")
 
     rows = []
     for n in BATCHES:
@@ -132,6 +142,7 @@ def main() -> None:
             "unit": "configurations per second",
             "inputs": "alpha ~ U(alpha_min, alpha_max), alpha_dot ~ N(0, 1), alpha_ddot ~ N(0, 5)",
             "timing": f"timeit-style: autoranged loops >= {min_time} s, {repeat} repeats",
+            "load_average_at_start": load_start,
             "target": {
                 "what": "motion_kinematics (FK + velocity/acceleration) at batch 1e5",
                 "configs_per_s": TARGET,

@@ -253,14 +253,17 @@ def _motion_core(
         b = geometry.crank
         rad, tan = geometry.radial, geometry.tangential
         ca, sa = out["ca"], out["sa"]
-        # v_j = b (-sin a_j t_j + cos a_j z): dH_k/dalpha_j = r_k js[k, j] + delta_kj v_j
+        # v_j = b (-sin a_j t_j + cos a_j z): dH_k/dalpha_j = r_k js[k, j] + delta_kj v_j, so
+        #   J_H[:, j] = (sum_k r_k js[k, j] + v_j) / 3,
+        #   sum_k rho_k x dH_k/dalpha_j = sum_k (rho_k x r_k) js[k, j] + rho_j x v_j.
         v = np.concatenate([(-b * sa)[..., None] * tan[:, :2], (b * ca)[..., None]], axis=-1)
-        dh = js[..., :, None, :] * rad[:, :, None] + v[..., :, :, None] * np.eye(3)[:, None, :]
         rho = out["joints"] - out["centre"][..., None, :]
-        cross = np.cross(rho[..., :, :, None], dh, axisa=-2, axisb=-2, axisc=-2).sum(axis=-3)
+        jh = (rad.T @ js + np.swapaxes(v, -1, -2)) / 3.0
+        rho_r = np.cross(rho, rad)  # (..., k, xyz)
+        cross = np.swapaxes(rho_r, -1, -2) @ js + np.swapaxes(np.cross(rho, v), -1, -2)
         n = out["rotation"][..., :, 2:3]
         jw = c.scale * (cross - 0.5 * n * (n * cross).sum(axis=-2, keepdims=True))
-        out.update(stroke_jacobian=js, position_jacobian=dh.mean(axis=-3), angular_jacobian=jw)
+        out.update(stroke_jacobian=js, position_jacobian=jh, angular_jacobian=jw)
     return out
 
 
@@ -295,7 +298,7 @@ def motion_kinematics(
     with np.errstate(invalid="ignore", divide="ignore"):
         k = _motion_core(geometry, alpha, alpha_dot, alpha_ddot)
     valid = k["valid"]
-    for key, value in k.items():  # NaN everywhere a configuration does not assemble
+    for key, value in k.items() if not valid.all() else ():  # NaN where no assembly
         if key != "valid":
             mask = valid.reshape(valid.shape + (1,) * (value.ndim - valid.ndim))
             k[key] = np.where(mask, value, np.nan)

@@ -6,6 +6,7 @@ The algorithms never import the robot: they see a problem only through
 
 from __future__ import annotations
 
+import functools
 import importlib.metadata
 import platform
 import time
@@ -229,7 +230,12 @@ class EvaluationCounter:
 
 
 def package_versions() -> dict[str, str]:
-    """Versions of parapath, Python and the numerical dependencies."""
+    """Versions of parapath, Python and the numerical dependencies (a fresh copy)."""
+    return dict(_versions())
+
+
+@functools.lru_cache(maxsize=1)
+def _versions() -> dict[str, str]:
     out = {"python": platform.python_version()}
     for name in ("parapath", "numpy", "scipy", "pymoo", "matplotlib", "rich", "mujoco"):
         try:
