@@ -66,11 +66,6 @@ def _rotate_inertia(rot: np.ndarray, inertia: np.ndarray) -> np.ndarray:
     return rot @ inertia @ np.swapaxes(rot, -1, -2)
 
 
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product on the last axis."""
-    return np.cross(a, b)
-
-
 def _dynamics_core(
     robot: Robot, alpha: np.ndarray, alpha_dot: np.ndarray, alpha_ddot: np.ndarray
 ) -> dict[str, np.ndarray]:
@@ -154,26 +149,28 @@ def ball_joint_forces(
     rot = k["rotation"]
     omega, omega_dot = k["angular_velocity"], k["angular_acceleration"]
     rho_c = (rot @ mp.com[:, None])[..., 0]
-    acc_g = k["acceleration"] + _cross(omega_dot, rho_c) + _cross(omega, _cross(omega, rho_c))
+    acc_g = (
+        k["acceleration"] + np.cross(omega_dot, rho_c) + np.cross(omega, np.cross(omega, rho_c))
+    )
     w_f = mp.mass * (acc_g - robot.gravity)
     i_w = _rotate_inertia(rot, mp.inertia)
-    w_m = (i_w @ omega_dot[..., None])[..., 0] + _cross(omega, (i_w @ omega[..., None])[..., 0])
-    w_m = w_m + _cross(rho_c, w_f)
+    w_m = (i_w @ omega_dot[..., None])[..., 0] + np.cross(omega, (i_w @ omega[..., None])[..., 0])
+    w_m = w_m + np.cross(rho_c, w_f)
     f_r = robot.masses.bar.mass * (geo.radial @ robot.gravity - k["stroke_ddot"])
     rad, tan = geo.radial, geo.tangential
     ez = np.array([0.0, 0.0, 1.0])
     rho = k["joints"] - k["centre"][..., None, :]
     f0 = f_r[..., :, None] * rad  # (..., leg, xyz)
     rhs_f = w_f - f0.sum(axis=-2)
-    rhs_m = w_m - _cross(rho, f0).sum(axis=-2)
+    rhs_m = w_m - np.cross(rho, f0).sum(axis=-2)
     mat = np.zeros((*a.shape[:-1], 6, 6))
     for leg in range(3):
         mat[..., 0:3, leg] = tan[leg]
-        mat[..., 3:6, leg] = _cross(
+        mat[..., 3:6, leg] = np.cross(
             rho[..., leg, :], np.broadcast_to(tan[leg], (*rho.shape[:-2], 3))
         )
         mat[..., 0:3, 3 + leg] = ez
-        mat[..., 3:6, 3 + leg] = _cross(
+        mat[..., 3:6, 3 + leg] = np.cross(
             rho[..., leg, :], np.broadcast_to(ez, (*rho.shape[:-2], 3))
         )
     rhs = np.concatenate([rhs_f, rhs_m], axis=-1)
@@ -242,7 +239,7 @@ def body_states(
         link = getattr(ms, name)
         arm = (rot_link @ link.com[:, None])[..., 0]
         pos[name] = pivot + arm
-        vel[name] = _cross(omega_link, arm)
+        vel[name] = np.cross(omega_link, arm)
         angv[name] = omega_link
         inert[name] = _rotate_inertia(rot_link, link.inertia)
         mass[name] = link.mass
@@ -267,7 +264,7 @@ def body_states(
     rot = k["rotation"]
     rho_c = (rot @ mp.com[:, None])[..., 0]
     pos["platform"] = k["centre"] + rho_c
-    vel["platform"] = k["velocity"] + _cross(k["angular_velocity"], rho_c)
+    vel["platform"] = k["velocity"] + np.cross(k["angular_velocity"], rho_c)
     angv["platform"] = k["angular_velocity"]
     inert["platform"] = _rotate_inertia(rot, mp.inertia)
     mass["platform"] = mp.mass

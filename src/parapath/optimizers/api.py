@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import inspect
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -76,10 +77,6 @@ def _progress_display(enabled: bool, description: str) -> Iterator[Callable | No
 def _check_budget(budget: int | None) -> None:
     if budget is not None and (isinstance(budget, bool) or int(budget) != budget or budget < 1):
         raise ParapathInputError(f"budget = {budget!r} must be a positive integer (evaluations)")
-
-
-def _exact(counter: EvaluationCounter, x: np.ndarray):
-    return counter.problem.evaluate(np.atleast_2d(x))
 
 
 def minimize(
@@ -207,11 +204,11 @@ def _local(
 
 
 def _supports_smoothing(problem: Any) -> bool:
+    """Whether the problem's ``evaluate`` takes a ``smoothing`` keyword (no evaluation)."""
     try:
-        problem.evaluate(np.atleast_2d(problem.x_guess), smoothing=0.1)
-    except TypeError:
+        return "smoothing" in inspect.signature(problem.evaluate).parameters
+    except (TypeError, ValueError):
         return False
-    return True
 
 
 def _run(counter: EvaluationCounter, method: str, seed: int, opts: dict[str, Any]):
