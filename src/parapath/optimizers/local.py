@@ -57,10 +57,13 @@ class LocalSettings:
 class _Model:
     """Cached cost, constraints and their central-difference derivatives at points x."""
 
-    def __init__(self, counter: EvaluationCounter, h: float, central: bool) -> None:
+    def __init__(
+        self, counter: EvaluationCounter, h: float, central: bool, eager: bool = False
+    ) -> None:
         self.counter = counter
         self.h = h
         self.central = central
+        self.eager = eager
         self._key: bytes | None = None
         self._val: tuple[float, np.ndarray] | None = None
         self._dkey: bytes | None = None
@@ -71,8 +74,13 @@ class _Model:
         self.last_x = np.array(x, dtype=float)
         key = x.tobytes()
         if key != self._key:
-            ev = self.counter.evaluate(x[None, :], sample_constraints=True)
-            self._key, self._val = key, (float(ev.f[0]), np.asarray(ev.g)[0])
+            if self.eager:
+                # SLSQP nearly always asks for the gradient where it asked for the value:
+                # one batched stencil is cheaper than a single row followed by the stencil.
+                self.derivatives(x)
+            else:
+                ev = self.counter.evaluate(x[None, :], sample_constraints=True)
+                self._key, self._val = key, (float(ev.f[0]), np.asarray(ev.g)[0])
         return self._val  # type: ignore[return-value]
 
     def derivatives(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -151,21 +159,15 @@ def slsqp_refine(
     st = settings or LocalSettings()
     problem = counter.problem
     lower, upper = np.asarray(problem.lower, float), np.asarray(problem.upper, float)
-    model = _Model(counter, st.fd_step, central=st.fd_scheme == "central")
+    model = _Model(counter, st.fd_step, central=st.fd_scheme == "central", eager=True)
     x0 = np.clip(np.asarray(x0, dtype=float), lower, upper)
     n_iter = 0
 
     def cb(xk: np.ndarray) -> None:
         nonlocal n_iter
         n_iter += 1
-        if counter.smoothing > 0.0:
-            # One exact evaluation of the iterate per iteration: keeps the history, the
-            # progress display and the best-so-far (returned on Ctrl-C) in exact terms.
-            smoothing, counter.smoothing = counter.smoothing, 0.0
-            try:
-                counter.evaluate(np.clip(xk, lower, upper)[None, :])
-            finally:
-                counter.smoothing = smoothing
+        # The history, the progress display and the best-so-far (returned on Ctrl-C) stay
+        # in exact terms: smoothed evaluations carry the exact cost (Evaluation.f_exact).
         counter.record()
         if counter.stop_requested:
             raise StopIteration
