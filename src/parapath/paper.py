@@ -213,9 +213,11 @@ def table2_markdown(rows: list[dict[str, Any]]) -> str:
         "- With `absolute` (actuator work in J, the physically meaningful default) the energy",
         "  hardly depends on T, so every weighting drives T to its lower bound: a different",
         "  answer from the paper's, and a finding rather than a bug.",
-        "- The paper's (0.5, 0.5) optimum at exactly 2.0 s and (0.2, 0.8) at exactly 1.0 s",
-        "  assume a negligible inertial share; with the estimated masses the optimum of",
-        "  (0.5, 0.5) sits slightly below 2 s (docs/problem.md).",
+        "- With mean power, E ~ e (T0/T) E0 and the optimum is T* = T0 sqrt(w1 e / w2),",
+        "  clipped to [1, 3] s. For (0.5, 0.5) the model's optimum sits at 1.964 s rather",
+        "  than 2.0 s: the optimiser lowers the shape factor e to about 0.978, and at the",
+        "  optimal shape e grows slightly with T (the inertial share), which gives",
+        "  T* = T0 sqrt(w1 (e - T e') / w2) (docs/problem.md, section 12).",
         "",
     ]
     return "\n".join(lines)

@@ -33,7 +33,7 @@ METHODS: tuple[str, ...] = ("hybrid", "gaot", "ga", "de", "cmaes", "slsqp")
 #: Smoothing continuation of the local phase: (relative smoothing, SLSQP iterations).
 #: First-order optimality below which the local phase stops after its schedule, and the
 #: most extra SLSQP iterations it may spend to get there.
-KKT_TOL = 1e-2
+KKT_TOL = 3e-3
 MAX_EXTRA_ITER = 100
 SMOOTHING_SCHEDULE: tuple[tuple[float, int], ...] = ((3e-2, 25), (3e-3, 25))
 
