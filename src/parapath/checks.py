@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .config import PRESETS
 from .dynamics import inverse_dynamics, mechanical_energy
 from .robot import Robot
 
@@ -28,8 +29,9 @@ __all__ = [
     "statics_check",
 ]
 
-_START = np.radians([60.0, 50.0, 80.0])
-_END = np.radians([90.0, 120.0, 100.0])
+# The paper's example move (Section 5), from the preset.
+_START = np.radians(PRESETS["paper"]["task"]["alpha_start_deg"])
+_END = np.radians(PRESETS["paper"]["task"]["alpha_end_deg"])
 
 
 @dataclass(frozen=True)
