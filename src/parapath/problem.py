@@ -205,6 +205,9 @@ class Evaluation:
     g : ndarray (P, n_g) or None
         Per-sample constraints in g <= 0 form (see
         :meth:`TrajectoryProblem.sample_constraints`), when requested.
+    f_exact : ndarray (P,) or None
+        With ``smoothing > 0``: the exact (unsmoothed) cost from the same samples, so that a
+        gradient method's bookkeeping can stay in exact terms at no extra cost.
     """
 
     f: np.ndarray
@@ -214,6 +217,7 @@ class Evaluation:
     cv: np.ndarray
     peak_torque: np.ndarray
     g: np.ndarray | None = None
+    f_exact: np.ndarray | None = None
 
     @property
     def feasible(self) -> np.ndarray:
@@ -390,7 +394,10 @@ class TrajectoryProblem:
             guess_cp = _zero_acc_guess(rest, guess_cp)
         x0 = np.concatenate([rest.free_points(guess_cp).ravel(), [self.time_guess]])
         object.__setattr__(self, "_x_guess", x0)
-        e0 = self._energy_only(x0[None, :])[0]
+        power, tau, _ = self._power(self._dynamics(x0[None, :], self.n_samples, False))
+        # The guess's mean absolute power per crank: the scale of `smoothing` (W).
+        object.__setattr__(self, "_power_scale", float(np.abs(power).mean()))
+        e0 = self._energy(power, tau, x0[None, -1])[0]
         if not (np.isfinite(e0) and e0 > 0.0):
             raise ParapathInputError(
                 f"the guess trajectory has energy E0 = {e0:.6g} "
@@ -509,27 +516,21 @@ class TrajectoryProblem:
             out["det_ratio"] = raw["det_ratio"].reshape(shape[1:])
         return out
 
+    @staticmethod
+    def _power(d: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(power, tau, ok): crank powers and torques (3, P, N), zero where unassembled."""
+        ok = np.isfinite(d["tau"]).all(axis=0) & np.isfinite(d["stroke"]).all(axis=0)
+        tau = np.where(ok[None], d["tau"], 0.0)
+        return tau * d["alpha_dot"], tau, ok
+
     def _energy(
-        self, d, T: np.ndarray, smoothing: float = 0.0
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        tau = d["tau"]
-        ok = np.isfinite(tau).all(axis=0) & np.isfinite(d["stroke"]).all(axis=0)  # (P, N)
-        tau = np.where(ok[None], tau, 0.0)
-        power = tau * d["alpha_dot"]
-        # (P, N, 3) layout for the quadrature helper
-        eps = smoothing * getattr(self, "_power_scale", 0.0)
-        energy = energy_from_power(
+        self, power: np.ndarray, tau: np.ndarray, T: np.ndarray, smoothing: float = 0.0
+    ) -> np.ndarray:
+        """Energy (P,) from leg-first power and torque arrays (3, P, N)."""
+        eps = smoothing * self._power_scale  # type: ignore[attr-defined]
+        return energy_from_power(
             np.moveaxis(power, 0, -1), np.moveaxis(tau, 0, -1), T, self.energy_measure, eps
         )
-        return energy, tau, ok
-
-    def _energy_only(self, x: np.ndarray) -> np.ndarray:
-        d = self._dynamics(x, self.n_samples, singularity=False)
-        tau = np.where(np.isfinite(d["tau"]), d["tau"], 0.0)
-        # Mean absolute power per crank of this trajectory: the scale of `smoothing`.
-        mean_power = np.abs(tau * d["alpha_dot"]).mean(axis=(0, 2))
-        object.__setattr__(self, "_power_scale", float(mean_power[0]))
-        return self._energy(d, x[:, -1])[0]
 
     def evaluate(
         self,
@@ -567,14 +568,28 @@ class TrajectoryProblem:
         T = x[:, -1]
         if not (math.isfinite(smoothing) and smoothing >= 0.0):
             raise ParapathInputError(f"smoothing = {smoothing!r} must be finite and >= 0")
-        energy, tau, ok = self._energy(d, T, smoothing)
+        power, tau, ok = self._power(d)
+        energy = self._energy(power, tau, T, smoothing)
         w1, w2 = self.weights
         f = w1 * energy / self.energy_guess + w2 * T / self.time_guess
+        f_exact = None
+        if smoothing > 0.0:
+            exact = self._energy(power, tau, T)
+            f_exact = w1 * exact / self.energy_guess + w2 * T / self.time_guess
         viol, scale = self._violations(x, d, tau, ok)
         cv = (viol / scale).sum(axis=-1)
         peak = np.abs(tau).max(axis=-1).T
         g = self._sample_g(d, ok) if sample_constraints else None
-        return Evaluation(f=f, energy=energy, time=T, violation=viol, cv=cv, peak_torque=peak, g=g)
+        return Evaluation(
+            f=f,
+            energy=energy,
+            time=T,
+            violation=viol,
+            cv=cv,
+            peak_torque=peak,
+            g=g,
+            f_exact=f_exact,
+        )
 
     def _violations(self, x, d, tau, ok):
         geo = self.robot.geometry

@@ -18,11 +18,12 @@ from .base import (
     Progress,
     Result,
     best_index,
+    is_feasible,
     package_versions,
 )
 from .gaot import GaotSettings
 from .global_search import run_gaot, run_pymoo
-from .local import LocalSettings, slsqp_refine
+from .local import LocalSettings, kkt_residual, slsqp_refine
 
 __all__ = ["METHODS", "Method", "ParetoResult", "minimize", "pareto"]
 
@@ -35,6 +36,10 @@ METHODS: tuple[str, ...] = ("hybrid", "gaot", "ga", "de", "cmaes", "slsqp")
 #: most extra SLSQP iterations it may spend to get there.
 KKT_TOL = 3e-3
 MAX_EXTRA_ITER = 100
+#: Relative margin by which another design must beat the local phase's end point (a KKT
+#: point of the smoothed problem) to be returned instead: above finite-difference noise and
+#: the smoothing bias (~1e-5), far below the accuracy that matters (0.1 %).
+END_MARGIN = 1e-4
 SMOOTHING_SCHEDULE: tuple[tuple[float, int], ...] = ((3e-2, 25), (3e-3, 25))
 
 
@@ -169,8 +174,10 @@ def _local(
     smooth_ok = _supports_smoothing(problem)
     stages = list(schedule if smooth_ok else ((0.0, sum(i for _, i in schedule)),))
     extra = 0
+    last_smoothing = 0.0
     while stages:
         rel, iters = stages.pop(0)
+        last_smoothing = float(rel)
         st = LocalSettings(max_iter=int(iters))
         counter.smoothing = float(rel)
         try:
@@ -195,12 +202,23 @@ def _local(
     # Choose among the end, the start and the best exactly evaluated iterate, by exact,
     # feasibility-first comparison (feasible within FEASIBILITY_TOL: an optimum on an
     # active constraint violates it by round-off). The KKT figure belongs to the end point.
+    # The end point is kept unless another candidate is better by more than END_MARGIN
+    # (relative): points met on the way can be lower by noise or smoothing bias.
     cands = [x, x0] + ([counter.best_x] if counter.best_x is not None else [])
     ev = problem.evaluate(np.vstack(cands))
     i = best_index(ev.f, ev.cv)
-    if i != 0 and np.array_equal(cands[i], x):
-        i = 0
-    return cands[i], message, (kkt if i == 0 else None)
+    keep_end = is_feasible(float(ev.cv[0])) == is_feasible(float(ev.cv[i])) and float(
+        ev.f[0]
+    ) <= float(ev.f[i]) + END_MARGIN * abs(float(ev.f[i]))
+    if keep_end or np.array_equal(cands[i], x):
+        return x, message, kkt
+    # Another point is better: report the first-order optimality where we stop.
+    counter.smoothing = last_smoothing
+    try:
+        kkt = kkt_residual(counter, cands[i])
+    finally:
+        counter.smoothing = 0.0
+    return cands[i], message, kkt
 
 
 def _supports_smoothing(problem: Any) -> bool:

@@ -40,6 +40,7 @@ class EvaluationLike(Protocol):
     time: np.ndarray  # (P,)
     cv: np.ndarray  # (P,) aggregate violation, 0 = feasible
     g: np.ndarray | None  # (P, n_g) per-sample constraints (g <= 0), on request
+    # Optional attribute: f_exact (P,), the exact cost of a smoothed evaluation.
 
 
 class OptimizationProblem(Protocol):
@@ -158,7 +159,7 @@ class EvaluationCounter:
         self._records: list[tuple[int, float, float, float, str]] = []
         self._batch_f: list[np.ndarray] = []
         self.phase = "global"
-        self.smoothing = 0.0  # > 0: evaluate with smoothed energy (not tracked as best)
+        self.smoothing = 0.0  # > 0: evaluate with smoothed energy (best tracked by f_exact)
         self.stop_requested = False
         self.t_start = time.perf_counter()
 
@@ -179,21 +180,22 @@ class EvaluationCounter:
         else:
             ev = self.problem.evaluate(x, sample_constraints=sample_constraints)
         self.n_evaluations += x.shape[0]
-        self._batch_f.append(np.asarray(ev.f))
-        if self.smoothing > 0.0:
+        # Bookkeeping in exact terms: a smoothed evaluation may carry the exact cost.
+        f = ev.f if self.smoothing <= 0.0 else getattr(ev, "f_exact", None)
+        if f is None:
             return ev
+        f = np.asarray(f, dtype=float)
+        self._batch_f.append(f)
         # Only designs within the bounds can become the best (finite-difference stencils
         # may step just outside them).
         inside = np.all((x >= self._lower) & (x <= self._upper), axis=1)
         if not inside.any():
             return ev
         cv = np.where(inside, np.asarray(ev.cv, dtype=float), np.inf)
-        i = best_index(np.where(inside, ev.f, np.inf), cv)
-        if self.best_x is None or better(
-            float(ev.f[i]), float(ev.cv[i]), self.best_f, self.best_cv
-        ):
+        i = best_index(np.where(inside, f, np.inf), cv)
+        if self.best_x is None or better(float(f[i]), float(ev.cv[i]), self.best_f, self.best_cv):
             self.best_x = x[i].copy()
-            self.best_f = float(ev.f[i])
+            self.best_f = float(f[i])
             self.best_cv = float(ev.cv[i])
         return ev
 

@@ -15,7 +15,7 @@ from scipy.optimize import Bounds, minimize, nnls
 
 from .base import BudgetExhausted, EvaluationCounter
 
-__all__ = ["LocalSettings", "first_order_optimality", "slsqp_refine"]
+__all__ = ["LocalSettings", "first_order_optimality", "kkt_residual", "slsqp_refine"]
 
 
 @dataclass(frozen=True)
@@ -201,11 +201,22 @@ def slsqp_refine(
         message = "stopped by callback"
     if x_end is x0 and model.last_x is not None:
         x_end = model.last_x
-    x_best = x_end
-    kkt = None
-    if counter.remaining >= 2 * x_best.size + 1:
-        check = _Model(counter, st.fd_step, central=True)
-        grad, jac = check.derivatives(x_best)
-        _, g = check.values(x_best)
-        kkt = first_order_optimality(grad, g, jac, x_best, lower, upper, st.active_tol)
-    return LocalOutcome(x_best, n_iter, success, message, kkt)
+    return LocalOutcome(x_end, n_iter, success, message, kkt_residual(counter, x_end, st))
+
+
+def kkt_residual(
+    counter: EvaluationCounter, x: np.ndarray, settings: LocalSettings | None = None
+) -> float | None:
+    """First-order optimality at x, by central differences through ``counter``.
+
+    Uses the counter's current smoothing. None if the budget cannot pay for the 2 n + 1
+    evaluations.
+    """
+    st = settings or LocalSettings()
+    if counter.remaining < 2 * x.size + 1:
+        return None
+    lower, upper = np.asarray(counter.problem.lower), np.asarray(counter.problem.upper)
+    check = _Model(counter, st.fd_step, central=True)
+    grad, jac = check.derivatives(x)
+    _, g = check.values(x)
+    return first_order_optimality(grad, g, jac, x, lower, upper, st.active_tol)
