@@ -331,7 +331,9 @@ def test_console_script_bad_input_no_traceback(tmp_path):
 def test_optimize_writes_trajectory_and_result(capsys, tmp_path):
     out_dir = tmp_path / "opt"
     out_dir.mkdir()
-    (out_dir / "stale.txt").write_text("from an earlier run")  # replaced as a whole
+    # An earlier parapath output (it has a result.json) is replaced as a whole.
+    (out_dir / "result.json").write_text("{}")
+    (out_dir / "stale.txt").write_text("from an earlier run")
     code, out, err = run_cli(
         ["optimize", PAPER_TOML, "--out", out_dir, "--quiet", "--budget", "400"], capsys
     )

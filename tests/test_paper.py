@@ -31,6 +31,7 @@ from parapath.paper import (
     case_folder,
     reproduce_paper,
 )
+from parapath.reporting.html import staged_output_dir
 from parapath.reporting.outputs import TRAJECTORY_COLUMNS, sample_count
 from parapath.reporting.paper_report import FIGURE_FILES
 
@@ -448,6 +449,7 @@ def test_failure_mid_run_leaves_nothing(tmp_path, replay, monkeypatch, module, n
 def test_failure_keeps_previous_output(tmp_path, replay, monkeypatch):
     out = tmp_path / "paper"
     out.mkdir()
+    (out / "run.json").write_text("{}")  # a previous parapath output (replaceable)
     (out / "keep.txt").write_text("previous run")
     monkeypatch.setattr(
         outputs_mod,
@@ -457,7 +459,26 @@ def test_failure_keeps_previous_output(tmp_path, replay, monkeypatch):
     with pytest.raises(RuntimeError, match="boom"):
         reproduce_paper(out, PaperSettings(mujoco=False))
     assert [p.name for p in tmp_path.iterdir()] == ["paper"]
-    assert [p.name for p in out.iterdir()] == ["keep.txt"]
+    assert sorted(p.name for p in out.iterdir()) == ["keep.txt", "run.json"]
+
+
+def test_refuses_to_replace_a_foreign_folder(tmp_path):
+    # A non-empty folder without parapath output would be replaced as a whole: refused
+    # before any work, and nothing in it is touched.
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "important.txt").write_text("keep me")
+    with pytest.raises(ParapathInputError, match="holds no parapath output"):
+        reproduce_paper(out, PaperSettings(mujoco=False))
+    assert [p.name for p in out.iterdir()] == ["important.txt"]
+    assert [p.name for p in tmp_path.iterdir()] == ["mine"]
+
+
+def test_refuses_the_current_folder(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ParapathInputError, match="current folder"):
+        reproduce_paper(".", PaperSettings(mujoco=False))
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_interrupt_via_cli(tmp_path, replay, monkeypatch, capsys):
@@ -476,7 +497,7 @@ def test_interrupt_via_cli(tmp_path, replay, monkeypatch, capsys):
 def test_output_folder_mode_follows_umask(tmp_path):
     old = os.umask(0o022)
     try:
-        with paper_mod._staging(tmp_path / "out") as tmp:
+        with staged_output_dir(tmp_path / "out") as tmp:
             (tmp / "file.txt").write_text("x")
     finally:
         os.umask(old)

@@ -7,6 +7,7 @@ Angles and lengths are in degrees and millimetres here; bad input gives a one-li
 from __future__ import annotations
 
 import argparse
+import csv
 import math
 import sys
 from collections.abc import Sequence
@@ -248,10 +249,11 @@ def _optimizer_budget(args, cfg):
 def _cmd_optimize(args: argparse.Namespace) -> int:
     from .config import load_config
     from .optimizers import minimize
-    from .paper import _staging
+    from .reporting.html import check_output_dir, staged_output_dir
     from .reporting.outputs import result_to_dict, write_json, write_trajectory_csv
 
     problem, cfg = load_config(args.config)
+    out = check_output_dir(args.out or Path("results") / Path(args.config).stem)
     method = args.method or cfg.method
     seed = cfg.seed if args.seed is None else args.seed
     options = {
@@ -265,8 +267,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         progress=_interactive(args),
         options=options or None,
     )
-    out = Path(args.out or Path("results") / Path(args.config).stem)
-    with _staging(out) as tmp:
+    with staged_output_dir(out) as tmp:
         write_trajectory_csv(tmp / "trajectory.csv", problem, res.x)
         write_json(tmp / "result.json", result_to_dict(res))
     con = _console()
@@ -291,11 +292,12 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
 def _cmd_pareto(args: argparse.Namespace) -> int:
     from .config import load_config
     from .optimizers import pareto
-    from .paper import _staging
     from .reporting.figures import pareto_figure, save_figure
+    from .reporting.html import check_output_dir, staged_output_dir
     from .reporting.outputs import write_json
 
     problem, cfg = load_config(args.config)
+    out = check_output_dir(args.out or Path("results") / f"{Path(args.config).stem}_pareto")
     seed = cfg.seed if args.seed is None else args.seed
     front = pareto(
         problem,
@@ -304,10 +306,12 @@ def _cmd_pareto(args: argparse.Namespace) -> int:
         generations=args.generations,
         progress=_interactive(args),
     )
-    out = Path(args.out or Path("results") / f"{Path(args.config).stem}_pareto")
-    with _staging(out) as tmp:
-        import csv
-
+    if len(front.energy) == 0:
+        raise ParapathInputError(
+            "NSGA-II found no feasible design: relax the limits in the config or raise "
+            f"--pop (now {args.pop}) and --generations (now {args.generations})"
+        )
+    with staged_output_dir(out) as tmp:
         with (tmp / "pareto.csv").open("w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(
@@ -323,6 +327,8 @@ def _cmd_pareto(args: argparse.Namespace) -> int:
             tmp / "pareto.json",
             {
                 "energy": front.energy,
+                "energy_measure": problem.energy_measure.value,
+                "energy_unit": problem.energy_unit,
                 "time_s": front.time,
                 "x": front.x,
                 "seed": seed,
@@ -345,19 +351,10 @@ def _cmd_pareto(args: argparse.Namespace) -> int:
 
 
 def _cmd_paper(args: argparse.Namespace) -> int:
-    from .paper import PaperSettings, reproduce_paper
+    from .paper import QUICK_SETTINGS, PaperSettings, reproduce_paper
 
-    st = PaperSettings(seed=args.seed, method=args.method, budget=args.budget)
-    if args.quick:
-        st = PaperSettings(
-            seed=args.seed,
-            method=args.method,
-            budget=args.budget,
-            pareto_pop=16,
-            pareto_generations=5,
-            gaot_generations=5,
-            mujoco=False,
-        )
+    quick = QUICK_SETTINGS if args.quick else {}
+    st = PaperSettings(seed=args.seed, method=args.method, budget=args.budget, **quick)
     con = _console()
     log = None if args.quiet else (lambda msg: con.print(msg, soft_wrap=True))
     run = reproduce_paper(args.out, st, progress=_interactive(args), log=log)
@@ -448,6 +445,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("parapath: interrupted; no partial output was written", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except OSError as exc:  # e.g. an unwritable output folder or a full disk
+        print(f"parapath: error: cannot write the output: {exc}", file=sys.stderr)
+        return EXIT_FAILED_CHECK
 
 
 if __name__ == "__main__":  # pragma: no cover

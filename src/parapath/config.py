@@ -182,9 +182,8 @@ def _numbers(where: str, value: Any, n: int | None = 3) -> np.ndarray:
     if (n is not None and len(vals) != n) or not all(
         isinstance(v, int | float) and not isinstance(v, bool) for v in vals
     ):
-        raise ParapathInputError(
-            f"config '{where}' = {value!r} must be {n} numbers" if n else f"'{where}' numbers"
-        )
+        what = f"{n} numbers" if n else "one number or a list of 3 numbers"
+        raise ParapathInputError(f"config '{where}' = {value!r} must be {what}")
     arr = np.asarray(vals, dtype=float)
     if not np.all(np.isfinite(arr)):
         raise ParapathInputError(f"config '{where}' = {value!r} must be finite")
@@ -224,6 +223,10 @@ def problem_from_config(
         )
     rob = dict(data.get("robot", {}))
     if "file" in rob:
+        if not isinstance(rob["file"], str):
+            raise ParapathInputError(
+                f"config 'robot.file' = {rob['file']!r} must be a path (a string)"
+            )
         path = Path(rob.pop("file"))
         if base_dir is not None and not path.is_absolute():
             path = base_dir / path

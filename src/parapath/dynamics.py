@@ -142,6 +142,11 @@ def ball_joint_forces(
         [leg, xyz] in world axes.
     """
     a, ad, add = _prepare(alpha, alpha_dot, alpha_ddot)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return _ball_joint_forces(robot, a, ad, add)
+
+
+def _ball_joint_forces(robot: Robot, a: np.ndarray, ad: np.ndarray, add: np.ndarray):
     geo = robot.geometry
     k = _motion_core(geo, a, ad, add, jacobians=False)
     # Platform Newton-Euler wrench about H, from the kinematics (not from the kernel).
@@ -256,9 +261,7 @@ def body_states(
         pos[name] = origin + leg_frame @ body.com
         vel[name] = v
         angv[name] = np.zeros_like(v)
-        inert[name] = np.broadcast_to(
-            leg_frame @ body.inertia @ np.swapaxes(leg_frame, -1, -2), (*v.shape, 3)
-        )
+        inert[name] = np.broadcast_to(_rotate_inertia(leg_frame, body.inertia), (*v.shape, 3))
         mass[name] = body.mass
     mp = ms.moving_platform
     rot = k["rotation"]

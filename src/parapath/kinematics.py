@@ -298,15 +298,15 @@ def motion_kinematics(
     with np.errstate(invalid="ignore", divide="ignore"):
         k = _motion_core(geometry, alpha, alpha_dot, alpha_ddot)
     valid = k["valid"]
-    for key, value in k.items() if not valid.all() else ():  # NaN where no assembly
-        if key != "valid":
-            mask = valid.reshape(valid.shape + (1,) * (value.ndim - valid.ndim))
-            k[key] = np.where(mask, value, np.nan)
-    joints = k["joints"]
+    if not valid.all():  # NaN everywhere a configuration does not assemble
+        for key, value in k.items():
+            if key != "valid":
+                mask = valid.reshape(valid.shape + (1,) * (value.ndim - valid.ndim))
+                k[key] = np.where(mask, value, np.nan)
     pose = Pose(
         alpha=alpha,
         stroke=k["stroke"],
-        joints=joints,
+        joints=k["joints"],
         position=k["centre"],
         rotation=k["rotation"],
         valid=valid,
@@ -498,14 +498,16 @@ def inverse_kinematics_position(
     if tgt.shape != (3,) or not np.all(np.isfinite(tgt)):
         raise ParapathInputError(f"target = {target!r} must be 3 finite numbers (x, y, z in m)")
     b, h = geometry.crank, geometry.bar
-    zmin, zmax = h + b * np.sin(geometry.alpha_min), h + b
-    zmin = h + b * min(np.sin(geometry.alpha_min), np.sin(geometry.alpha_max))
+    s_lo, s_hi = np.sin(geometry.alpha_min), np.sin(geometry.alpha_max)
+    through_90 = geometry.alpha_min <= np.pi / 2 <= geometry.alpha_max
+    zmin = h + b * min(s_lo, s_hi)
+    zmax = h + b * (1.0 if through_90 else max(s_lo, s_hi))
     if not (zmin - 1e-12 <= tgt[2] <= zmax + 1e-12):
         raise ParapathInputError(
             f"target height z = {tgt[2] * 1e3:.3f} mm is out of reach: the platform centre "
             f"can be between {zmin * 1e3:.3f} and {zmax * 1e3:.3f} mm within the crank limits"
         )
-    if np.isclose(tgt[2], zmax, rtol=0.0, atol=1e-9):
+    if through_90 and np.isclose(tgt[2], zmax, rtol=0.0, atol=1e-9):
         raise ParapathInputError(
             f"target height z = {tgt[2] * 1e3:.3f} mm is the maximum height (all cranks at "
             "90 deg), a singular surface of the map alpha -> H (dz/dalpha = 0); choose a lower z"
@@ -630,7 +632,7 @@ def check_configuration(
     with np.errstate(invalid="ignore", divide="ignore"):
         k = _motion_core(geometry, alpha, zeros, zeros)
         # Closure Jacobian wrt strokes: rows (A_p, -B_p) in the cyclic pattern.
-        hx, hy, hz = k["joints"][..., 0], k["joints"][..., 1], k["joints"][..., 2]
+        hx, hy = k["joints"][..., 0], k["joints"][..., 1]
         rad = geometry.radial
         Dx = hx[..., _I] - hx[..., _J]
         Dy = hy[..., _I] - hy[..., _J]
@@ -643,7 +645,6 @@ def check_configuration(
         jh = np.where(valid[..., None, None], k["position_jacobian"], 0.0)
         ccond = np.where(valid, np.linalg.cond(m), np.inf)
         pcond = np.where(valid, np.linalg.cond(jh), np.inf)
-        _ = hz
     am = np.minimum(alpha - geometry.alpha_min, geometry.alpha_max - alpha).min(axis=-1)
     s = k["stroke"]
     sm = np.minimum(s - geometry.stroke_min, geometry.stroke_max - s).min(axis=-1)

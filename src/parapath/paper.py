@@ -9,14 +9,10 @@ interrupted or failed run leaves nothing behind.
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import io
-import os
-import shutil
-import tempfile
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -25,17 +21,22 @@ import numpy as np
 
 from .checks import CheckResult, run_checks
 from .config import PAPER_WEIGHTS, paper_problem
+from .errors import ParapathInputError
 from .optimizers import METHODS, ParetoResult, Result, minimize, pareto
 from .optimizers.base import package_versions
 from .problem import EnergyMeasure, TrajectoryProblem
 
 __all__ = [
+    "PAPER_E0",
+    "PAPER_T0",
     "PAPER_TABLE2",
+    "QUICK_SETTINGS",
     "TABLE2_COLUMNS",
     "PaperRun",
     "PaperSettings",
     "case_folder",
     "reproduce_paper",
+    "settings_command",
 ]
 
 #: The paper's printed Table 2: (w1, w2) -> (f, E, T) at the optimum; E0 = 36.50, T0 = 2.
@@ -45,6 +46,7 @@ PAPER_TABLE2 = {
     (0.2, 0.8): (0.81, 71.30, 1.0),
 }
 PAPER_E0 = 36.50
+PAPER_T0 = 2.0
 
 TABLE2_COLUMNS = (
     "energy_measure",
@@ -93,8 +95,6 @@ class PaperSettings:
     mujoco: bool = True
 
     def __post_init__(self) -> None:
-        from .errors import ParapathInputError
-
         if self.method not in METHODS:
             raise ParapathInputError(
                 f"method = {self.method!r} is not known; use one of: {', '.join(METHODS)}"
@@ -103,11 +103,31 @@ class PaperSettings:
             raise ParapathInputError(f"seed = {self.seed} must be >= 0")
         if self.budget is not None and self.budget < 1:
             raise ParapathInputError(f"budget = {self.budget} must be >= 1")
-        for name in ("pareto_pop", "pareto_generations", "gaot_generations"):
-            if getattr(self, name) < 1:
-                raise ParapathInputError(f"{name} = {getattr(self, name)} must be >= 1")
-        if self.pareto_pop < 4:
-            raise ParapathInputError(f"pareto_pop = {self.pareto_pop} must be >= 4")
+        for name, least in (("pareto_pop", 4), ("pareto_generations", 1), ("gaot_generations", 1)):
+            if getattr(self, name) < least:
+                raise ParapathInputError(f"{name} = {getattr(self, name)} must be >= {least}")
+
+
+#: Settings ``parapath paper --quick`` changes (for tests and smoke runs).
+QUICK_SETTINGS = {
+    "pareto_pop": 16,
+    "pareto_generations": 5,
+    "gaot_generations": 5,
+    "mujoco": False,
+}
+
+
+def settings_command(st: PaperSettings) -> str:
+    """The command that reproduces a run with these settings."""
+    cli = f"parapath paper --seed {st.seed} --method {st.method}"
+    if st.budget is not None:
+        cli += f" --budget {st.budget}"
+    rest = {k: getattr(st, k) for k in QUICK_SETTINGS}
+    if rest == {k: getattr(PaperSettings(), k) for k in QUICK_SETTINGS}:
+        return cli
+    if rest == QUICK_SETTINGS:
+        return cli + " --quick"
+    return f"python -c 'import parapath.paper as p; p.reproduce_paper(\"OUT\", p.{st!r})'"
 
 
 @dataclass(frozen=True, eq=False)
@@ -153,12 +173,6 @@ def _row(problem: TrajectoryProblem, res: Result) -> dict[str, Any]:
     }
 
 
-def _fmt(v: Any, digits: int = 6) -> str:
-    if isinstance(v, float):
-        return f"{v:.{digits}g}"
-    return str(v)
-
-
 def table2_csv(rows: list[dict[str, Any]]) -> str:
     """table2.csv text."""
     buf = io.StringIO()
@@ -185,7 +199,7 @@ def table2_markdown(rows: list[dict[str, Any]]) -> str:
         lines.append(
             f'| ({w[0]}, {w[1]}) | paper (printed) | {f:.2f} | {e:.2f} | "Nm/s^2" | '
             f"{e / PAPER_E0:.3f} | {t:.1f} | {_index(1.0, f):.1f} % | "
-            f"{_index(PAPER_E0, e):.1f} % | {_index(2.0, t):.1f} % |"
+            f"{_index(PAPER_E0, e):.1f} % | {_index(PAPER_T0, t):.1f} % |"
         )
         for r in rows:
             if (r["w1"], r["w2"]) != w:
@@ -229,30 +243,6 @@ def _stop_if_interrupted(res: Result) -> None:
         raise KeyboardInterrupt
 
 
-@contextlib.contextmanager
-def _staging(out_dir: Path) -> Iterator[Path]:
-    """A temporary folder beside ``out_dir``, renamed to it on success, removed on failure."""
-    out_dir = Path(out_dir)
-    parent = out_dir.resolve().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.partial-", dir=parent))
-    try:
-        yield tmp
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    old = None
-    if out_dir.exists():
-        old = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.old-", dir=parent))
-        os.replace(out_dir, old / "previous")
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o777 & ~umask)  # mkdtemp makes 0700; give the folder the usual mode
-    os.replace(tmp, out_dir)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
-
-
 def reproduce_paper(
     out_dir: str | Path = "results/paper",
     settings: PaperSettings | None = None,
@@ -272,10 +262,12 @@ def reproduce_paper(
     log : callable, optional
         Receives one-line status messages.
     """
+    from .reporting.html import check_output_dir
     from .reporting.outputs import result_to_dict, write_json, write_trajectory_csv
     from .reporting.paper_report import write_figures_and_report
 
     st = settings or PaperSettings()
+    check_output_dir(out_dir)  # before the work, not after it
     say = log or (lambda msg: None)
     t0 = time.perf_counter()
     results: dict[tuple[str, tuple[float, float]], Result] = {}
@@ -318,10 +310,10 @@ def reproduce_paper(
     checks = run_checks(main_problem.robot, seed=st.seed, mujoco=st.mujoco)
     say("verification: " + ", ".join(f"{c.name} {c.value:.1e}" for c in checks))
 
-    from .reporting.html import atomic_write_text
+    from .reporting.html import atomic_write_text, staged_output_dir
 
     files: list[Path] = []
-    with _staging(Path(out_dir)) as tmp:
+    with staged_output_dir(out_dir) as tmp:
         atomic_write_text(tmp / "table2.csv", table2_csv(rows))
         atomic_write_text(tmp / "table2.md", table2_markdown(rows))
         for (measure, w), res in results.items():

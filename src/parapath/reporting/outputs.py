@@ -188,5 +188,5 @@ def result_to_dict(result: Result) -> dict[str, Any]:
 
 
 def write_json(path: str | Path, data: dict[str, Any]) -> Path:
-    """Write a JSON file atomically (2-space indent, sorted sections kept in order)."""
+    """Write a JSON file atomically (2-space indent, keys in insertion order)."""
     return atomic_write_text(path, json.dumps(_jsonable(data), indent=2) + "\n")

@@ -9,9 +9,11 @@ from typing import Any
 import numpy as np
 
 from ..checks import CheckResult
+from ..config import PAPER_WEIGHTS
 from ..kinematics import forward_kinematics
 from ..optimizers import ParetoResult, Result
 from ..optimizers.base import package_versions
+from ..paper import PAPER_E0, PAPER_T0, PAPER_TABLE2, settings_command
 from ..problem import EnergyMeasure, TrajectoryProblem
 from ..robot import robot_to_config
 from .figures import (
@@ -65,7 +67,7 @@ def write_figures_and_report(
     table2_md: str,
 ) -> list[Path]:
     """Write the eight figures and report.html into ``out``; returns the figure paths."""
-    key = (EnergyMeasure.MEAN_ABSOLUTE_POWER.value, (0.8, 0.2))
+    key = (EnergyMeasure.MEAN_ABSOLUTE_POWER.value, PAPER_WEIGHTS[0])
     main = results[key]
     problem: TrajectoryProblem = main.problem
     guess = _states(problem, problem.x_guess)
@@ -100,7 +102,10 @@ def write_figures_and_report(
     )
     paths.append(save_figure(fig, out / "pareto.png"))
     hist = {
-        f"hybrid, w = ({w[0]}, {w[1]})": (res.history.n_evaluations, res.history.best_f)
+        f"{settings.method}, w = ({w[0]}, {w[1]})": (
+            res.history.n_evaluations,
+            res.history.best_f,
+        )
         for (m, w), res in results.items()
         if m == EnergyMeasure.MEAN_ABSOLUTE_POWER.value
     }
@@ -148,12 +153,20 @@ def write_figures_and_report(
                 ),
                 Table(
                     columns=("w1", "w2", "f", 'E ["Nm/s^2"]', "E/E0", "T [s]"),
-                    rows=(
-                        ("0.8", "0.2", "0.81", "23.50", "0.644", "3.0"),
-                        ("0.5", "0.5", "0.98", "35.77", "0.980", "2.0"),
-                        ("0.2", "0.8", "0.81", "71.30", "1.953", "1.0"),
+                    rows=tuple(
+                        (
+                            f"{w[0]}",
+                            f"{w[1]}",
+                            f"{f:.2f}",
+                            f"{e:.2f}",
+                            f"{e / PAPER_E0:.3f}",
+                            f"{t:.1f}",
+                        )
+                        for w, (f, e, t) in PAPER_TABLE2.items()
                     ),
-                    caption="The paper's printed Table 2 (E0 = 36.50, T0 = 2.0 s)",
+                    caption=(
+                        f"The paper's printed Table 2 (E0 = {PAPER_E0:.2f}, T0 = {PAPER_T0:.1f} s)"
+                    ),
                 ),
             ),
             code=(table2_md.split("## What can and cannot be compared")[-1].strip(),),
@@ -194,11 +207,7 @@ def write_figures_and_report(
         ),
         ReportSection(
             heading="How to reproduce",
-            code=(
-                f"parapath paper --seed {settings.seed} --method {settings.method}"
-                + (f" --budget {settings.budget}" if settings.budget else ""),
-                json.dumps(package_versions(), indent=2),
-            ),
+            code=(settings_command(settings), json.dumps(package_versions(), indent=2)),
             paragraphs=(f"This run took {wall_time:.1f} s.",),
         ),
     ]
