@@ -19,6 +19,7 @@ import numpy as np
 from .config import PRESETS
 from .dynamics import inverse_dynamics, mechanical_energy
 from .robot import Robot
+from .trajectory import polynomial_trajectory
 
 __all__ = [
     "CheckResult",
@@ -107,13 +108,8 @@ def path_independence_check(robot: Robot) -> CheckResult:
     worst = 0.0
     for c in (-1.0, 0.0, 1.5):
         for duration in (1.0, 2.0, 3.0):
-            p = 3 * u**2 - 2 * u**3 + c * u**2 * (1 - u) ** 2
-            dp = 6 * u - 6 * u**2 + c * (2 * u - 6 * u**2 + 4 * u**3)
-            ddp = 6 - 12 * u + c * (2 - 12 * u + 12 * u**2)
-            d = _END - _START
-            a = _START + d * p[:, None]
-            ad = d * dp[:, None] / duration
-            add = d * ddp[:, None] / duration**2
+            traj = polynomial_trajectory(_START, _END, duration, shape_c=c)
+            a, ad, add = (traj.evaluate(u * duration, j) for j in range(3))
             power = (inverse_dynamics(robot, a, ad, add).tau * ad).sum(axis=-1)
             work = 0.5 * duration * float(np.dot(wts, power))
             worst = max(worst, abs(work - float(dv)) / abs(float(dv)))

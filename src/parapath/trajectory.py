@@ -46,6 +46,7 @@ __all__ = [
     "control_point_bounds_hold",
     "knot_vector",
     "polynomial_guess",
+    "polynomial_trajectory",
     "uniform_basis_matrices",
     "uniform_grid",
     "uniform_segment_basis",
@@ -746,6 +747,22 @@ def polynomial_guess(
     coef = np.array([0.0, 0.0, 3.0 + c, -2.0 - 2.0 * c, c])
     shape = _blossom_control_points(coef, m)  # (m,), from 0 to 1
     return a_s[:, None] + (a_e - a_s)[:, None] * shape[None, :]
+
+
+def polynomial_trajectory(
+    alpha_start: ArrayLike,
+    alpha_end: ArrayLike,
+    duration: float,
+    shape_c: float = 0.0,
+    n_ctrl: int = 5,
+) -> SplineTrajectory:
+    """The rest-to-rest polynomial of :func:`polynomial_guess` as a trajectory of duration T.
+
+    alpha(t) = a_s + (a_e - a_s) P(t / T), P(u) = 3u^2 - 2u^3 + c u^2 (1 - u)^2, represented
+    exactly (any m >= 5 holds a degree <= 4 polynomial).
+    """
+    cp = polynomial_guess(alpha_start, alpha_end, n_ctrl, shape_c)
+    return SplineTrajectory(cp, duration)
 
 
 def control_point_bounds_hold(

@@ -31,6 +31,7 @@ from .dynamics import inverse_dynamics
 from .errors import ParapathInputError
 from .kinematics import check_alpha, motion_kinematics
 from .robot import RigidBody, Robot
+from .trajectory import polynomial_trajectory
 
 __all__ = [
     "PAPER_ALPHA_END",
@@ -540,11 +541,9 @@ def rest_to_rest_cubic(
     a1 = check_alpha(alpha_end, "alpha_end")
     if not (np.isfinite(duration) and duration > 0.0):
         raise ParapathInputError(f"duration = {duration!r} s must be finite and > 0")
-    u = np.clip(np.asarray(t, dtype=float) / duration, 0.0, 1.0)[:, None]
-    delta = a1 - a0
-    alpha = a0 + delta * (3.0 * u**2 - 2.0 * u**3)
-    alpha_dot = delta * (6.0 * u - 6.0 * u**2) / duration
-    alpha_ddot = delta * (6.0 - 12.0 * u) / duration**2
+    traj = polynomial_trajectory(a0, a1, float(duration))
+    tt = np.clip(np.asarray(t, dtype=float), 0.0, duration)
+    alpha, alpha_dot, alpha_ddot = (traj.evaluate(tt, j) for j in range(3))
     return alpha, alpha_dot, alpha_ddot
 
 
