@@ -8,20 +8,56 @@ The first robot is CaPaMan (Cassino Parallel Manipulator). One module per concep
 Units are SI throughout (m, kg, s, rad, N m).
 """
 
-from .config import PAPER_WEIGHTS, load_config, paper_problem, problem_from_config
-from .dynamics import ball_joint_forces, inverse_dynamics, mechanical_energy
-from .errors import ParapathInputError
-from .kinematics import (
-    check_configuration,
-    forward_kinematics,
-    inverse_kinematics_plane,
-    inverse_kinematics_position,
-    motion_kinematics,
-)
-from .optimizers import Result, minimize, pareto
-from .problem import EnergyMeasure, Limits, Task, TrajectoryProblem
-from .robot import Geometry, MassModel, RigidBody, Robot, default_robot, load_robot
-from .trajectory import RestToRest, SplineTrajectory, polynomial_guess
+from importlib import import_module
+from typing import Any
+
+# The public names and their modules. They are imported on first use (PEP 562), so that
+# `parapath --help` or `parapath fk` does not pay for scipy.interpolate and pymoo.
+_LAZY = {
+    "PAPER_WEIGHTS": "config",
+    "load_config": "config",
+    "paper_problem": "config",
+    "problem_from_config": "config",
+    "ball_joint_forces": "dynamics",
+    "inverse_dynamics": "dynamics",
+    "mechanical_energy": "dynamics",
+    "ParapathInputError": "errors",
+    "check_configuration": "kinematics",
+    "forward_kinematics": "kinematics",
+    "inverse_kinematics_plane": "kinematics",
+    "inverse_kinematics_position": "kinematics",
+    "motion_kinematics": "kinematics",
+    "Result": "optimizers",
+    "minimize": "optimizers",
+    "pareto": "optimizers",
+    "EnergyMeasure": "problem",
+    "Limits": "problem",
+    "Task": "problem",
+    "TrajectoryProblem": "problem",
+    "Geometry": "robot",
+    "MassModel": "robot",
+    "RigidBody": "robot",
+    "Robot": "robot",
+    "default_robot": "robot",
+    "load_robot": "robot",
+    "RestToRest": "trajectory",
+    "SplineTrajectory": "trajectory",
+    "polynomial_guess": "trajectory",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module 'parapath' has no attribute {name!r}")
+    value = getattr(import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_LAZY])
+
 
 __version__ = "0.1.0"
 

@@ -402,12 +402,14 @@ def build_parser() -> argparse.ArgumentParser:
     robot_opt(sp)
     sp.set_defaults(func=_cmd_verify)
 
-    from .optimizers import METHODS
+    # Method names are checked by minimize()/PaperSettings (one-line errors), so that
+    # building the parser does not import the optimizers (pymoo, scipy.optimize).
+    methods = "hybrid, gaot, ga, de, cmaes or slsqp"
 
     sp = sub.add_parser("optimize", help="optimise a task given by a TOML config")
     sp.add_argument("config", metavar="CONFIG.toml")
     sp.add_argument("--out", metavar="DIR")
-    sp.add_argument("--method", choices=METHODS)
+    sp.add_argument("--method", metavar="METHOD", help=methods)
     sp.add_argument("--seed", type=_count)
     sp.add_argument("--budget", type=_count, metavar="N", help="evaluation budget")
     sp.add_argument("--quiet", action="store_true")
@@ -425,7 +427,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("paper", help="reproduce Table 2 and Figures 5-10 of the paper")
     sp.add_argument("--out", default="results/paper", metavar="DIR")
     sp.add_argument("--seed", type=_count, default=0)
-    sp.add_argument("--method", choices=METHODS, default="hybrid")
+    sp.add_argument("--method", default="hybrid", metavar="METHOD", help=methods)
     sp.add_argument("--budget", type=_count, metavar="N", help="evaluation budget per case")
     sp.add_argument("--quick", action="store_true", help="small Pareto/GAOT budgets, no MuJoCo")
     sp.add_argument("--quiet", action="store_true")
