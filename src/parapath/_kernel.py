@@ -476,8 +476,3 @@ def from_leg_first(x: np.ndarray, batch: tuple[int, ...]) -> np.ndarray:
     if x.ndim == 2:
         return x.T.reshape(*batch, 3)
     return np.moveaxis(x, -1, 0).reshape(*batch, *x.shape[:-1])
-
-
-def from_rows(x: np.ndarray, batch: tuple[int, ...]) -> np.ndarray:
-    """(M,) -> (...)."""
-    return x.reshape(batch)

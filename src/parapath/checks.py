@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .config import PRESETS
+from .config import PAPER_ALPHA_END, PAPER_ALPHA_START
 from .dynamics import inverse_dynamics, mechanical_energy
 from .robot import Robot
 from .trajectory import polynomial_trajectory
@@ -30,9 +30,7 @@ __all__ = [
     "statics_check",
 ]
 
-# The paper's example move (Section 5), from the preset.
-_START = np.radians(PRESETS["paper"]["task"]["alpha_start_deg"])
-_END = np.radians(PRESETS["paper"]["task"]["alpha_end_deg"])
+_START, _END = PAPER_ALPHA_START, PAPER_ALPHA_END  # the paper's example move
 
 
 @dataclass(frozen=True)

@@ -60,6 +60,8 @@ from .problem import EnergyMeasure, Limits, Task, TrajectoryProblem
 from .robot import load_robot, robot_from_config
 
 __all__ = [
+    "PAPER_ALPHA_END",
+    "PAPER_ALPHA_START",
     "PAPER_WEIGHTS",
     "PRESETS",
     "OptimizerConfig",
@@ -71,10 +73,19 @@ __all__ = [
 #: The three weightings (w1, w2) of the paper's Table 2.
 PAPER_WEIGHTS = ((0.8, 0.2), (0.5, 0.5), (0.2, 0.8))
 
+#: The paper's example move (Section 5): crank angles at the start and end, rad.
+_PAPER_START_DEG = [60.0, 50.0, 80.0]
+_PAPER_END_DEG = [90.0, 120.0, 100.0]
+PAPER_ALPHA_START = np.radians(_PAPER_START_DEG)
+PAPER_ALPHA_END = np.radians(_PAPER_END_DEG)
+
 #: Named presets. ``paper``: Section 5 with the energy measure that reproduces Table 2.
 PRESETS: dict[str, dict[str, Any]] = {
     "paper": {
-        "task": {"alpha_start_deg": [60.0, 50.0, 80.0], "alpha_end_deg": [90.0, 120.0, 100.0]},
+        "task": {
+            "alpha_start_deg": list(_PAPER_START_DEG),
+            "alpha_end_deg": list(_PAPER_END_DEG),
+        },
         "objective": {"weights": [0.8, 0.2], "energy_measure": "mean_absolute_power"},
         "time": {"guess_s": 2.0, "min_s": 1.0, "max_s": 3.0},
         "trajectory": {

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from .config import PRESETS
+from .config import PAPER_ALPHA_END, PAPER_ALPHA_START, PRESETS
 from .dynamics import inverse_dynamics
 from .errors import ParapathInputError
 from .kinematics import check_alpha, motion_kinematics
@@ -49,8 +49,6 @@ __all__ = [
 ]
 
 #: The paper's test move: crank angles at the start and end (rad) and its duration (s).
-PAPER_ALPHA_START = np.radians(PRESETS["paper"]["task"]["alpha_start_deg"])
-PAPER_ALPHA_END = np.radians(PRESETS["paper"]["task"]["alpha_end_deg"])
 PAPER_DURATION = float(PRESETS["paper"]["time"]["guess_s"])
 
 #: Platform ball joint carried by the tree (the other two are ``connect`` closures).
