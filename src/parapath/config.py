@@ -43,7 +43,10 @@ the key names (deg, mm, s, N m) and converted to SI here::
     via_tolerance_mm = 2              # (default 1)
 
     [robot]                           # overrides of parapath/robots/capaman/data/capaman.toml, or
-    # file = "my_robot.toml"          # a robot file (relative to this config)
+    # file = "my_robot.toml"          # a robot file (relative to this config), or
+    # kind = "mjcf"                   # a robot from an MJCF file (docs/mjcf.md):
+    # file = "five_bar.xml"           #   the MJCF file (relative to this config),
+    # actuated = ["j1", "j2"]         #   the actuated joints, platform = "<site/body>"
 
     [optimizer]
     method = "hybrid"
@@ -64,7 +67,7 @@ import numpy as np
 from .errors import ParapathInputError, read_toml
 from .path import PathLimits
 from .problem import EnergyMeasure, Limits, Task, TrajectoryProblem
-from .robots import load_robot_model, robot_model
+from .robots import _mjcf_model, load_robot_model, robot_model
 from .robots.capaman.model import (
     PAPER_ALPHA_END,
     PAPER_ALPHA_START,
@@ -136,10 +139,27 @@ PRESETS: dict[str, dict[str, Any]] = {
         "robot": {"kind": "delta"},
         "optimizer": {"method": "hybrid", "seed": 0},
     },
+    # A robot from an MJCF file (docs/mjcf.md): no task of its own (the config gives it);
+    # the singularity bound is off, as the MJCF measure is scaled differently from the
+    # closed forms' (give limits.min_singularity for the file's mechanism).
+    "mjcf": {
+        "task": {},
+        "objective": {"weights": [0.5, 0.5], "energy_measure": "absolute"},
+        "time": {"guess_s": 1.0, "min_s": 0.2, "max_s": 5.0},
+        "trajectory": {
+            "n_ctrl": 8,
+            "samples_per_span": 25,
+            "zero_acceleration": False,
+            "guess_shape": 0.0,
+        },
+        "limits": {"min_singularity": 0.0},
+        "robot": {"kind": "mjcf"},
+        "optimizer": {"method": "hybrid", "seed": 0},
+    },
 }
 
 #: The preset a config starts from when it names none: by its robot kind.
-_DEFAULT_PRESET = {"capaman": "paper", "delta": "delta"}
+_DEFAULT_PRESET = {"capaman": "paper", "delta": "delta", "mjcf": "mjcf"}
 
 _SCHEMA: dict[str, dict[str, tuple[type, ...]]] = {
     "task": {
@@ -377,7 +397,10 @@ def problem_from_config(
             f"config 'robot' must be a table of robot overrides, got {data['robot']!r}"
         )
     rob = dict(data.get("robot", {}))
-    if "file" in rob:
+    if rob.get("kind") == "mjcf":  # robot.file is the MJCF file, relative to the config
+        rob.pop("kind")
+        robot = _mjcf_model(rob, base_dir)
+    elif "file" in rob:
         if not isinstance(rob["file"], str):
             raise ParapathInputError(
                 f"config 'robot.file' = {rob['file']!r} must be a path (a string)"

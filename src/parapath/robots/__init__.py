@@ -9,6 +9,7 @@ kind        robot                                                  data
 =========== ====================================================== =======================
 ``capaman`` CaPaMan, the Cassino Parallel Manipulator (the paper)  ``capaman/data/*.toml``
 ``delta``   Delta robot (Clavel), IRB 360-1/1600 geometry          ``delta/data/delta.toml``
+``mjcf``    any closed-chain MJCF model (``docs/mjcf.md``)          the user's MJCF file
 =========== ====================================================== =======================
 """
 
@@ -22,6 +23,7 @@ from ..errors import ParapathInputError, read_toml
 from .base import Joint, JointKind, RobotModel, RobotMotion
 
 __all__ = [
+    "MODEL_KINDS",
     "ROBOT_KINDS",
     "Joint",
     "JointKind",
@@ -31,16 +33,52 @@ __all__ = [
     "robot_model",
 ]
 
-#: Registry keys of the robots parapath ships.
+#: Registry keys of the robots parapath ships (with their data).
 ROBOT_KINDS: tuple[str, ...] = ("capaman", "delta")
+#: Every registry key: the shipped robots and ``"mjcf"`` (a robot from the user's file).
+MODEL_KINDS: tuple[str, ...] = (*ROBOT_KINDS, "mjcf")
+_MJCF_KEYS = ("file", "actuated", "platform", "name")
 
 
 def _check_kind(kind: Any) -> str:
-    if not isinstance(kind, str) or kind not in ROBOT_KINDS:
+    if not isinstance(kind, str) or kind not in MODEL_KINDS:
         raise ParapathInputError(
-            f"robot kind = {kind!r} is not known; use one of: {', '.join(ROBOT_KINDS)}"
+            f"robot kind = {kind!r} is not known; use one of: {', '.join(MODEL_KINDS)}"
         )
     return kind
+
+
+def _mjcf_model(over: Mapping[str, Any], base_dir: Path | None = None) -> RobotModel:
+    """``kind = "mjcf"``: ``file`` (relative to ``base_dir``), ``actuated``, optional
+    ``platform`` and ``name``."""
+    from .mjcf import MjcfModel
+
+    unknown = sorted(set(over) - set(_MJCF_KEYS))
+    if unknown:
+        raise ParapathInputError(
+            f"unknown mjcf robot config key '{unknown[0]}'; allowed: {', '.join(_MJCF_KEYS)}"
+        )
+    for key in ("file", "actuated"):
+        if key not in over:
+            raise ParapathInputError(
+                f"robot kind = 'mjcf' needs '{key}' (file = the MJCF path, actuated = the list "
+                "of actuated joint names)"
+            )
+    file = over["file"]
+    if not isinstance(file, str | Path):
+        raise ParapathInputError(f"mjcf robot 'file' = {file!r} must be a path (a string)")
+    path = Path(file)
+    if base_dir is not None and not path.is_absolute():
+        path = base_dir / path
+    actuated = over["actuated"]
+    if not isinstance(actuated, list | tuple):
+        raise ParapathInputError(
+            f"mjcf robot 'actuated' = {actuated!r} must be a list of joint names"
+        )
+    for key in ("platform", "name"):
+        if key in over and not isinstance(over[key], str):
+            raise ParapathInputError(f"mjcf robot '{key}' = {over[key]!r} must be a string")
+    return MjcfModel.from_file(path, list(actuated), over.get("platform"), over.get("name"))
 
 
 def robot_model(kind: str = "capaman", overrides: Mapping[str, Any] | None = None) -> RobotModel:
@@ -48,13 +86,17 @@ def robot_model(kind: str = "capaman", overrides: Mapping[str, Any] | None = Non
 
     Parameters
     ----------
-    kind : {"capaman", "delta"}
+    kind : {"capaman", "delta", "mjcf"}
     overrides : mapping, optional
         The robot's config section without ``kind``: any subset of its TOML keys
-        (``docs/robots.md``); for the Delta also ``forearm_model = "rigid" | "lumped"``.
+        (``docs/robots.md``); for the Delta also ``forearm_model = "rigid" | "lumped"``;
+        for ``"mjcf"`` ``file``, ``actuated`` and optionally ``platform``, ``name``
+        (``docs/mjcf.md``).
     """
     kind = _check_kind(kind)
     over = dict(overrides or {})
+    if kind == "mjcf":
+        return _mjcf_model(over)
     if kind == "capaman":
         from .capaman import CapamanModel
         from .capaman.model import robot_from_config
@@ -89,4 +131,6 @@ def load_robot_model(spec: str | Path | None = None) -> RobotModel:
         raise ParapathInputError(f"robot file {spec}: 'robot' must be a table")
     data = dict(section)
     kind = data.pop("kind", "capaman")
+    if kind == "mjcf":  # its MJCF file is relative to the robot file
+        return _mjcf_model(data, Path(spec).parent)
     return robot_model(_check_kind(kind), data)

@@ -151,12 +151,18 @@ class RobotModel(Protocol):
         ...
 
     def inverse_kinematics(
-        self, position: np.ndarray, reference: np.ndarray | None = None
+        self,
+        position: np.ndarray,
+        reference: np.ndarray | None = None,
+        orientation: np.ndarray | None = None,
     ) -> np.ndarray:
-        """Joint coordinates (n,) that put the platform centre at ``position`` (3,), m.
+        """Joint coordinates (n,) that put the platform centre at ``position`` (3,), m,
+        and, if given, the platform at Z-Y-X angles ``orientation`` (3,), rad.
 
         The solution nearest ``reference`` (n,) where there are several. Raises
-        ``ParapathInputError`` naming the position if it is unreachable.
+        ``ParapathInputError`` naming the pose if it is unreachable, or if the robot cannot
+        prescribe an orientation (CaPaMan and the Delta: their orientation follows from
+        the position).
         """
         ...
 

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from ... import _chunks
+from ...errors import ParapathInputError
 from ..base import Joint, JointKind, RobotMotion
 from . import _kernel
 from .dynamics import mechanical_energy
@@ -108,9 +109,21 @@ class CapamanModel:
         return pose.position, pose.euler_zyx
 
     def inverse_kinematics(
-        self, position: np.ndarray, reference: np.ndarray | None = None
+        self,
+        position: np.ndarray,
+        reference: np.ndarray | None = None,
+        orientation: np.ndarray | None = None,
     ) -> np.ndarray:
-        """The crank angles nearest ``reference`` that place the platform centre."""
+        """The crank angles nearest ``reference`` that place the platform centre.
+
+        ``orientation`` must be None: the platform's orientation follows from its position
+        (3 degrees of freedom).
+        """
+        if orientation is not None:
+            raise ParapathInputError(
+                f"the {self.name} platform's orientation follows from its position: give "
+                f"only a position (orientation = {np.asarray(orientation).tolist()!r} refused)"
+            )
         sol = inverse_kinematics_position(self.data.geometry, position, reference=reference)
         return np.asarray(sol.alpha[0], dtype=float)
 

@@ -106,9 +106,21 @@ class DeltaModel:
         return pose.position, np.zeros_like(pose.position)
 
     def inverse_kinematics(
-        self, position: np.ndarray, reference: np.ndarray | None = None
+        self,
+        position: np.ndarray,
+        reference: np.ndarray | None = None,
+        orientation: np.ndarray | None = None,
     ) -> np.ndarray:
-        """The elbow-out solution (unique within the working mode); ``reference`` unused."""
+        """The elbow-out solution (unique within the working mode); ``reference`` unused.
+
+        ``orientation`` must be None: the platform's orientation follows from its position
+        (3 degrees of freedom).
+        """
+        if orientation is not None:
+            raise ParapathInputError(
+                f"the {self.name} platform's orientation follows from its position: give "
+                f"only a position (orientation = {np.asarray(orientation).tolist()!r} refused)"
+            )
         p = np.asarray(position, dtype=float)
         ik = inverse_kinematics(self.data.geometry, p)
         if not bool(np.all(ik.valid)):

@@ -1,0 +1,1043 @@
+"""A parallel robot read from an MJCF file: closure, inverse dynamics and the protocol.
+
+The file describes the mechanism as MuJoCo does: a spanning tree of bodies and joints, and
+``equality`` constraints (``connect``, ``weld``, ``joint``, ...) that close the loops. Given
+the names of the actuated joints, :class:`MjcfModel` solves, state by state,
+
+* the position closure: the passive coordinates that make every equality residual zero
+  (Gauss-Newton on MuJoCo's ``efc_pos`` and ``efc_J`` equality rows, minimum-norm steps by
+  SVD so that redundant rows are harmless), warm-started from the previous state;
+* the velocity and acceleration closure, ``J qd = 0`` and ``J qdd + Jdot qd = 0``
+  (``Jdot qd`` exact by ``mj_jacDot`` for ``connect`` rows, by central differences of
+  ``J`` along ``qd`` for any other equality);
+* the inverse dynamics: MuJoCo's recursive Newton-Euler on the tree (``mj_rne``) less the
+  passive forces, projected onto the actuated joints by virtual power,
+  ``tau_a = G^T tau_tree`` with ``G = dqd/dqd_a`` (the constraint forces do no work on the
+  closure-consistent velocities, so they drop out whatever the spanning tree).
+
+The equations, the limits and a worked example are in ``docs/mjcf.md``. States are solved
+in a Python loop (MuJoCo's calls are per state); a batch is split over a thread pool with
+one ``MjData`` per thread.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from ...errors import ParapathInputError
+from ..base import Joint, JointKind, RobotMotion
+from ..skeleton import Link, Skeleton
+
+__all__ = ["MjcfModel", "euler_zyx_from_matrix"]
+
+_EQ = int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+_HINGE = int(mujoco.mjtJoint.mjJNT_HINGE)
+_SLIDE = int(mujoco.mjtJoint.mjJNT_SLIDE)
+_FREE = int(mujoco.mjtJoint.mjJNT_FREE)
+_CONNECT = int(mujoco.mjtEq.mjEQ_CONNECT)
+_OBJ_SITE = int(mujoco.mjtObj.mjOBJ_SITE)
+
+#: Gauss-Newton of the position closure: iterations, and the residual (times the length
+#: scale) below which one more step is taken and the state is accepted.
+_MAX_ITER = 40
+_TOL = 1e-10
+#: Largest change of an actuated coordinate per continuation step: rad, and times the
+#: length scale for slides.
+_MAX_STEP = 0.1
+#: Relative singular-value cut-off of the minimum-norm solves and of the structural rank.
+_RCOND = 1e-9
+#: Step of the central differences of J along qd (non-connect equalities), in units of
+#: the largest |qd| (rad or length scales).
+_FD_STEP = 1e-5
+#: States per thread below which a batch is solved on the calling thread.
+_MIN_CHUNK = 64
+
+
+def euler_zyx_from_matrix(rotation: np.ndarray) -> np.ndarray:
+    """(yaw, pitch, roll) (..., 3), rad, of R = Rz(yaw) Ry(pitch) Rx(roll) (..., 3, 3)."""
+    r = np.asarray(rotation, dtype=float)
+    yaw = np.arctan2(r[..., 1, 0], r[..., 0, 0])
+    pitch = -np.arcsin(np.clip(r[..., 2, 0], -1.0, 1.0))
+    roll = np.arctan2(r[..., 2, 1], r[..., 2, 2])
+    return np.stack([yaw, pitch, roll], axis=-1)
+
+
+def _matrix_from_euler_zyx(a: np.ndarray) -> np.ndarray:
+    cy, sy, cp, sp, cr, sr = (
+        np.cos(a[0]),
+        np.sin(a[0]),
+        np.cos(a[1]),
+        np.sin(a[1]),
+        *(
+            np.cos(a[2]),
+            np.sin(a[2]),
+        ),
+    )
+    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+    return rz @ ry @ rx
+
+
+@dataclass
+class _Work:
+    """One thread's MuJoCo data and warm start."""
+
+    data: Any
+    qpos: np.ndarray  # last assembled qpos (warm start)
+
+
+@dataclass
+class _Batch:
+    """Closure of M states: assembled mask, qpos (M, nq), equality Jacobian (M, rows, nv),
+    mass matrix (M, nv, nv), potential energy (M,), velocity map G_p (M, n_p, n) and
+    actuator efforts (M, n)."""
+
+    ok: np.ndarray
+    qpos: np.ndarray
+    jac: np.ndarray
+    mass: np.ndarray
+    epot: np.ndarray
+    gp: np.ndarray | None = None
+    tau: np.ndarray | None = None
+
+
+class MjcfModel:
+    """A parallel robot from an MJCF file, as a :class:`~parapath.robots.base.RobotModel`.
+
+    Build it with :meth:`from_file` (or ``robot_model("mjcf", {"file": ..., "actuated":
+    [...]})``); see ``docs/mjcf.md`` for what the file must contain.
+
+    Parameters
+    ----------
+    path : path-like
+        The MJCF file.
+    actuated : sequence of str
+        Names of the actuated joints, in design-vector order: hinge (rad) or slide (m)
+        joints, each with a ``range`` (their limits).
+    platform : str, optional
+        A site or body name whose frame is the task's platform pose (position and Z-Y-X
+        angles). Default: the body named ``platform``.
+    name : str, optional
+        Display name (default: the MJCF ``model`` attribute).
+    threads : int, optional
+        Worker threads of :meth:`motion` (default: the number of CPUs, at most 4).
+    """
+
+    kind = "mjcf"
+    joint_group = "q"
+    passive_group = "passive"
+
+    def __init__(
+        self,
+        path: str | os.PathLike[str],
+        actuated: Sequence[str],
+        platform: str | None = None,
+        name: str | None = None,
+        *,
+        threads: int | None = None,
+    ) -> None:
+        self.file = Path(path).resolve()
+        if not self.file.is_file():
+            raise ParapathInputError(f"MJCF file {str(path)!r} does not exist")
+        try:
+            m = mujoco.MjModel.from_xml_path(str(self.file))
+        except ValueError as exc:
+            msg = " ".join(str(exc).split())
+            raise ParapathInputError(
+                f"MJCF file {self.file}: MuJoCo cannot load it: {msg}"
+            ) from None
+        # Equality rows only, dense Jacobian: no contacts, joint limits or friction loss.
+        m.opt.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
+        m.opt.disableflags |= (
+            mujoco.mjtDisableBit.mjDSBL_CONTACT
+            | mujoco.mjtDisableBit.mjDSBL_LIMIT
+            | mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS
+        )
+        self.model = m
+        self.name = name or m.names[: m.names.index(b"\0")].decode() or self.file.stem
+        self._threads = max(1, min(4, os.cpu_count() or 1)) if threads is None else int(threads)
+        self._actuated = self._read_actuated(actuated)
+        self._platform = self._read_platform(platform)
+        self._platform_name = platform
+        act = [self._joint_id(j.name) for j in self._actuated]
+        self._adof = np.array([m.jnt_dofadr[j] for j in act], dtype=int)
+        self._aqpos = np.array([m.jnt_qposadr[j] for j in act], dtype=int)
+        self._pdof = np.setdiff1d(np.arange(m.nv), self._adof)
+        self._passive = tuple(
+            Joint(
+                mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j),
+                JointKind.REVOLUTE if m.jnt_type[j] == _HINGE else JointKind.PRISMATIC,
+                float(m.jnt_range[j, 0]),
+                float(m.jnt_range[j, 1]),
+            )
+            for j in range(m.njnt)
+            if j not in act and m.jnt_type[j] in (_HINGE, _SLIDE) and m.jnt_limited[j]
+        )
+        self._pqpos = np.array(
+            [m.jnt_qposadr[self._joint_id(j.name)] for j in self._passive], dtype=int
+        )
+        # Length scale: revolute coordinates and Jacobian columns are made commensurate
+        # with slides by it (continuation steps, singularity measure).
+        self.length_scale = float(m.stat.extent) if m.stat.extent > 0 else 1.0
+        rot = np.ones(m.nv, dtype=bool)
+        for j in range(m.njnt):
+            t, a = m.jnt_type[j], m.jnt_dofadr[j]
+            if t == _SLIDE:
+                rot[a] = False
+            elif t == _FREE:
+                rot[a : a + 3] = False
+        self._col_scale = np.where(rot, 1.0 / self.length_scale, 1.0)
+        self._act_scale = np.array(
+            [
+                1.0 if j.kind is JointKind.REVOLUTE else 1.0 / self.length_scale
+                for j in self._actuated
+            ]
+        )
+        self._lock = threading.Lock()
+        self._pool: list[_Work] = []
+        self._jdot_mode = "exact"
+        probe = mujoco.MjData(m)
+        mujoco.mj_fwdPosition(m, probe)
+        self._nrows = int(probe.nefc)
+        self._home = self._find_home()
+        self._structure()
+        check = self._custom("parapath_check_region", 2 * self.n)
+        if check is None:
+            lo = np.array([j.lower for j in self._actuated])
+            hi = np.array([j.upper for j in self._actuated])
+            qh = self._home[self._aqpos]
+            w = 0.05 * (hi - lo)
+            check = np.r_[np.maximum(qh - w, lo), np.minimum(qh + w, hi)]
+        self._region = (check[: self.n].copy(), check[self.n :].copy())
+        move = self._custom("parapath_check_move", 2 * self.n)
+        if move is None:
+            lo, hi = self._region
+            move = np.r_[lo + 0.25 * (hi - lo), lo + 0.75 * (hi - lo)]
+        self._move = (move[: self.n].copy(), move[self.n :].copy())
+
+    @classmethod
+    def from_file(
+        cls,
+        path: str | os.PathLike[str],
+        actuated: Sequence[str],
+        platform: str | None = None,
+        name: str | None = None,
+    ) -> MjcfModel:
+        """The robot of an MJCF file with the given actuated joints (see the class)."""
+        return cls(path, actuated, platform, name)
+
+    # -- reading the file -------------------------------------------------------------
+
+    def _joint_id(self, name: str) -> int:
+        return int(mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_JOINT, name))
+
+    def _read_actuated(self, actuated: Sequence[str]) -> tuple[Joint, ...]:
+        m = self.model
+        if isinstance(actuated, str) or not all(isinstance(a, str) for a in actuated):
+            raise ParapathInputError(
+                f"MJCF robot: actuated = {actuated!r} must be a list of joint names"
+            )
+        names = list(actuated)
+        choices = [
+            mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j)
+            for j in range(m.njnt)
+            if m.jnt_type[j] in (_HINGE, _SLIDE)
+        ]
+        if not names:
+            raise ParapathInputError(
+                f"MJCF file {self.file.name}: name the actuated joints (actuated = [...]); "
+                f"hinge and slide joints of the file: {', '.join(map(str, choices))}"
+            )
+        if len(set(names)) != len(names):
+            raise ParapathInputError(f"MJCF robot: actuated = {names!r} names a joint twice")
+        out = []
+        for a in names:
+            j = self._joint_id(a)
+            if j < 0 or m.jnt_type[j] not in (_HINGE, _SLIDE):
+                raise ParapathInputError(
+                    f"MJCF file {self.file.name}: actuated joint {a!r} is not a hinge or slide "
+                    f"joint of the file; choose from: {', '.join(map(str, choices))}"
+                )
+            if not m.jnt_limited[j]:
+                raise ParapathInputError(
+                    f"MJCF file {self.file.name}: actuated joint {a!r} has no range; add "
+                    'range="lower upper" (its limits) to the joint in the file'
+                )
+            kind = JointKind.REVOLUTE if m.jnt_type[j] == _HINGE else JointKind.PRISMATIC
+            lo, hi = (float(v) for v in m.jnt_range[j])
+            out.append(Joint(a, kind, lo, hi))
+        return tuple(out)
+
+    def _read_platform(self, platform: str | None) -> tuple[str, int]:
+        m = self.model
+        if platform is None:
+            b = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "platform"))
+            if b < 0:
+                raise ParapathInputError(
+                    f"MJCF file {self.file.name}: no body named 'platform'; give platform = "
+                    '"<site or body name>" (the frame of the task pose)'
+                )
+            return "body", b
+        if not isinstance(platform, str):
+            raise ParapathInputError(f"MJCF robot: platform = {platform!r} must be a name")
+        s = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, platform))
+        if s >= 0:
+            return "site", s
+        b = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, platform))
+        if b >= 0:
+            return "body", b
+        raise ParapathInputError(
+            f"MJCF file {self.file.name}: platform = {platform!r} is neither a site nor a body "
+            "of the file"
+        )
+
+    def _custom(self, name: str, size: int) -> np.ndarray | None:
+        m = self.model
+        i = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_NUMERIC, name))
+        if i < 0:
+            return None
+        adr, n = int(m.numeric_adr[i]), int(m.numeric_size[i])
+        if n != size:
+            raise ParapathInputError(
+                f"MJCF file {self.file.name}: custom numeric {name!r} has {n} values; it needs "
+                f"{size} (lower then upper, one per actuated joint)"
+            )
+        return np.array(m.numeric_data[adr : adr + n], dtype=float)
+
+    def _find_home(self) -> np.ndarray:
+        """An assembled qpos: keyframe ``home`` (else the first keyframe, else qpos0)
+        closed by Newton at its actuated coordinates."""
+        m = self.model
+        k = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_KEY, "home"))
+        if k < 0 and m.nkey > 0:
+            k = 0
+        qpos = m.key_qpos[k].copy() if k >= 0 else m.qpos0.copy()
+        work = self._new_work(qpos)
+        if not self._newton(work.data, qpos[self._aqpos]):
+            raise ParapathInputError(
+                f"MJCF file {self.file.name}: its home configuration (keyframe 'home', the "
+                "first keyframe or qpos0) does not assemble; add a keyframe 'home' with an "
+                "assembled qpos"
+            )
+        return work.data.qpos.copy()
+
+    def _structure(self) -> None:
+        """Equality rows, connect anchors and the structural ranks, at the home pose."""
+        m = self.model
+        d = mujoco.MjData(m)
+        d.qpos[:] = self._home
+        mujoco.mj_fwdPosition(m, d)
+        rows = np.flatnonzero(d.efc_type[: d.nefc] == _EQ)
+        if rows.size != d.nefc or rows.size != self._nrows:  # pragma: no cover
+            raise RuntimeError("constraint rows other than equality rows")
+        ids = d.efc_id[rows]
+        self._connect: list[tuple[np.ndarray, int, int, int, int]] = []
+        fd = np.ones(rows.size, dtype=bool)
+        for e in np.unique(ids):
+            r = np.flatnonzero(ids == e)
+            if int(m.eq_type[e]) == _CONNECT:
+                self._connect.append(
+                    (r, int(m.eq_objtype[e]), int(m.eq_obj1id[e]), int(m.eq_obj2id[e]), int(e))
+                )
+                fd[r] = False
+        self._fd_rows = np.flatnonzero(fd)
+        jac = self._jac(d)
+        jp = jac[:, self._pdof]
+        s_all = np.linalg.svd(jac, compute_uv=False) if jac.size else np.zeros(0)
+        s_p = np.linalg.svd(jp * self._col_scale[self._pdof], compute_uv=False)
+        rank_all = int(np.sum(s_all > _RCOND * (s_all[0] if s_all.size else 0.0)))
+        self._rank = int(np.sum(s_p > _RCOND * (s_p[0] if s_p.size else 0.0)))
+        if rank_all > self._rank:
+            raise ParapathInputError(
+                f"MJCF file {self.file.name}: the actuated joints "
+                f"{[j.name for j in self.actuated]} are not independent at the home pose (the "
+                "closure constrains them); actuate fewer or other joints"
+            )
+        #: Internal motions: passive motions the closure leaves free (e.g. a rod between
+        #: two ball joints spinning about its axis), moved with minimum kinetic energy.
+        self.n_internal = int(self._pdof.size - self._rank)
+
+    def _new_work(self, qpos: np.ndarray) -> _Work:
+        d = mujoco.MjData(self.model)
+        d.qpos[:] = qpos
+        return _Work(d, qpos.copy())
+
+    # -- the protocol's members -------------------------------------------------------
+
+    @property
+    def n(self) -> int:
+        """Number of actuated joints."""
+        return len(self._actuated)
+
+    @property
+    def actuated(self) -> tuple[Joint, ...]:
+        """The actuated joints (their MJCF names, ranges as limits)."""
+        return self._actuated
+
+    @property
+    def passive(self) -> tuple[Joint, ...]:
+        """The limited passive hinge and slide joints (``passive_limits``)."""
+        return self._passive
+
+    passive_limits = passive
+
+    @property
+    def check_move(self) -> tuple[np.ndarray, np.ndarray]:
+        """Custom numeric ``parapath_check_move`` of the file, else the diagonal from 25 %
+        to 75 % of :attr:`check_region`."""
+        return self._move[0].copy(), self._move[1].copy()
+
+    @property
+    def check_region(self) -> tuple[np.ndarray, np.ndarray]:
+        """Custom numeric ``parapath_check_region``, else home +- 5 % of each range."""
+        return self._region[0].copy(), self._region[1].copy()
+
+    def __eq__(self, other: object) -> bool:
+        return (
+            isinstance(other, MjcfModel)
+            and other.file == self.file
+            and other._actuated == self._actuated
+            and other._platform == self._platform
+            and other.name == self.name
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        names = [j.name for j in self._actuated]
+        return f"MjcfModel({str(self.file)!r}, actuated={names!r}, name={self.name!r})"
+
+    def to_config(self) -> dict[str, Any]:
+        """``{"file": <absolute path>, "actuated": [...], "platform": ..., "name": ...}``."""
+        out: dict[str, Any] = {"file": str(self.file), "actuated": [j.name for j in self.actuated]}
+        if self._platform_name is not None:
+            out["platform"] = self._platform_name
+        out["name"] = self.name
+        return out
+
+    # -- per-state machinery ----------------------------------------------------------
+
+    def _jac(self, d: Any) -> np.ndarray:
+        """Equality rows of the dense constraint Jacobian after a position pass (contacts,
+        limits and friction loss are disabled: every row is an equality row)."""
+        nv = self.model.nv
+        return d.efc_J[: self._nrows * nv].reshape(self._nrows, nv)
+
+    def _residual(self, d: Any) -> np.ndarray:
+        return d.efc_pos[: self._nrows]
+
+    def _newton(self, d: Any, qa: np.ndarray) -> bool:
+        """Position closure at actuated coordinates qa from the passive coordinates in
+        ``d.qpos``; True if it converged (``d`` then holds the assembled position pass)."""
+        m = self.model
+        d.qpos[self._aqpos] = qa
+        tol = _TOL * self.length_scale
+        v = np.zeros(m.nv)
+        extra = False
+        pdof = self._pdof
+        tall = self._nrows >= pdof.size
+        for _ in range(_MAX_ITER):
+            mujoco.mj_fwdPosition(m, d)
+            if self._nrows == 0:
+                return True
+            r = self._residual(d)
+            err = float(np.abs(r).max())
+            if not err < 1e3 * self.length_scale:  # NaN or diverged
+                return False
+            if extra:
+                return err < tol
+            if err < tol:
+                extra = True
+            jp = self._jac(d)[:, pdof]
+            # Minimum-norm Gauss-Newton step by the normal equations, Cholesky with a floor
+            # on the pivots (redundant rows or free internal motions make them singular).
+            a = jp.T @ jp if tall else jp @ jp.T
+            floor = 1e-14 * float(np.trace(a)) / a.shape[0] + 1e-300
+            mujoco.mju_cholFactor(a, floor)
+            if tall:
+                x = np.zeros(pdof.size)
+                mujoco.mju_cholSolve(x, a, jp.T @ r)
+                step = -x
+            else:
+                y = np.zeros(self._nrows)
+                mujoco.mju_cholSolve(y, a, np.ascontiguousarray(r))
+                step = -(jp.T @ y)
+            big = float(np.abs(step).max())
+            if big > 0.5:  # damp large steps (far from the solution)
+                step *= 0.5 / big
+            v[pdof] = step
+            mujoco.mj_integratePos(m, d.qpos, v, 1.0)
+        return False
+
+    def _assemble(self, work: _Work, qa: np.ndarray) -> bool:
+        """Newton by continuation from the warm start to ``qa``; updates the warm start."""
+        d = work.data
+        prev = work.qpos
+        qa_prev = prev[self._aqpos]
+        if not np.all(np.isfinite(qa)):
+            return False
+        n_sub = max(1, int(np.ceil(np.max(np.abs(qa - qa_prev) * self._act_scale) / _MAX_STEP)))
+        d.qpos[:] = prev
+        for k in range(1, n_sub + 1):
+            if not self._newton(d, qa_prev + (k / n_sub) * (qa - qa_prev)):
+                d.qpos[:] = prev
+                return False
+        work.qpos = d.qpos.copy()
+        return True
+
+    # -- batches ----------------------------------------------------------------------
+
+    def _acquire(self) -> _Work:
+        with self._lock:
+            if self._pool:
+                return self._pool.pop()
+        return self._new_work(self._home)
+
+    def _release(self, work: _Work) -> None:
+        with self._lock:
+            self._pool.append(work)
+
+    def _map(self, fn: Callable[[_Work, int], None], count: int, warm: bool = True) -> None:
+        """Run ``fn(work, i)`` for i in order in contiguous chunks, one MjData per chunk;
+        every chunk starts from the home assembly (the same branch whatever the chunking)."""
+        n_chunks = max(1, min(self._threads, count // _MIN_CHUNK))
+        bounds = np.linspace(0, count, n_chunks + 1).astype(int)
+
+        def run(c: int) -> None:
+            work = self._acquire()
+            work.qpos = self._home.copy()
+            try:
+                for i in range(bounds[c], bounds[c + 1]):
+                    fn(work, i)
+            finally:
+                self._release(work)
+
+        if n_chunks == 1:
+            run(0)
+        else:
+            with ThreadPoolExecutor(n_chunks) as ex:
+                list(ex.map(run, range(n_chunks)))
+
+    def _rows(self, q: np.ndarray, what: str) -> np.ndarray:
+        a = np.asarray(q, dtype=float)
+        if a.shape[-1:] != (self.n,):
+            raise ParapathInputError(
+                f"{what} must have shape (..., {self.n}) for the {self.name} robot, got {a.shape}"
+            )
+        return a.reshape(-1, self.n)
+
+    def _positions(self, qa: np.ndarray, energy: bool = False) -> _Batch:
+        """Position closure of states qa (M, n), in order: qpos, J, M, ok (pass 1)."""
+        m = self.model
+        count = qa.shape[0]
+        b = _Batch(
+            ok=np.zeros(count, dtype=bool),
+            qpos=np.full((count, m.nq), np.nan),
+            jac=np.zeros((count, self._nrows, m.nv)),
+            mass=np.zeros((count, m.nv, m.nv)),
+            epot=np.full(count, np.nan),
+        )
+
+        def one(work: _Work, i: int) -> None:
+            if self._assemble(work, qa[i]):
+                d = work.data
+                b.ok[i] = True
+                b.qpos[i] = d.qpos
+                b.jac[i] = self._jac(d)
+                mujoco.mj_fullM(m, d, b.mass[i])
+                if energy:
+                    mujoco.mj_energyPos(m, d)
+                    b.epot[i] = d.energy[0]
+
+        self._map(one, count)
+        return b
+
+    def _passive_solve(
+        self, b: _Batch, c: np.ndarray, lin: np.ndarray | None = None
+    ) -> np.ndarray:
+        """Passive solution x (M, n_p, k) of J_p x = c (M, rows, k) (least squares,
+        minimum norm over redundant rows); with internal motions, the x that minimises
+        x^T M_pp x / 2 + lin^T x (lin (M, n_p, k), default 0) on J_p x = c (Gauss)."""
+        jp = b.jac[:, :, self._pdof]
+        npd = self._pdof.size
+        if self.n_internal == 0:
+            jt = np.swapaxes(jp, 1, 2)
+            a = jt @ jp
+            tr = np.trace(a, axis1=1, axis2=2)[:, None, None] / max(npd, 1)
+            a = a + (1e-14 * tr + 1e-300) * np.eye(npd)
+            return np.linalg.solve(a, jt @ c)
+        mpp = b.mass[:, self._pdof][:, :, self._pdof]
+        rows = self._nrows
+        kkt = np.zeros((jp.shape[0], npd + rows, npd + rows))
+        kkt[:, :npd, :npd] = mpp
+        kkt[:, :npd, npd:] = np.swapaxes(jp, 1, 2)
+        kkt[:, npd:, :npd] = jp
+        scale = np.einsum("mij,mij->m", jp, jp) / np.maximum(
+            np.trace(mpp, axis1=1, axis2=2), 1e-300
+        )
+        kkt[:, npd:, npd:] = -1e-14 * scale[:, None, None] * np.eye(rows)
+        rhs = np.concatenate(
+            [np.zeros((c.shape[0], npd, c.shape[2])) if lin is None else -lin, c], 1
+        )
+        return np.linalg.solve(kkt, rhs)[:, :npd]
+
+    def _closure(
+        self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray | None, energy: bool = False
+    ) -> tuple[_Batch, np.ndarray]:
+        """Closure of states (M, n): position (pass 1), velocity (batched) and, with qdd,
+        acceleration and efforts; returns the batch (invalid states zeroed) and qvel."""
+        m = self.model
+        b = self._positions(q, energy)
+        count = q.shape[0]
+        okq = b.ok
+        b.qpos[~okq] = self._home  # placeholders, masked at the end
+        eye = np.eye(m.nv)
+        b.jac[~okq] = 0.0
+        b.mass[~okq] = eye
+        qd = np.where(okq[:, None], qd, 0.0)
+        ja = b.jac[:, :, self._adof]
+        m_pa = b.mass[:, self._pdof][:, :, self._adof]
+        # G_p = dqd_p/dqd_a: J_p G_p = -J_a (kinetic-energy minimal along internal motions)
+        gp = self._passive_solve(b, -ja, m_pa)
+        b.gp = gp
+        qvel = np.zeros((count, m.nv))
+        qvel[:, self._adof] = qd
+        qvel[:, self._pdof] = np.einsum("mpa,ma->mp", gp, qd)
+        if qdd is None:
+            return b, qvel
+        qdd = np.where(okq[:, None], qdd, 0.0)
+        gamma = np.zeros((count, self._nrows))
+        bias = np.zeros((count, m.nv))
+
+        def one(work: _Work, i: int) -> None:
+            if okq[i]:
+                gamma[i], bias[i] = self._velocity_terms(work.data, b.qpos[i], qvel[i])
+
+        self._map(one, count)
+        # J_p qdd_p = -J_a qdd_a - Jdot qd (internal motions: Gauss's least constraint)
+        c = -(np.einsum("mra,ma->mr", ja, qdd) + gamma)[:, :, None]
+        lin = None
+        if self.n_internal:
+            lin = (np.einsum("mpa,ma->mp", m_pa, qdd) + bias[:, self._pdof])[:, :, None]
+        qacc = np.zeros((count, m.nv))
+        qacc[:, self._adof] = qdd
+        qacc[:, self._pdof] = self._passive_solve(b, c, lin)[:, :, 0]
+        tree = np.einsum("mij,mj->mi", b.mass, qacc) + bias
+        b.tau = tree[:, self._adof] + np.einsum("mpa,mp->ma", gp, tree[:, self._pdof])
+        return b, qvel
+
+    def _velocity_terms(
+        self, d: Any, qpos: np.ndarray, qvel: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Jdot qd of the equality rows and the tree bias c(q, qd) - passive forces at one
+        closed state (pass 2)."""
+        m = self.model
+        d.qpos[:] = qpos
+        d.qvel[:] = qvel
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        mujoco.mj_comVel(m, d)
+        gamma = self._jdot_qd(d)
+        bias = np.zeros(m.nv)
+        mujoco.mj_rne(m, d, 0, bias)
+        mujoco.mj_passive(m, d)
+        return gamma, bias - d.qfrc_passive
+
+    def _jdot_qd(self, d: Any, mode: str | None = None) -> np.ndarray:
+        """Jdot qd of the equality rows at the state in ``d`` (kinematics, com and
+        ``mj_comVel`` done): ``mj_jacDot`` for connect rows, central differences of J
+        along qd for the others (or all, ``_jdot_mode = "fd"``)."""
+        m = self.model
+        out = np.zeros(self._nrows)
+        qvel = np.array(d.qvel)
+        jp1 = np.zeros((3, m.nv))
+        jp2 = np.zeros((3, m.nv))
+        if (mode or self._jdot_mode) == "exact":
+            for rows, objtype, o1, o2, e in self._connect:
+                if objtype == _OBJ_SITE:
+                    p1, b1 = d.site_xpos[o1], int(m.site_bodyid[o1])
+                    p2, b2 = d.site_xpos[o2], int(m.site_bodyid[o2])
+                else:
+                    b1, b2 = o1, o2
+                    p1 = d.xpos[b1] + d.xmat[b1].reshape(3, 3) @ m.eq_data[e, 0:3]
+                    p2 = d.xpos[b2] + d.xmat[b2].reshape(3, 3) @ m.eq_data[e, 3:6]
+                mujoco.mj_jacDot(m, d, jp1, None, np.asarray(p1, dtype=float), b1)
+                mujoco.mj_jacDot(m, d, jp2, None, np.asarray(p2, dtype=float), b2)
+                out[rows] = (jp1 - jp2) @ qvel
+            fd_rows = self._fd_rows
+        else:
+            fd_rows = np.arange(self._nrows)
+        vmax = float(np.max(np.abs(qvel), initial=0.0))
+        if fd_rows.size and vmax > 0.0:
+            qpos = np.array(d.qpos)
+            h = _FD_STEP / vmax
+            jacs = []
+            for sign in (1.0, -1.0):
+                d.qpos[:] = qpos
+                mujoco.mj_integratePos(m, d.qpos, qvel, sign * h)
+                mujoco.mj_fwdPosition(m, d)
+                jacs.append(self._jac(d).copy())
+            out[fd_rows] = ((jacs[0] - jacs[1]) @ qvel / (2.0 * h))[fd_rows]
+            d.qpos[:] = qpos
+            mujoco.mj_kinematics(m, d)
+            mujoco.mj_comPos(m, d)
+            mujoco.mj_comVel(m, d)
+        return out
+
+    def _singularity(self, b: _Batch) -> np.ndarray:
+        """Inverse condition number sigma_r / sigma_1 (M,) of the scaled passive block
+        J_p diag(1/L or 1), r its structural rank (home pose); 0 where unassembled."""
+        if self._rank == 0:
+            return np.where(b.ok, 1.0, 0.0)
+        jp = b.jac[:, :, self._pdof] * self._col_scale[self._pdof]
+        s = np.linalg.svd(jp, compute_uv=False)
+        out = s[:, self._rank - 1] / np.maximum(s[:, 0], 1e-300)
+        return np.where(b.ok, np.clip(out, 0.0, 1.0), 0.0)
+
+    def motion(
+        self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, *, singularity: bool = False
+    ) -> RobotMotion:
+        """Inverse dynamics of joint-first states (n, M): closure, ``mj_rne``, projection.
+
+        States are solved in order (warm start from the previous one); a state whose
+        closure fails gets NaN and ``ok = False``. ``singularity``: the measure of
+        ``docs/mjcf.md`` (inverse condition number of the scaled passive Jacobian).
+        """
+        q, qd, qdd = (np.asarray(x, dtype=float) for x in (q, qd, qdd))
+        if q.ndim != 2 or q.shape[0] != self.n or qd.shape != q.shape or qdd.shape != q.shape:
+            raise ParapathInputError(
+                f"motion takes joint-first arrays of shape ({self.n}, M), got {q.shape}, "
+                f"{qd.shape}, {qdd.shape}"
+            )
+        with np.errstate(all="ignore"):
+            b, _ = self._closure(q.T, qd.T, qdd.T)
+            assert b.tau is not None
+            ok = b.ok & np.isfinite(b.tau).all(axis=1)
+            tau = np.where(ok[:, None], b.tau, np.nan).T.copy()
+            passive = np.where(ok[:, None], b.qpos[:, self._pqpos], np.nan).T.copy()
+            sing = self._singularity(b) if singularity else None
+        return RobotMotion(tau=tau, ok=ok, passive=passive, singularity=sing)
+
+    def mujoco_agreement(self, seed: int = 0) -> float:
+        """Max |tau - tau_fwd| / peak |tau|: the efforts of :meth:`motion` against MuJoCo's
+        constrained forward dynamics with hard closures.
+
+        States: the rest-to-rest cubic of :attr:`check_move` in 1 s (21 instants), 12
+        seeded random states in :attr:`check_region` (rates N(0, 1), accelerations N(0, 5)
+        per SI unit) and the same poses at rest. At each state the efforts are applied to
+        the tree and MuJoCo's mass matrix (``mj_fullM``), bias and passive forces
+        (``mj_fwdVelocity``), the equality Jacobian and Jdot qd by central differences of
+        J give the accelerations, ``[M, -J^T; J, 0] [qacc; lambda] = [S tau - c; -Jdot qd]``
+        (least squares). The error is the reduced mass matrix ``G^T M G`` times the
+        difference of the actuated accelerations from the commanded ones, N m (N).
+        """
+        from ...trajectory import polynomial_trajectory
+
+        lo, hi = self.check_region
+        start, end = self.check_move
+        traj = polynomial_trajectory(start, end, 1.0)
+        t = np.linspace(0.0, 1.0, 21)
+        path = [traj.evaluate(t, k) for k in range(3)]
+        rng = np.random.default_rng(seed)
+        qr = rng.uniform(lo, hi, (12, self.n))
+        rand = [qr, rng.normal(0.0, 1.0, qr.shape), rng.normal(0.0, 5.0, qr.shape)]
+        q = np.concatenate([path[0], rand[0], qr])
+        qd = np.concatenate([path[1], rand[1], 0 * qr])
+        qdd = np.concatenate([path[2], rand[2], 0 * qr])
+        mo = self.motion(q.T, qd.T, qdd.T)
+        if not mo.ok.all():
+            return float("inf")
+        b, qvel = self._closure(q, qd, None)
+        assert b.gp is not None
+        m = self.model
+        d = mujoco.MjData(m)
+        worst = 0.0
+        for i in range(q.shape[0]):
+            d.qpos[:] = b.qpos[i]
+            d.qvel[:] = qvel[i]
+            mujoco.mj_fwdPosition(m, d)
+            mujoco.mj_fwdVelocity(m, d)
+            full = np.zeros((m.nv, m.nv))
+            mujoco.mj_fullM(m, d, full)
+            jac = self._jac(d).copy()
+            gamma = self._jdot_qd(d, "fd")
+            force = d.qfrc_passive - d.qfrc_bias
+            force[self._adof] += mo.tau[:, i]
+            kkt = np.block([[full, -jac.T], [jac, np.zeros((self._nrows, self._nrows))]])
+            sol = np.linalg.lstsq(kkt, np.r_[force, -gamma], rcond=None)[0]
+            err = sol[self._adof] - qdd[i]
+            g = np.zeros((m.nv, self.n))
+            g[self._adof] = np.eye(self.n)
+            g[self._pdof] = b.gp[i]
+            worst = max(worst, float(np.max(np.abs(g.T @ full @ g @ err))))
+        peak = float(np.max(np.abs(mo.tau)))
+        return worst / peak if peak > 0 else worst
+
+    def _platform_frame(self, d: Any) -> tuple[np.ndarray, np.ndarray]:
+        kind, i = self._platform
+        if kind == "site":
+            return np.array(d.site_xpos[i]), np.array(d.site_xmat[i]).reshape(3, 3)
+        return np.array(d.xpos[i]), np.array(d.xmat[i]).reshape(3, 3)
+
+    def platform_pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Platform frame position (..., 3), m, and Z-Y-X angles (..., 3), rad, of q (..., n);
+        NaN where the closure fails."""
+        q = np.asarray(q, dtype=float)
+        rows = self._rows(q, "q")
+        pos = np.full((rows.shape[0], 3), np.nan)
+        ang = np.full((rows.shape[0], 3), np.nan)
+
+        def one(work: _Work, i: int) -> None:
+            if self._assemble(work, rows[i]):
+                p, r = self._platform_frame(work.data)
+                pos[i], ang[i] = p, euler_zyx_from_matrix(r)
+
+        self._map(one, rows.shape[0])
+        shape = (*q.shape[:-1], 3)
+        return pos.reshape(shape), ang.reshape(shape)
+
+    def mechanical_energy(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Kinetic plus potential energy (...,), J: ``mj_energyPos`` at the closed pose plus
+        qvel^T M qvel / 2 (what ``mj_energyVel`` computes) with the closure velocities;
+        no inverse dynamics."""
+        q = np.asarray(q, dtype=float)
+        qr, qdr = self._rows(q, "q"), self._rows(np.broadcast_to(qd, q.shape), "qd")
+        with np.errstate(all="ignore"):
+            b, qvel = self._closure(qr, qdr, None, energy=True)
+            kin = 0.5 * np.einsum("mi,mij,mj->m", qvel, b.mass, qvel)
+            out = np.where(b.ok, b.epot + kin, np.nan)
+        return out.reshape(q.shape[:-1])
+
+    def inverse_kinematics(
+        self,
+        position: np.ndarray,
+        reference: np.ndarray | None = None,
+        orientation: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Actuated coordinates (n,) that put the platform frame at ``position`` (3,), m,
+        and, if given, at Z-Y-X angles ``orientation`` (3,), rad.
+
+        Gauss-Newton on all coordinates with the closure residual and the pose error
+        stacked (minimum-norm steps), started from the assembly at ``reference`` (n,)
+        (default: the home pose). Raises ``ParapathInputError`` naming the pose if it is
+        not reached or needs actuated coordinates outside their ranges.
+        """
+        target = np.asarray(position, dtype=float)
+        if target.shape != (3,) or not np.all(np.isfinite(target)):
+            raise ParapathInputError(
+                f"platform position {position!r} must be 3 finite numbers (m)"
+            )
+        rot_t = None
+        if orientation is not None:
+            ang = np.asarray(orientation, dtype=float)
+            if ang.shape != (3,) or not np.all(np.isfinite(ang)):
+                raise ParapathInputError(
+                    f"platform orientation {orientation!r} must be 3 finite Z-Y-X angles (rad)"
+                )
+            rot_t = _matrix_from_euler_zyx(ang)
+        where = f"platform position {np.round(target * 1e3, 3).tolist()} mm" + (
+            ""
+            if orientation is None
+            else f", angles {np.round(np.degrees(np.asarray(orientation)), 3).tolist()} deg"
+        )
+        m = self.model
+        work = self._new_work(self._home)
+        if reference is not None:
+            ref = np.asarray(reference, dtype=float)
+            if ref.shape != (self.n,) or not self._assemble(work, ref):
+                work = self._new_work(self._home)
+        d = work.data
+        kind, obj = self._platform
+        body = int(m.site_bodyid[obj]) if kind == "site" else obj
+        jacp = np.zeros((3, m.nv))
+        jacr = np.zeros((3, m.nv))
+        tol = _TOL * self.length_scale
+        converged = False
+        for _ in range(4 * _MAX_ITER):
+            mujoco.mj_fwdPosition(m, d)
+            p, r = self._platform_frame(d)
+            mujoco.mj_jac(m, d, jacp, jacr, p, body)
+            res = [self._residual(d), p - target]
+            jac = [self._jac(d), jacp.copy()]
+            if rot_t is not None:
+                res.append(_world_rotvec(r, rot_t))
+                jac.append(jacr.copy())
+            rr = np.concatenate(res)
+            if float(np.max(np.abs(rr))) < tol:
+                converged = True
+                break
+            step = -np.linalg.lstsq(np.vstack(jac), rr, rcond=_RCOND)[0]
+            big = float(np.max(np.abs(step)))
+            if big > 0.2:
+                step *= 0.2 / big
+            mujoco.mj_integratePos(m, d.qpos, step, 1.0)
+        if not converged:
+            raise ParapathInputError(
+                f"{where} is out of the {self.name} robot's reach (no assembly found from the "
+                "reference pose); choose a pose inside the workspace"
+            )
+        qa = np.array(d.qpos[self._aqpos])
+        for j, v in zip(self.actuated, qa, strict=True):
+            if not j.lower <= v <= j.upper:
+                f = j.kind.display_factor
+                raise ParapathInputError(
+                    f"{where} needs {j.name} = {v * f:.6g} {j.kind.display_unit}, outside "
+                    f"[{j.lower * f:.6g}, {j.upper * f:.6g}] {j.kind.display_unit}"
+                )
+        return qa
+
+    def skeleton(self, q: np.ndarray) -> Skeleton:
+        """The drawable mechanism at states q (n, M): joint anchors of the bodies and the
+        ``connect`` sites; links parent anchor -> child anchor and anchor -> its sites."""
+        m = self.model
+        q = np.asarray(q, dtype=float)
+        if q.ndim != 2 or q.shape[0] != self.n:
+            raise ParapathInputError(f"skeleton takes q of shape ({self.n}, M), got {q.shape}")
+        count = q.shape[1]
+        topo = self._topology()
+        pts = {name: np.full((count, 3), np.nan) for name in topo["points"]}
+        var = {k.name: np.full(count, np.nan) for k in topo["links"] if k.length is None}
+
+        def one(work: _Work, i: int) -> None:
+            if not self._assemble(work, q[:, i]):
+                return
+            d = work.data
+            for name, (kind, idx) in topo["points"].items():
+                pts[name][i] = (
+                    d.xanchor[idx]
+                    if kind == "joint"
+                    else (d.site_xpos[idx] if kind == "site" else d.xpos[idx])
+                )
+            for k in topo["links"]:
+                if k.length is None:
+                    if k.name in topo["slides"]:
+                        j, p0, axis, anchor = topo["slides"][k.name]
+                        s = d.qpos[m.jnt_qposadr[j]]
+                        var[k.name][i] = float(np.linalg.norm(p0 + axis * s - anchor))
+                    else:  # several joints in the body: the drawn length
+                        var[k.name][i] = float(np.linalg.norm(pts[k.b][i] - pts[k.a][i]))
+
+        self._map(one, count)
+        return Skeleton(
+            points=pts,
+            links=topo["links"],
+            base=topo["base"],
+            platform=topo["platform"],
+            centre=topo["centre"],
+            variable_lengths=var,
+        )
+
+    def _topology(self) -> dict[str, Any]:
+        """Points, links and slide formulas of :meth:`skeleton` (from the home pose)."""
+        m = self.model
+        d = mujoco.MjData(m)
+        d.qpos[:] = self._home
+        mujoco.mj_kinematics(m, d)
+
+        def bname(b: int) -> str:
+            return mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}"
+
+        points: dict[str, tuple[str, int]] = {}
+
+        def anchor(b: int) -> str:
+            name = bname(b)
+            if name not in points:
+                if b == 0:
+                    points[name] = ("body", 0)
+                elif m.body_jntnum[b] > 0:
+                    points[name] = ("joint", int(m.body_jntadr[b]))
+                else:
+                    points[name] = ("body", b)
+            return name
+
+        def pos_of(name: str) -> np.ndarray:
+            kind, idx = points[name]
+            return np.array(
+                d.xanchor[idx]
+                if kind == "joint"
+                else d.site_xpos[idx]
+                if kind == "site"
+                else d.xpos[idx]
+            )
+
+        links: list[Link] = []
+        slides: dict[str, tuple[int, np.ndarray, np.ndarray, np.ndarray]] = {}
+        base: list[str] = []
+        for b in range(1, m.nbody):
+            parent = int(m.body_parentid[b])
+            child = anchor(b)
+            jnts = range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b])
+            if parent == 0:
+                if m.body_jntnum[b] and m.jnt_type[m.body_jntadr[b]] != _FREE:
+                    base.append(child)
+                continue
+            par = anchor(parent)
+            name = f"{par}-{child}"
+            if any(m.jnt_type[j] == _SLIDE for j in jnts):
+                sl = [j for j in jnts if m.jnt_type[j] == _SLIDE]
+                j = sl[0]
+                if len(list(jnts)) == 1:
+                    # child anchor in the parent frame = p0 + axis * s
+                    rp = d.xmat[parent].reshape(3, 3)
+                    a_par = rp.T @ (pos_of(par) - d.xpos[parent])
+                    a_ch = rp.T @ (pos_of(child) - d.xpos[parent])
+                    axis = rp.T @ d.xaxis[j]
+                    s = float(d.qpos[m.jnt_qposadr[j]])
+                    slides[name] = (int(j), a_ch - axis * s, axis, a_par)
+                links.append(Link(name, par, child, None, "slide"))
+            else:
+                length = float(np.linalg.norm(pos_of(child) - pos_of(par)))
+                links.append(Link(name, par, child, length, "link"))
+        # connect sites: a point each, a rigid link from its body's anchor
+        sites_on: dict[int, list[str]] = {}
+        for _, objtype, o1, o2, _e in self._connect:
+            if objtype != _OBJ_SITE:
+                continue
+            for s in (o1, o2):
+                sname = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_SITE, s) or f"site{s}"
+                if sname in points:
+                    continue
+                points[sname] = ("site", s)
+                b = int(m.site_bodyid[s])
+                sites_on.setdefault(b, []).append(sname)
+                if b != 0:
+                    par = anchor(b)
+                    length = float(np.linalg.norm(pos_of(sname) - pos_of(par)))
+                    links.append(Link(f"{par}-{sname}", par, sname, length, "link"))
+        kind, obj = self._platform
+        pbody = int(m.site_bodyid[obj]) if kind == "site" else obj
+        centre = "platform_centre"
+        points[centre] = (kind, obj) if kind == "site" else ("body", obj)
+        plat = tuple(sites_on.get(pbody, [])) or (centre,)
+        return {
+            "points": points,
+            "links": tuple(links),
+            "slides": slides,
+            "base": tuple(base),
+            "platform": plat,
+            "centre": centre,
+        }
+
+
+def _world_rotvec(r: np.ndarray, r_target: np.ndarray) -> np.ndarray:
+    """Rotation vector (world frame), rad, of R R_target^T: the orientation error whose
+    Jacobian is the world angular-velocity Jacobian (to first order)."""
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(r @ r_target.T).ravel())
+    w = quat[0]
+    v = quat[1:]
+    sn = float(np.linalg.norm(v))
+    if sn < 1e-15:
+        return 2.0 * v
+    angle = 2.0 * np.arctan2(sn, w)
+    return angle * v / sn
