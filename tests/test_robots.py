@@ -1,8 +1,11 @@
-"""The robot protocol, tested with the same functions on every robot (issue 11).
+"""The robot protocol, tested with the same functions on every robot (issues 11, 14).
 
-Tolerances: round trips 1e-9 (closed forms, round-off); the physics checks use their own
-stated tolerances (parapath.checks: power balance 1e-6, net work 1e-6, statics 1e-7,
-MuJoCo 1e-6 of the peak effort).
+Robots: the shipped kinds and the generic MJCF robot built from the shipped CaPaMan and
+Delta files (``mjcf-capaman``, ``mjcf-delta``; issue 14). Tolerances: round trips 1e-9
+(closed forms, round-off; the MJCF robots' Newton closures converge to 1e-10 of the length
+scale and take one more step); the physics checks use their own stated tolerances
+(parapath.checks: power balance 1e-6, net work 1e-6, statics 1e-7, MuJoCo 1e-6 of the peak
+effort).
 """
 
 from __future__ import annotations
@@ -16,13 +19,22 @@ from parapath.config import problem_from_config
 from parapath.errors import ParapathInputError
 from parapath.problem import TrajectoryProblem
 from parapath.reporting.outputs import trajectory_columns, trajectory_table
-from parapath.robots import ROBOT_KINDS, RobotModel, load_robot_model, robot_model
+from parapath.robots import MODEL_KINDS, ROBOT_KINDS, RobotModel, load_robot_model, robot_model
+from parapath.robots.mjcf import mjcf_capaman, mjcf_delta
 
-ROBOTS = {kind: robot_model(kind) for kind in ROBOT_KINDS}
+ROBOTS: dict[str, RobotModel] = {kind: robot_model(kind) for kind in ROBOT_KINDS}
+ROBOTS["mjcf-capaman"] = mjcf_capaman()
+ROBOTS["mjcf-delta"] = mjcf_delta()
+
+
+@pytest.fixture(params=list(ROBOTS))
+def robot(request) -> RobotModel:
+    return ROBOTS[request.param]
 
 
 @pytest.fixture(params=ROBOT_KINDS)
-def robot(request) -> RobotModel:
+def shipped_robot(request) -> RobotModel:
+    """The robots with a hand-written model (the full optimisation test runs on these)."""
     return ROBOTS[request.param]
 
 
@@ -33,7 +45,7 @@ def region_states(robot: RobotModel, n: int, seed: int) -> np.ndarray:
 
 def test_protocol_members(robot):
     assert isinstance(robot, RobotModel)
-    assert robot.kind in ROBOT_KINDS and robot.name
+    assert robot.kind in MODEL_KINDS and robot.name
     n = len(robot.actuated)
     assert n == 3
     for j in (*robot.actuated, *robot.passive):
@@ -82,7 +94,10 @@ def test_motion_is_batched_consistently(robot):
     single = np.column_stack(
         [robot.motion(q[:, i : i + 1], qd[:, i : i + 1], 0 * q[:, :1]).tau for i in range(7)]
     )
-    np.testing.assert_allclose(batch, single, rtol=0, atol=1e-14 * np.abs(batch).max())
+    # Closed forms: element-wise, exact to 1e-14. MJCF: each call's Newton closures start
+    # from other warm starts and stop at other rounding-level points (1e-12, measured 1e-14).
+    tol = 1e-12 if robot.kind == "mjcf" else 1e-14
+    np.testing.assert_allclose(batch, single, rtol=0, atol=tol * np.abs(batch).max())
 
 
 def test_pose_and_inverse_kinematics_round_trip(robot):
@@ -116,8 +131,10 @@ def test_config_round_trip(robot):
     assert back == robot
 
 
-def test_trajectory_problem_on_every_robot(robot):
-    """The same problem layer: guess f = 1, an optimum that passes the dense check."""
+def test_trajectory_problem_on_every_robot(shipped_robot):
+    """The same problem layer: guess f = 1, an optimum that passes the dense check (the
+    MJCF robots' smaller version is in tests/test_mjcf.py: their closures are slower)."""
+    robot = shipped_robot
     cfg = {"robot": {"kind": robot.kind}}
     problem = problem_from_config(cfg)[0]
     assert problem.robot == robot
@@ -141,8 +158,11 @@ def test_holding_torque_is_the_static_effort(robot):
     )
     hold = problem.holding_torque()
     zero = np.zeros((3, 1))
+    # MJCF: the closure's rounding (a zero torque comes out as 3e-14 N m): 1e-12 of the peak.
+    atol = 1e-12 * np.abs(hold).max() if robot.kind == "mjcf" else 0.0
     for q, h in zip((start, end), hold, strict=True):
-        np.testing.assert_allclose(robot.motion(q[:, None], zero, zero).tau[:, 0], h, rtol=1e-14)
+        tau = robot.motion(q[:, None], zero, zero).tau[:, 0]
+        np.testing.assert_allclose(tau, h, rtol=1e-14, atol=atol)
 
 
 def test_registry_errors():

@@ -351,7 +351,10 @@ class MjcfModel:
                 )
                 fd[r] = False
         self._fd_rows = np.flatnonzero(fd)
-        jac = self._jac(d)
+        jac = self._jac(d).copy()
+        self._home_jac = jac
+        self._home_mass = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, self._home_mass)
         jp = jac[:, self._pdof]
         s_all = np.linalg.svd(jac, compute_uv=False) if jac.size else np.zeros(0)
         s_p = np.linalg.svd(jp * self._col_scale[self._pdof], compute_uv=False)
@@ -600,10 +603,10 @@ class MjcfModel:
         b = self._positions(q, energy)
         count = q.shape[0]
         okq = b.ok
-        b.qpos[~okq] = self._home  # placeholders, masked at the end
-        eye = np.eye(m.nv)
-        b.jac[~okq] = 0.0
-        b.mass[~okq] = eye
+        # placeholders (the home pose) where unassembled, masked at the end
+        b.qpos[~okq] = self._home
+        b.jac[~okq] = self._home_jac
+        b.mass[~okq] = self._home_mass
         qd = np.where(okq[:, None], qd, 0.0)
         ja = b.jac[:, :, self._adof]
         m_pa = b.mass[:, self._pdof][:, :, self._adof]
@@ -852,41 +855,44 @@ class MjcfModel:
         )
         m = self.model
         work = self._new_work(self._home)
+        qa = self._home[self._aqpos].copy()
         if reference is not None:
             ref = np.asarray(reference, dtype=float)
-            if ref.shape != (self.n,) or not self._assemble(work, ref):
-                work = self._new_work(self._home)
-        d = work.data
+            if ref.shape == (self.n,) and self._assemble(work, ref):
+                qa = ref.copy()
         kind, obj = self._platform
         body = int(m.site_bodyid[obj]) if kind == "site" else obj
         jacp = np.zeros((3, m.nv))
         jacr = np.zeros((3, m.nv))
         tol = _TOL * self.length_scale
         converged = False
-        for _ in range(4 * _MAX_ITER):
-            mujoco.mj_fwdPosition(m, d)
+        # Gauss-Newton in the actuated coordinates; the passive ones follow by the closure
+        # (continuation from the previous iterate: the assembly mode of the reference).
+        for _ in range(2 * _MAX_ITER):
+            if not self._assemble(work, qa):
+                break
+            d = work.data
             p, r = self._platform_frame(d)
-            mujoco.mj_jac(m, d, jacp, jacr, p, body)
-            res = [self._residual(d), p - target]
-            jac = [self._jac(d), jacp.copy()]
-            if rot_t is not None:
-                res.append(_world_rotvec(r, rot_t))
-                jac.append(jacr.copy())
-            rr = np.concatenate(res)
-            if float(np.max(np.abs(rr))) < tol:
+            err = [p - target] if rot_t is None else [p - target, _world_rotvec(r, rot_t)]
+            e = np.concatenate(err)
+            if float(np.abs(e).max()) < tol:
                 converged = True
                 break
-            step = -np.linalg.lstsq(np.vstack(jac), rr, rcond=_RCOND)[0]
-            big = float(np.max(np.abs(step)))
+            jac = self._jac(d)
+            gp = -np.linalg.lstsq(jac[:, self._pdof], jac[:, self._adof], rcond=_RCOND)[0]
+            mujoco.mj_jac(m, d, jacp, jacr, p, body)
+            rows = [jacp] if rot_t is None else [jacp, jacr]
+            jpose = np.vstack([j[:, self._adof] + j[:, self._pdof] @ gp for j in rows])
+            step = -np.linalg.lstsq(jpose, e, rcond=_RCOND)[0]
+            big = float(np.max(np.abs(step * self._act_scale)))
             if big > 0.2:
                 step *= 0.2 / big
-            mujoco.mj_integratePos(m, d.qpos, step, 1.0)
+            qa = qa + step
         if not converged:
             raise ParapathInputError(
                 f"{where} is out of the {self.name} robot's reach (no assembly found from the "
                 "reference pose); choose a pose inside the workspace"
             )
-        qa = np.array(d.qpos[self._aqpos])
         for j, v in zip(self.actuated, qa, strict=True):
             if not j.lower <= v <= j.upper:
                 f = j.kind.display_factor
@@ -952,8 +958,10 @@ class MjcfModel:
         def anchor(b: int) -> str:
             name = bname(b)
             if name not in points:
-                if b == 0:
-                    points[name] = ("body", 0)
+                jnts = range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b])
+                if b == 0 or any(m.jnt_type[j] == _SLIDE for j in jnts):
+                    # a slide's xanchor stays in the parent: draw the body origin
+                    points[name] = ("body", b)
                 elif m.body_jntnum[b] > 0:
                     points[name] = ("joint", int(m.body_jntadr[b]))
                 else:
