@@ -577,7 +577,7 @@ class MjcfModel:
             jt = np.swapaxes(jp, 1, 2)
             a = jt @ jp
             tr = np.trace(a, axis1=1, axis2=2)[:, None, None] / max(npd, 1)
-            a = a + (1e-14 * tr + 1e-300) * np.eye(npd)
+            a = a + (1e-16 * tr + 1e-300) * np.eye(npd)
             return np.linalg.solve(a, jt @ c)
         mpp = b.mass[:, self._pdof][:, :, self._pdof]
         rows = self._nrows
@@ -588,7 +588,7 @@ class MjcfModel:
         scale = np.einsum("mij,mij->m", jp, jp) / np.maximum(
             np.trace(mpp, axis1=1, axis2=2), 1e-300
         )
-        kkt[:, npd:, npd:] = -1e-14 * scale[:, None, None] * np.eye(rows)
+        kkt[:, npd:, npd:] = -1e-16 * scale[:, None, None] * np.eye(rows)
         rhs = np.concatenate(
             [np.zeros((c.shape[0], npd, c.shape[2])) if lin is None else -lin, c], 1
         )
