@@ -94,6 +94,7 @@ class _Work:
 
     data: Any
     qpos: np.ndarray  # last assembled qpos (warm start)
+    before: np.ndarray | None = None  # the assembled qpos before it (for the predictor)
 
 
 @dataclass
@@ -457,7 +458,7 @@ class MjcfModel:
             err = float(np.abs(r).max())
             if not err < 1e3 * self.length_scale:  # NaN or diverged
                 return False
-            if extra:
+            if extra or err < 1e-4 * tol:  # one step after tol, or at rounding level
                 return err < tol
             if err < tol:
                 extra = True
@@ -489,12 +490,26 @@ class MjcfModel:
         qa_prev = prev[self._aqpos]
         if not np.all(np.isfinite(qa)):
             return False
-        n_sub = max(1, int(np.ceil(np.max(np.abs(qa - qa_prev) * self._act_scale) / _MAX_STEP)))
+        delta = qa - qa_prev
+        n_sub = max(1, int(np.ceil(np.max(np.abs(delta) * self._act_scale) / _MAX_STEP)))
         d.qpos[:] = prev
+        if n_sub == 1 and work.before is not None:
+            # Secant predictor along a trajectory: the passive coordinates move on as they
+            # did from the state before (saves about one Newton iteration per state).
+            last = qa_prev - work.before[self._aqpos]
+            norm = float(last @ last)
+            if norm > 0.0:
+                ratio = float(delta @ last) / norm
+                if 0.0 < ratio < 2.0:
+                    vel = np.zeros(self.model.nv)
+                    mujoco.mj_differentiatePos(self.model, vel, 1.0, work.before, prev)
+                    mujoco.mj_integratePos(self.model, d.qpos, vel, ratio)
         for k in range(1, n_sub + 1):
-            if not self._newton(d, qa_prev + (k / n_sub) * (qa - qa_prev)):
+            if not self._newton(d, qa_prev + (k / n_sub) * delta):
                 d.qpos[:] = prev
+                work.before = None
                 return False
+        work.before = prev
         work.qpos = d.qpos.copy()
         return True
 
@@ -519,6 +534,7 @@ class MjcfModel:
         def run(c: int) -> None:
             work = self._acquire()
             work.qpos = self._home.copy()
+            work.before = None
             try:
                 for i in range(bounds[c], bounds[c + 1]):
                     fn(work, i)
