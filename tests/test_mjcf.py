@@ -171,6 +171,8 @@ def test_skeleton_is_assembled(capaman):
     assert sk.variable_lengths
     for name, err in sk.length_errors().items():
         assert np.all(err < TIGHT), name
+    # the platform polygon: the ball joint of the tree and the two closing ones
+    assert sk.platform == ("platform", "platform_ball1", "platform_ball2")
     # connect sites coincide pairwise (the closed loops are drawn closed)
     np.testing.assert_allclose(sk.points["follower0_tip"], sk.points["coupler0_end"], atol=TIGHT)
     np.testing.assert_allclose(

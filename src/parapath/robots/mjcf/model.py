@@ -1042,7 +1042,10 @@ class MjcfModel:
         pbody = int(m.site_bodyid[obj]) if kind == "site" else obj
         centre = "platform_centre"
         points[centre] = (kind, obj) if kind == "site" else ("body", obj)
-        plat = tuple(sites_on.get(pbody, [])) or (centre,)
+        plat_pts = list(sites_on.get(pbody, []))
+        if m.body_jntnum[pbody] and m.jnt_type[m.body_jntadr[pbody]] != _FREE:
+            plat_pts.insert(0, anchor(pbody))  # the tree joint that carries the platform
+        plat = tuple(plat_pts) or (centre,)
         return {
             "points": points,
             "links": tuple(links),
