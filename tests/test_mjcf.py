@@ -264,3 +264,17 @@ def test_clear_errors(tmp_path: Path):
     # Four actuated joints on a 3-DOF mechanism: the closure constrains them.
     with pytest.raises(ParapathInputError, match="are not independent"):
         MjcfModel.from_file(ok, [*act, "bar0"])
+
+
+def test_singularity_measure_vanishes_where_a_parallelogram_flattens(capaman):
+    """Crank 1 turned to alpha -> 0 (outside its range, but assembled): its parallelogram
+    flattens, the coupler and follower hinges align and the passive block loses rank. The
+    measure falls like alpha (measured 0.116 at 1.5 rad, 0.0098 at 0.1 rad, 0.0029 at
+    0.03 rad): required below 5 % of the value at 1.5 rad and decreasing."""
+    _, generic = capaman
+    alpha = np.array([1.5, 0.5, 0.1, 0.03])
+    q = np.vstack([alpha, np.full(4, 1.5), np.full(4, 1.5)])
+    mo = generic.motion(q, 0 * q, 0 * q, singularity=True)
+    assert mo.ok.all() and mo.singularity is not None
+    assert np.all(np.diff(mo.singularity) < 0)
+    assert mo.singularity[-1] < 0.05 * mo.singularity[0]

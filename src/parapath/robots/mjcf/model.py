@@ -166,7 +166,7 @@ class MjcfModel:
         )
         self.model = m
         self.name = name or m.names[: m.names.index(b"\0")].decode() or self.file.stem
-        self._threads = max(1, min(4, os.cpu_count() or 1)) if threads is None else int(threads)
+        self._threads = max(1, min(4, os.cpu_count() or 1) if threads is None else int(threads))
         self._actuated = self._read_actuated(actuated)
         self._platform = self._read_platform(platform)
         self._platform_name = platform
@@ -176,7 +176,7 @@ class MjcfModel:
         self._pdof = np.setdiff1d(np.arange(m.nv), self._adof)
         self._passive = tuple(
             Joint(
-                mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j),
+                mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}",
                 JointKind.REVOLUTE if m.jnt_type[j] == _HINGE else JointKind.PRISMATIC,
                 float(m.jnt_range[j, 0]),
                 float(m.jnt_range[j, 1]),
@@ -185,7 +185,12 @@ class MjcfModel:
             if j not in act and m.jnt_type[j] in (_HINGE, _SLIDE) and m.jnt_limited[j]
         )
         self._pqpos = np.array(
-            [m.jnt_qposadr[self._joint_id(j.name)] for j in self._passive], dtype=int
+            [
+                m.jnt_qposadr[j]
+                for j in range(m.njnt)
+                if j not in act and m.jnt_type[j] in (_HINGE, _SLIDE) and m.jnt_limited[j]
+            ],
+            dtype=int,
         )
         # Length scale: revolute coordinates and Jacobian columns are made commensurate
         # with slides by it (continuation steps, singularity measure).
