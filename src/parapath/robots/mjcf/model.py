@@ -215,6 +215,8 @@ class MjcfModel:
         probe = mujoco.MjData(m)
         mujoco.mj_fwdPosition(m, probe)
         self._nrows = int(probe.nefc)
+        jp0 = self._jac(probe)[:, self._pdof]
+        self._chol_floor = 1e-14 * float(np.sum(jp0 * jp0)) / max(min(jp0.shape), 1) + 1e-300
         self._home = self._find_home()
         self._structure()
         check = self._custom("parapath_check_region", 2 * self.n)
@@ -357,11 +359,22 @@ class MjcfModel:
                 )
                 fd[r] = False
         self._fd_rows = np.flatnonzero(fd)
+        # Connect anchors, vectorised: sites (ids) and body anchors (body, anchor, eq id).
+        cs = [c for c in self._connect if c[1] == _OBJ_SITE]
+        cb = [c for c in self._connect if c[1] != _OBJ_SITE]
+        self._site_ids = np.array([[c[2], c[3]] for c in cs], dtype=int).reshape(-1, 2)
+        self._site_rows = np.concatenate([c[0] for c in cs]) if cs else np.zeros(0, int)
+        self._site_bodies = [int(m.site_bodyid[s]) for s in self._site_ids.ravel()]
+        self._body_conn = cb
         jac = self._jac(d).copy()
         self._home_jac = jac
         self._home_mass = np.zeros((m.nv, m.nv))
         mujoco.mj_fullM(m, d, self._home_mass)
         jp = jac[:, self._pdof]
+        normal = jp.T @ jp if self._nrows >= self._pdof.size else jp @ jp.T
+        #: Pivot floor of the Newton steps' Cholesky factorisation (1e-14 of the mean
+        #: pivot at the home pose).
+        self._chol_floor = 1e-14 * float(np.trace(normal)) / max(normal.shape[0], 1) + 1e-300
         s_all = np.linalg.svd(jac, compute_uv=False) if jac.size else np.zeros(0)
         s_p = np.linalg.svd(jp * self._col_scale[self._pdof], compute_uv=False)
         rank_all = int(np.sum(s_all > _RCOND * (s_all[0] if s_all.size else 0.0)))
@@ -471,8 +484,7 @@ class MjcfModel:
             # Minimum-norm Gauss-Newton step by the normal equations, Cholesky with a floor
             # on the pivots (redundant rows or free internal motions make them singular).
             a = jp.T @ jp if tall else jp @ jp.T
-            floor = 1e-14 * float(np.trace(a)) / a.shape[0] + 1e-300
-            mujoco.mju_cholFactor(a, floor)
+            mujoco.mju_cholFactor(a, self._chol_floor)
             if tall:
                 x = np.zeros(pdof.size)
                 mujoco.mju_cholSolve(x, a, jp.T @ r)
@@ -684,19 +696,21 @@ class MjcfModel:
         m = self.model
         out = np.zeros(self._nrows)
         qvel = np.array(d.qvel)
-        jp1 = np.zeros((3, m.nv))
-        jp2 = np.zeros((3, m.nv))
         if (mode or self._jdot_mode) == "exact":
-            for rows, objtype, o1, o2, e in self._connect:
-                if objtype == _OBJ_SITE:
-                    p1, b1 = d.site_xpos[o1], int(m.site_bodyid[o1])
-                    p2, b2 = d.site_xpos[o2], int(m.site_bodyid[o2])
-                else:
-                    b1, b2 = o1, o2
-                    p1 = d.xpos[b1] + d.xmat[b1].reshape(3, 3) @ m.eq_data[e, 0:3]
-                    p2 = d.xpos[b2] + d.xmat[b2].reshape(3, 3) @ m.eq_data[e, 3:6]
-                mujoco.mj_jacDot(m, d, jp1, None, np.asarray(p1, dtype=float), b1)
-                mujoco.mj_jacDot(m, d, jp2, None, np.asarray(p2, dtype=float), b2)
+            # connect rows are jac(p1, b1) - jac(p2, b2) of the two anchor points
+            if self._site_rows.size:
+                pts = d.site_xpos[self._site_ids.ravel()]
+                buf = np.empty((pts.shape[0], 3, m.nv))
+                for i, b in enumerate(self._site_bodies):
+                    mujoco.mj_jacDot(m, d, buf[i], None, pts[i], b)
+                out[self._site_rows] = ((buf[0::2] - buf[1::2]) @ qvel).ravel()
+            jp1 = np.zeros((3, m.nv))
+            jp2 = np.zeros((3, m.nv))
+            for rows, _, b1, b2, e in self._body_conn:
+                p1 = d.xpos[b1] + d.xmat[b1].reshape(3, 3) @ m.eq_data[e, 0:3]
+                p2 = d.xpos[b2] + d.xmat[b2].reshape(3, 3) @ m.eq_data[e, 3:6]
+                mujoco.mj_jacDot(m, d, jp1, None, p1, b1)
+                mujoco.mj_jacDot(m, d, jp2, None, p2, b2)
                 out[rows] = (jp1 - jp2) @ qvel
             fd_rows = self._fd_rows
         else:
