@@ -21,6 +21,8 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from .skeleton import Skeleton
+
 __all__ = ["Joint", "JointKind", "RobotModel", "RobotMotion"]
 
 
@@ -166,6 +168,11 @@ class RobotModel(Protocol):
 
     def to_config(self) -> dict[str, Any]:
         """The robot's config section (display units), enough to rebuild it."""
+        ...
+
+    def skeleton(self, q: np.ndarray) -> Skeleton:
+        """The drawable mechanism (points, links with modelled lengths, base and platform
+        polygons, centre) at joint-first states q (n, M), for animations and reports."""
         ...
 
     # -- for the physics checks (parapath.checks) ------------------------------------

@@ -14,7 +14,9 @@ from typing import Any
 import numpy as np
 
 from ... import _chunks
+from ...errors import ParapathInputError
 from ..base import Joint, JointKind, RobotMotion
+from ..skeleton import Link, Skeleton
 from . import _kernel
 from .dynamics import mechanical_energy
 from .kinematics import forward_kinematics, inverse_kinematics_position
@@ -117,6 +119,71 @@ class CapamanModel:
     def mechanical_energy(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Kinetic plus potential energy from the body states, J."""
         return mechanical_energy(self.data, q, qd).total
+
+    def skeleton(self, q: np.ndarray) -> Skeleton:
+        """The drawable mechanism at joint-first states q (3, M), rad (``docs/robots.md``).
+
+        Per leg k = 1..3 (``docs/kinematics.md``, section 1): the frame link ``A{k}-D{k}``
+        (a) on the base, the crank ``A{k}-B{k}`` (b), the follower ``D{k}-C{k}`` (d), the
+        coupler ``B{k}-C{k}`` (c), the prismatic stroke from the coupler midpoint ``M{k}``
+        to the slider ``S{k}`` (length |s_k|), the connecting bar ``S{k}-H{k}`` (h); the
+        platform triangle ``H1 H2 H3`` (sides sqrt(3) r_p) and its centre ``H``.
+        """
+        g = self.data.geometry
+        q = np.asarray(q, dtype=float)
+        if q.ndim != 2 or q.shape[0] != 3:
+            raise ParapathInputError(f"q has shape {q.shape}; it must be (3, M): crank angles")
+        pose = forward_kinematics(g, q.T)
+        a, b = g.frame_link, g.crank
+        rad, tan = g.radial, g.tangential  # (3 legs, xyz)
+        ez = np.array([0.0, 0.0, 1.0])
+        mid = g.base_radius * rad  # O_k
+        ca, sa = np.cos(q.T)[..., None], np.sin(q.T)[..., None]  # (M, 3, 1)
+        u = ca * tan + sa * ez  # crank direction u_k, (M, 3, 3)
+        stroke = pose.stroke  # (M, 3)
+        pts: dict[str, np.ndarray] = {}
+        links: list[Link] = []
+        var: dict[str, np.ndarray] = {}
+        for k in range(3):
+            n = k + 1
+            pa = mid[k] - 0.5 * a * tan[k]
+            pd = mid[k] + 0.5 * a * tan[k]
+            pm = mid[k] + b * u[:, k]
+            ps = pm + stroke[:, k, None] * rad[k]
+            pts.update(
+                {
+                    f"A{n}": np.broadcast_to(pa, pm.shape),
+                    f"D{n}": np.broadcast_to(pd, pm.shape),
+                    f"B{n}": pa + b * u[:, k],
+                    f"C{n}": pd + b * u[:, k],
+                    f"M{n}": pm,
+                    f"S{n}": ps,
+                    f"H{n}": pose.joints[:, k],
+                }
+            )
+            links += [
+                Link(f"frame{n}", f"A{n}", f"D{n}", g.frame_link, "frame"),
+                Link(f"crank{n}", f"A{n}", f"B{n}", g.crank, "crank"),
+                Link(f"follower{n}", f"D{n}", f"C{n}", g.follower, "follower"),
+                Link(f"coupler{n}", f"B{n}", f"C{n}", g.coupler, "coupler"),
+                Link(f"stroke{n}", f"M{n}", f"S{n}", None, "stroke"),
+                Link(f"bar{n}", f"S{n}", f"H{n}", g.bar, "bar"),
+            ]
+            var[f"stroke{n}"] = np.abs(stroke[:, k])
+        side = float(np.sqrt(3.0) * g.platform_radius)
+        links += [
+            Link(f"platform{i + 1}{j + 1}", f"H{i + 1}", f"H{j + 1}", side, "platform")
+            for i, j in ((0, 1), (1, 2), (2, 0))
+        ]
+        pts["H"] = pose.position
+        return Skeleton(
+            points=pts,
+            links=tuple(links),
+            base=("A1", "D1", "A2", "D2", "A3", "D3"),
+            platform=("H1", "H2", "H3"),
+            centre="H",
+            variable_lengths=var,
+        )
 
     def to_config(self) -> dict[str, Any]:
         """The ``capaman.toml`` layout (mm, deg)."""

@@ -15,6 +15,7 @@ import numpy as np
 from ..._chunks import run_chunked
 from ...errors import ParapathInputError
 from ..base import Joint, JointKind, RobotMotion
+from ..skeleton import Link, Skeleton
 from . import _kernel
 from .dynamics import ForearmModel, mechanical_energy
 from .kinematics import forward_kinematics, inverse_kinematics, singularity_measure
@@ -128,6 +129,54 @@ class DeltaModel:
     def mechanical_energy(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Kinetic plus potential energy from the body states, J."""
         return mechanical_energy(self.data, q, qd, forearm_model=self.forearm_model).total
+
+    def skeleton(self, q: np.ndarray) -> Skeleton:
+        """The drawable mechanism at joint-first states q (3, M), rad (``docs/robots.md``).
+
+        Per leg k = 1..3: the upper arm ``A{k}-E{k}`` (L) from the shoulder to the elbow,
+        the forearm parallelogram (``docs/delta.md``): two rods ``E{k}a-W{k}a`` and
+        ``E{k}b-W{k}b`` (l) a rod spacing apart along the shoulder axis t_k, closed by the
+        elbow bar ``E{k}a-E{k}b`` and the wrist bar ``W{k}a-W{k}b``; the base triangle of
+        the shoulders, the platform hexagon of the wrist ends and its centre ``P``.
+        """
+        g = self.data.geometry
+        q = np.asarray(q, dtype=float)
+        if q.ndim != 2 or q.shape[0] != 3:
+            raise ParapathInputError(f"q has shape {q.shape}; it must be (3, M): arm angles")
+        pose = forward_kinematics(g, q.T)
+        valid = pose.valid[:, None, None]
+        elbows = pose.elbows  # (M, 3 legs, xyz)
+        wrists = np.where(valid, pose.wrists, np.nan)
+        half = 0.5 * g.rod_spacing * g.tangential  # (3 legs, xyz)
+        w = g.rod_spacing
+        pts: dict[str, np.ndarray] = {"P": pose.position}
+        links: list[Link] = []
+        for k in range(3):
+            n = k + 1
+            pts.update(
+                {
+                    f"A{n}": np.broadcast_to(g.shoulders[k], elbows[:, k].shape),
+                    f"E{n}": elbows[:, k],
+                    f"E{n}a": elbows[:, k] - half[k],
+                    f"E{n}b": elbows[:, k] + half[k],
+                    f"W{n}a": wrists[:, k] - half[k],
+                    f"W{n}b": wrists[:, k] + half[k],
+                }
+            )
+            links += [
+                Link(f"arm{n}", f"A{n}", f"E{n}", g.upper_arm, "arm"),
+                Link(f"elbow{n}", f"E{n}a", f"E{n}b", w, "elbow"),
+                Link(f"rod{n}a", f"E{n}a", f"W{n}a", g.forearm, "forearm"),
+                Link(f"rod{n}b", f"E{n}b", f"W{n}b", g.forearm, "forearm"),
+                Link(f"wrist{n}", f"W{n}a", f"W{n}b", w, "platform"),
+            ]
+        return Skeleton(
+            points=pts,
+            links=tuple(links),
+            base=("A1", "A2", "A3"),
+            platform=("W1a", "W1b", "W2a", "W2b", "W3a", "W3b"),
+            centre="P",
+        )
 
     def to_config(self) -> dict[str, Any]:
         """The ``delta.toml`` layout (mm, deg)."""
