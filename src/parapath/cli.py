@@ -1,5 +1,5 @@
 """Command-line interface: ``parapath fk | ik | torques | verify | optimize | pareto | paper |
-delta``.
+delta | animate``.
 
 Angles and lengths are in degrees and millimetres here; bad input gives a one-line error
 (exit code 2) naming the value and the allowed range, never a traceback. Exit codes
@@ -527,6 +527,16 @@ def _cmd_delta(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_animate(args: argparse.Namespace) -> int:
+    from .reporting.animation import animate_result
+
+    path = animate_result(
+        args.result_dir, args.out, fps=args.fps, duration=args.duration, layout=args.layout
+    )
+    _console().print(f"wrote {path}")
+    return 0
+
+
 # ------------------------------------------------------------------------------ parser
 
 
@@ -631,6 +641,25 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--quiet", action="store_true")
     force_opt(sp)
     sp.set_defaults(func=_cmd_delta)
+
+    sp = sub.add_parser(
+        "animate", help="3D animation (GIF, or MP4 with ffmpeg) of a result folder's motion"
+    )
+    sp.add_argument("result_dir", metavar="RESULT_DIR", help="a folder holding result.json")
+    sp.add_argument(
+        "--out", metavar="FILE", help="a .gif or .mp4 (default RESULT_DIR/animation.gif)"
+    )
+    sp.add_argument("--fps", type=_number, default=20.0, metavar="N", help="frames per second")
+    sp.add_argument(
+        "--duration", type=_number, metavar="S", help="playback length, s (default: real time)"
+    )
+    sp.add_argument(
+        "--layout",
+        choices=("side", "overlay"),
+        default="side",
+        help="guess and optimum side by side (default) or overlaid",
+    )
+    sp.set_defaults(func=_cmd_animate)
     return p
 
 

@@ -47,11 +47,13 @@ __all__ = [
     "MANIFEST_NAME",
     "STAGING_MARKER",
     "Interrupted",
+    "add_to_manifest",
     "check_output_dir",
     "clean_stale_staging",
     "deferred_signals",
     "handle_signals",
     "interrupt_report",
+    "nearest_manifest_folder",
     "output_files",
     "scan_output_dir",
     "staged_output_dir",
@@ -232,6 +234,42 @@ def write_manifest(folder: str | os.PathLike[str]) -> Path:
         "note": "files parapath wrote here; parapath replaces only these, and only unchanged",
         "files": files,
     }
+    from .html import atomic_write_text
+
+    return atomic_write_text(root / MANIFEST_NAME, json.dumps(data, indent=2) + "\n")
+
+
+def nearest_manifest_folder(path: str | os.PathLike[str]) -> Path | None:
+    """The nearest folder above ``path`` that holds a valid manifest, or None."""
+    for folder in Path(path).resolve().parents:
+        if _manifest_files(folder) is not None:
+            return folder
+    return None
+
+
+def add_to_manifest(folder: str | os.PathLike[str], files: Iterable[str | os.PathLike]) -> Path:
+    """List ``files`` (inside ``folder``) in its existing manifest, keeping the other entries.
+
+    For a file parapath writes into a finished output folder (``parapath animate``), so
+    that a later run may replace the folder or the file.
+
+    Raises
+    ------
+    ParapathInputError
+        If ``folder`` has no valid manifest or a file is not inside it.
+    """
+    root = Path(folder).resolve()
+    data = _read_json(root / MANIFEST_NAME)
+    if data is None or _manifest_files(root) is None:
+        raise ParapathInputError(f"'{folder}' has no valid {MANIFEST_NAME} to add files to")
+    for f in files:
+        p = Path(f).resolve()
+        if root not in p.parents or not p.is_file():
+            raise ParapathInputError(f"'{f}' is not a file inside '{folder}'")
+        data["files"][p.relative_to(root).as_posix()] = {
+            "size": p.stat().st_size,
+            "sha256": _sha256(p),
+        }
     from .html import atomic_write_text
 
     return atomic_write_text(root / MANIFEST_NAME, json.dumps(data, indent=2) + "\n")

@@ -1,0 +1,611 @@
+"""3D animations of a robot's motion: the whole mechanism, guess and optimum, GIF or MP4.
+
+:func:`animation_figure` draws every link of a robot's :meth:`skeleton
+<parapath.robots.base.RobotModel.skeleton>` (base polygon, links by group, platform polygon
+and the platform-centre trace) for one or more :class:`Motion` side by side or overlaid,
+with a time readout, as a :class:`matplotlib.animation.FuncAnimation` on an Agg figure
+(never pyplot). :func:`write_animation` saves it atomically as GIF (Pillow) or MP4 (ffmpeg,
+when installed). :func:`result_motions` and :func:`animate_result` rebuild the robot, the
+guess and the optimum from a finished result folder (``result.json``, ``trajectory.csv``)
+for ``parapath animate``. Formats and options: ``docs/outputs.md``, "Animations".
+
+Time: by default the animation plays in real time (``duration=None``: its length is the
+longest motion's travel time); ``duration`` stretches or squeezes it to that many seconds.
+A motion that has ended holds its final pose until the longest one ends.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import tempfile
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter, writers
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from ..errors import ParapathInputError
+from ..robots.skeleton import Skeleton
+
+__all__ = [
+    "ANIMATION_NAME",
+    "AnimationFrames",
+    "Layout",
+    "Motion",
+    "animate_result",
+    "animation_figure",
+    "check_animation_path",
+    "frame_times",
+    "mp4_available",
+    "result_motions",
+    "write_animation",
+]
+
+Layout = Literal["side", "overlay"]
+
+#: Default file name of ``parapath animate`` inside the result folder.
+ANIMATION_NAME = "animation.gif"
+
+_M_TO_MM = 1e3
+_MAX_FRAMES = 5000  # about 3 min at 25 fps: beyond that a GIF is no longer useful
+_GROUP_COLOURS = ("C0", "C1", "C2", "C4", "C5", "C6", "C8", "C9")
+
+
+@dataclass(frozen=True, eq=False)
+class Motion:
+    """A joint trajectory to animate.
+
+    Parameters
+    ----------
+    label : str
+        E.g. ``"guess"`` or ``"optimum"``.
+    t : ndarray, shape (N,), s
+        Sample times, increasing, from 0.
+    q : ndarray, shape (n, N)
+        Joint coordinates (SI), joint-first.
+    """
+
+    label: str
+    t: np.ndarray
+    q: np.ndarray
+
+    def __post_init__(self) -> None:
+        t = np.asarray(self.t, dtype=float)
+        q = np.asarray(self.q, dtype=float)
+        if t.ndim != 1 or t.size < 2 or not np.all(np.isfinite(t)):
+            raise ParapathInputError(
+                f"motion {self.label!r}: t must be at least 2 finite times, got shape {t.shape}"
+            )
+        if not np.all(np.diff(t) > 0.0):
+            raise ParapathInputError(f"motion {self.label!r}: times must increase strictly")
+        if q.ndim != 2 or q.shape[1] != t.size or not np.all(np.isfinite(q)):
+            raise ParapathInputError(
+                f"motion {self.label!r}: q has shape {q.shape}; it must be (n joints, "
+                f"{t.size}) finite values"
+            )
+        object.__setattr__(self, "t", t)
+        object.__setattr__(self, "q", q)
+
+    @property
+    def duration(self) -> float:
+        """Travel time, s."""
+        return float(self.t[-1] - self.t[0])
+
+    def at(self, times: np.ndarray) -> np.ndarray:
+        """Joint coordinates (n, F) at motion times (F,), s (linear interpolation; the end
+        pose is held after the end)."""
+        tt = np.clip(np.asarray(times, dtype=float) + self.t[0], self.t[0], self.t[-1])
+        return np.stack([np.interp(tt, self.t, row) for row in self.q])
+
+
+def frame_times(
+    motions: Sequence[Motion], fps: float, duration: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Playback and motion times of the frames.
+
+    Parameters
+    ----------
+    motions : sequence of Motion
+    fps : float
+        Frames per second of the animation, in (0, 100].
+    duration : float, optional
+        Playback length, s; default the longest travel time (real time).
+
+    Returns
+    -------
+    playback : ndarray, shape (F,), s
+        0, 1/fps, ..., the playback length (the last frame at the end).
+    motion : ndarray, shape (F,), s
+        The motion time each frame shows.
+    """
+    if not motions:
+        raise ParapathInputError("nothing to animate: give at least one motion")
+    if not (math.isfinite(fps) and 0.0 < fps <= 100.0):
+        raise ParapathInputError(f"fps = {fps!r} is not allowed: give a frame rate in (0, 100]")
+    span = max(m.duration for m in motions)
+    play = span if duration is None else float(duration)
+    if not (math.isfinite(play) and play > 0.0):
+        raise ParapathInputError(
+            f"duration = {duration!r} s is not allowed: give a playback length > 0 s"
+        )
+    n = math.ceil(round(play * fps, 9)) + 1
+    if n > _MAX_FRAMES:
+        raise ParapathInputError(
+            f"{n} frames ({play:g} s at {fps:g} fps) is too many (at most {_MAX_FRAMES}): "
+            "lower --fps or --duration"
+        )
+    playback = np.minimum(np.arange(n) / fps, play)
+    return playback, playback * (span / play)
+
+
+def mp4_available() -> bool:
+    """True if matplotlib finds ffmpeg, the MP4 encoder."""
+    return bool(writers.is_available("ffmpeg"))
+
+
+# ------------------------------------------------------------------------------ drawing
+
+
+def _segments(sk: Skeleton, names: Sequence[tuple[str, str]]) -> np.ndarray:
+    """Polyline (F, 3 L, 3), mm, of L segments separated by NaN rows."""
+    pts = {k: np.asarray(v, dtype=float) for k, v in sk.points.items()}
+    f = sk.n_states
+    gap = np.full((f, 3), np.nan)
+    rows = [x for a, b in names for x in (pts[a], pts[b], gap)]
+    return np.stack(rows, axis=1) * _M_TO_MM
+
+
+def _polygon(sk: Skeleton, names: Sequence[str]) -> np.ndarray:
+    """Closed polygon (F, len + 1, 3), mm."""
+    closed = (*names, names[0])
+    return np.stack([np.asarray(sk.points[k], dtype=float) for k in closed], axis=1) * _M_TO_MM
+
+
+@dataclass(frozen=True, eq=False)
+class _Drawn:
+    """Everything drawn of one motion, per frame (mm)."""
+
+    label: str
+    groups: dict[str, np.ndarray]  # group -> (F, 3 L, 3)
+    base: np.ndarray | None  # (F, nb + 1, 3)
+    platform: np.ndarray | None  # (F, np + 1, 3)
+    centre: np.ndarray  # (F, 3)
+    path: np.ndarray  # (N, 3), dense platform-centre path
+    path_t: np.ndarray  # (N,), s
+    duration: float
+
+
+def _drawn(robot: Any, motion: Motion, times: np.ndarray) -> _Drawn:
+    sk: Skeleton = robot.skeleton(motion.at(times))
+    groups: dict[str, list[tuple[str, str]]] = {}
+    for link in sk.links:
+        if link.group != "platform":  # the platform polygon draws its edges
+            groups.setdefault(link.group, []).append((link.a, link.b))
+    dense = robot.platform_pose(motion.q.T)[0] * _M_TO_MM
+    return _Drawn(
+        label=motion.label,
+        groups={g: _segments(sk, v) for g, v in groups.items()},
+        base=_polygon(sk, sk.base) if sk.base else None,
+        platform=_polygon(sk, sk.platform) if sk.platform else None,
+        centre=np.asarray(sk.points[sk.centre], dtype=float) * _M_TO_MM,
+        path=dense,
+        path_t=motion.t - motion.t[0],
+        duration=motion.duration,
+    )
+
+
+def _limits(drawn: Sequence[_Drawn]) -> np.ndarray:
+    """Cube (3, 2) of equal side around every drawn point, mm."""
+    chunks = [d.path for d in drawn]
+    for d in drawn:
+        chunks += [g.reshape(-1, 3) for g in d.groups.values()]
+        chunks += [p.reshape(-1, 3) for p in (d.base, d.platform) if p is not None]
+    allp = np.concatenate(chunks)
+    lo, hi = np.nanmin(allp, axis=0), np.nanmax(allp, axis=0)
+    mid, half = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo)) * 1.05 + 1e-9
+    return np.stack([mid - half, mid + half], axis=1)
+
+
+@dataclass(frozen=True, eq=False)
+class AnimationFrames:
+    """An animation ready to be drawn frame by frame.
+
+    Attributes
+    ----------
+    fig : matplotlib.figure.Figure
+        On an Agg canvas.
+    update : callable
+        ``update(k)`` sets the artists to frame k (0 <= k < n_frames).
+    playback : ndarray, shape (F,), s
+        Playback time of each frame.
+    times : ndarray, shape (F,), s
+        Motion time each frame shows.
+    fps : float
+    """
+
+    fig: Figure
+    update: Callable[[int], list[Any]]
+    playback: np.ndarray
+    times: np.ndarray
+    fps: float
+
+    @property
+    def n_frames(self) -> int:
+        """F, the number of frames."""
+        return int(self.playback.size)
+
+    def func_animation(self) -> FuncAnimation:
+        """A :class:`matplotlib.animation.FuncAnimation` of the frames (for notebooks)."""
+        return FuncAnimation(
+            self.fig, self.update, frames=self.n_frames, interval=1000.0 / self.fps
+        )
+
+
+def animation_figure(
+    robot: Any,
+    motions: Sequence[Motion],
+    *,
+    fps: float = 20.0,
+    duration: float | None = None,
+    layout: Layout = "side",
+    width_px: int = 800,
+    height_px: int = 420,
+    dpi: int = 80,
+    title: str = "",
+) -> AnimationFrames:
+    """The 3D animation of ``robot`` moving along ``motions``.
+
+    Parameters
+    ----------
+    robot : RobotModel
+        Any robot with ``skeleton(q)`` and ``platform_pose(q)``.
+    motions : sequence of Motion
+        Drawn side by side (``layout="side"``, one panel each, same axes limits) or in one
+        panel (``"overlay"``: the first ones faint, the last one in colour).
+    fps : float
+        Frames per second.
+    duration : float, optional
+        Playback length, s; default real time (the longest travel time).
+    layout : {"side", "overlay"}
+    width_px, height_px, dpi : int
+        Frame size in pixels and the resolution used to draw it.
+    title : str
+        Figure title (the robot's name by default).
+
+    Returns
+    -------
+    AnimationFrames
+        The figure (Agg canvas) showing frame 0 and ``update(k)`` that draws frame k;
+        ``.func_animation()`` for a :class:`~matplotlib.animation.FuncAnimation`.
+    """
+    if layout not in ("side", "overlay"):
+        raise ParapathInputError(f"layout = {layout!r} is not known; use 'side' or 'overlay'")
+    for name, v in (("width_px", width_px), ("height_px", height_px)):
+        if not (isinstance(v, int) and 64 <= v <= 4096):
+            raise ParapathInputError(f"{name} = {v!r} is not allowed: give 64 to 4096 pixels")
+    playback, mtimes = frame_times(motions, fps, duration)
+    drawn = [_drawn(robot, m, mtimes) for m in motions]
+    lim = _limits(drawn)
+    group_names = sorted({g for d in drawn for g in d.groups})
+    colour = {g: _GROUP_COLOURS[i % len(_GROUP_COLOURS)] for i, g in enumerate(group_names)}
+
+    fig = Figure(figsize=(width_px / dpi, height_px / dpi), dpi=dpi)
+    FigureCanvasAgg(fig)
+    n_panels = len(drawn) if layout == "side" else 1
+    fig.subplots_adjust(left=0.0, right=1.0, bottom=0.0, top=0.9, wspace=0.0)
+    axes = [fig.add_subplot(1, n_panels, i + 1, projection="3d") for i in range(n_panels)]
+    for ax in axes:
+        ax.set_xlim(*lim[0])
+        ax.set_ylim(*lim[1])
+        ax.set_zlim(*lim[2])
+        ax.set_box_aspect((1.0, 1.0, 1.0))
+        ax.set_xlabel("x [mm]", fontsize=7, labelpad=-8)
+        ax.set_ylabel("y [mm]", fontsize=7, labelpad=-8)
+        ax.set_zlabel("z [mm]", fontsize=7, labelpad=-8)
+        ax.tick_params(labelsize=6, pad=-3)
+        ax.locator_params(nbins=3)  # fewer tick labels: a third less drawing per frame
+        ax.view_init(elev=22.0, azim=-60.0)
+    fig.suptitle(title or f"{getattr(robot, 'name', 'robot')}", fontsize=10, y=0.985)
+
+    artists: list[tuple[_Drawn, dict[str, Any]]] = []
+    for i, d in enumerate(drawn):
+        ax = axes[i] if layout == "side" else axes[0]
+        faint = layout == "overlay" and i < len(drawn) - 1
+        alpha = 0.35 if faint else 1.0
+        arts: dict[str, Any] = {}
+        ax.plot(*d.path.T, color="0.6", lw=0.8, ls=":", alpha=alpha)
+        if d.base is not None:
+            (arts["base"],) = ax.plot([], [], [], color="0.3", lw=1.2, alpha=alpha)
+        for g in d.groups:
+            c = "0.45" if faint else colour[g]
+            (arts[g],) = ax.plot([], [], [], color=c, lw=1.8, alpha=alpha, label=None)
+        if d.platform is not None:
+            (arts["platform"],) = ax.plot([], [], [], color="C3", lw=2.0, alpha=alpha)
+        (arts["trace"],) = ax.plot([], [], [], color="C3", lw=1.2, alpha=alpha)
+        (arts["centre"],) = ax.plot([], [], [], "o", color="C3", ms=3, alpha=alpha)
+        if layout == "side":
+            ax.set_title(f"{d.label}, T = {d.duration:.3f} s", fontsize=9, pad=0)
+        artists.append((d, arts))
+    if layout == "overlay":
+        names = " / ".join(f"{d.label} (T = {d.duration:.3f} s)" for d in drawn)
+        axes[0].set_title(f"{names}; faint: {drawn[0].label}", fontsize=8, pad=0)
+    readout = fig.text(0.01, 0.01, "", fontsize=9, family="monospace")
+
+    def update(k: int) -> list[Any]:
+        out: list[Any] = [readout]
+        tk = float(mtimes[k])
+        for d, arts in artists:
+            for g, seg in d.groups.items():
+                arts[g].set_data_3d(*seg[k].T)
+            for key in ("base", "platform"):
+                poly = getattr(d, key)
+                if poly is not None:
+                    arts[key].set_data_3d(*poly[k].T)
+            upto = d.path[: int(np.searchsorted(d.path_t, tk, side="right"))]
+            arts["trace"].set_data_3d(*upto.T)
+            arts["centre"].set_data_3d(*d.centre[k : k + 1].T)
+            out += list(arts.values())
+        readout.set_text(f"t = {tk:6.3f} s")
+        return out
+
+    update(0)
+    return AnimationFrames(fig=fig, update=update, playback=playback, times=mtimes, fps=fps)
+
+
+# ------------------------------------------------------------------------------ writing
+
+
+def _owned(path: Path) -> bool:
+    """``path`` is listed, unchanged, in the manifest of its folder or of a parent folder."""
+    from .folders import nearest_manifest_folder, scan_output_dir
+
+    folder = nearest_manifest_folder(path)
+    if folder is None:
+        return False
+    return path.relative_to(folder).as_posix() in scan_output_dir(folder).ours
+
+
+def _record(path: Path) -> None:
+    """Add ``path`` to the nearest manifest above it, if any (``docs/outputs.md``)."""
+    from .folders import add_to_manifest, nearest_manifest_folder
+
+    folder = nearest_manifest_folder(path)
+    if folder is not None:
+        add_to_manifest(folder, [path])
+
+
+def check_animation_path(out: str | os.PathLike[str]) -> Path:
+    """Validate the destination of an animation; returns it.
+
+    Raises
+    ------
+    ParapathInputError
+        An unknown suffix (use ``.gif`` or ``.mp4``), MP4 without ffmpeg, a folder in the way,
+        or an existing file that parapath did not write (no manifest lists it unchanged).
+    """
+    path = Path(out)
+    suffix = path.suffix.lower()
+    if suffix not in (".gif", ".mp4"):
+        raise ParapathInputError(
+            f"animation file '{out}' must end in .gif (Pillow) or .mp4 (ffmpeg)"
+        )
+    if suffix == ".mp4" and not mp4_available():
+        raise ParapathInputError(
+            f"'{out}': MP4 needs ffmpeg, which is not installed (Debian: apt-get install "
+            "ffmpeg); write a .gif instead"
+        )
+    if path.is_dir():
+        raise ParapathInputError(f"animation file '{out}' is a folder: give a file name")
+    if path.exists() and not _owned(path.resolve()):
+        raise ParapathInputError(
+            f"'{out}' exists and parapath did not write it (or it changed since): give "
+            "another --out, or move the file away"
+        )
+    for parent in path.resolve().parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise ParapathInputError(f"animation file '{out}': '{parent}' is not a folder")
+            break
+    return path
+
+
+def write_animation(
+    out: str | os.PathLike[str],
+    robot: Any,
+    motions: Sequence[Motion],
+    *,
+    fps: float = 20.0,
+    duration: float | None = None,
+    layout: Layout = "side",
+    width_px: int = 800,
+    height_px: int = 420,
+    dpi: int = 80,
+    title: str = "",
+    record: bool = True,
+) -> Path:
+    """Write the animation of :func:`animation_figure` to ``out`` (``.gif`` or ``.mp4``).
+
+    The file is written under a temporary name in the same folder and renamed into place,
+    so a failed or interrupted run leaves no partial file; an existing file is replaced only
+    if parapath wrote it (a manifest lists it, unchanged). With ``record`` the new file is
+    added to the nearest manifest above it, so a later run may replace it.
+
+    Returns
+    -------
+    pathlib.Path
+        ``out``.
+    """
+    path = check_animation_path(out)
+    frames = animation_figure(
+        robot,
+        motions,
+        fps=fps,
+        duration=duration,
+        layout=layout,
+        width_px=width_px,
+        height_px=height_px,
+        dpi=dpi,
+        title=title,
+    )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    suffix = path.suffix.lower()
+    writer = PillowWriter(fps=fps) if suffix == ".gif" else FFMpegWriter(fps=fps)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        # Each frame drawn once (FuncAnimation.save would draw it twice).
+        with writer.saving(frames.fig, tmp, dpi):
+            for k in range(frames.n_frames):
+                frames.update(k)
+                writer.grab_frame()
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+    if record:
+        _record(path.resolve())
+    return path
+
+
+# ------------------------------------------------------------------- result folders
+
+
+def _read_result(folder: Path) -> dict[str, Any]:
+    if not folder.is_dir():
+        raise ParapathInputError(f"result folder '{folder}' does not exist or is not a folder")
+    path = folder / "result.json"
+    if not path.is_file():
+        raise ParapathInputError(
+            f"'{folder}' holds no result.json: give a folder written by parapath optimize "
+            "(or a case folder of parapath paper)"
+        )
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise ParapathInputError(f"'{path}' is not readable JSON ({exc})") from None
+    if not isinstance(data, dict) or data.get("format") != "parapath-result/1":
+        raise ParapathInputError(f"'{path}' is not a parapath result (format parapath-result/1)")
+    return data
+
+
+def _task_vector(task: dict[str, Any], which: str) -> np.ndarray:
+    for key, value in task.items():
+        if key.endswith(f"_{which}_rad") or key.endswith(f"_{which}_si"):
+            return np.asarray(value, dtype=float)
+    raise ParapathInputError(f"result.json: the task has no '{which}' joint values")
+
+
+def _guess_motion(problem: dict[str, Any], n: int = 301) -> Motion:
+    """The problem's initial guess: the polynomial rest-to-rest move over T0."""
+    from ..trajectory import RestToRest, SplineTrajectory, polynomial_guess
+
+    task, spline = problem["task"], problem["spline"]
+    start, end = _task_vector(task, "start"), _task_vector(task, "end")
+    n_ctrl = int(spline["n_ctrl"])
+    zero_acc = bool(task.get("zero_end_acceleration", False))
+    cp = polynomial_guess(start, end, n_ctrl, float(spline.get("guess_shape", 0.0)))
+    if zero_acc:  # the problem's projection onto p2 = p0, p_{m-3} = p_{m-1}
+        rest = RestToRest(start, end, n_ctrl, True)
+        full = np.array(cp)
+        full[:, 2], full[:, -3] = full[:, 0], full[:, -1]
+        cp = rest.control_points(rest.free_points(full))
+    samples = SplineTrajectory(cp, float(problem["objective"]["T0_s"])).sample(n)
+    return Motion("guess", samples.t, samples.alpha.T)
+
+
+def _csv_motion(path: Path, names: Sequence[str]) -> Motion:
+    try:
+        with path.open(encoding="utf-8") as fh:
+            header = fh.readline().strip().split(",")
+        table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise ParapathInputError(f"'{path}' is not a readable trajectory table ({exc})") from None
+    missing = [c for c in ("t", *names) if c not in header]
+    if missing or table.shape[1] != len(header):
+        raise ParapathInputError(
+            f"'{path}' lacks the columns {', '.join(missing) or '(row width)'}: it must be a "
+            "parapath trajectory.csv"
+        )
+    cols = [header.index(c) for c in names]
+    return Motion("optimum", table[:, header.index("t")], table[:, cols].T)
+
+
+def result_motions(result_dir: str | os.PathLike[str]) -> tuple[Any, list[Motion]]:
+    """The robot, the guess and the optimum of a finished result folder.
+
+    The robot is rebuilt from ``result.json`` (``problem.robot_kind`` and its config
+    section), the optimum read from ``trajectory.csv`` (or, if that is missing, rebuilt from
+    the control points in ``result.json``), the guess rebuilt from the task, the spline and
+    T0 recorded there.
+
+    Raises
+    ------
+    ParapathInputError
+        A missing folder or file, a file that is not parapath's, a robot that no longer
+        builds from its config.
+    """
+    from ..robots import robot_model
+    from ..trajectory import SplineTrajectory
+
+    folder = Path(result_dir)
+    data = _read_result(folder)
+    try:
+        problem = data["problem"]
+        robot = robot_model(problem["robot_kind"], problem["robot"])
+        guess = _guess_motion(problem)
+        names = [j.name for j in robot.actuated]
+        csv_path = folder / "trajectory.csv"
+        if csv_path.is_file():
+            optimum = _csv_motion(csv_path, names)
+        else:
+            res = data["result"]
+            cp = np.asarray(res["control_points_rad"], dtype=float)
+            samples = SplineTrajectory(cp, float(res["time_s"])).sample(301)
+            optimum = Motion("optimum", samples.t, samples.alpha.T)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ParapathInputError(
+            f"'{folder / 'result.json'}' lacks what an animation needs ({type(exc).__name__}: "
+            f"{exc}); give a folder written by this parapath version"
+        ) from None
+    return robot, [guess, optimum]
+
+
+def animate_result(
+    result_dir: str | os.PathLike[str],
+    out: str | os.PathLike[str] | None = None,
+    *,
+    fps: float = 20.0,
+    duration: float | None = None,
+    layout: Layout = "side",
+    width_px: int = 800,
+    height_px: int = 420,
+) -> Path:
+    """Animate the guess and the optimum of a result folder; returns the file written.
+
+    ``out`` defaults to ``RESULT_DIR/animation.gif`` (added to the folder's manifest).
+    """
+    folder = Path(result_dir)
+    dest = check_animation_path(folder / ANIMATION_NAME if out is None else out)
+    robot, motions = result_motions(folder)
+    return write_animation(
+        dest,
+        robot,
+        motions,
+        fps=fps,
+        duration=duration,
+        layout=layout,
+        width_px=width_px,
+        height_px=height_px,
+        title=f"{robot.name}: {folder.name}",
+    )
