@@ -649,7 +649,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument(
         "--out", metavar="FILE", help="a .gif or .mp4 (default RESULT_DIR/animation.gif)"
     )
-    sp.add_argument("--fps", type=_number, default=20.0, metavar="N", help="frames per second")
+    sp.add_argument("--fps", type=_count, default=20, metavar="N", help="frames per second")
     sp.add_argument(
         "--duration", type=_number, metavar="S", help="playback length, s (default: real time)"
     )

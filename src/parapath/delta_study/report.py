@@ -14,14 +14,17 @@ from ..optimizers import ParetoResult
 from ..optimizers.base import package_versions
 from ..pick_place import return_problem
 from ..problem import TrajectoryProblem
+from ..reporting.animation import Motion, write_animation
 from ..reporting.figures import _new_figure, save_figure
 from ..reporting.html import FigureRef, ReportSection, Table, atomic_write_text, render_report
+from ..reporting.interactive import pareto_interactive, time_series_interactive
 from .settings import DeltaStudySettings, settings_command, study_problem
 
 if TYPE_CHECKING:
     from .pipeline import DeltaCase
 
 __all__ = [
+    "ANIMATION_FILE",
     "FIGURE_FILES",
     "angles_figure",
     "cycle_pareto_figure",
@@ -32,6 +35,8 @@ __all__ = [
 
 #: Figure files written by :func:`write_figures_and_report`.
 FIGURE_FILES = ("angles.png", "torques.png", "path_xz.png", "pareto.png")
+#: The animation of the first weighting's cycle beside the guess's.
+ANIMATION_FILE = "animation.gif"
 
 _M_TO_MM = 1000.0
 _RAD_TO_DEG = 180.0 / np.pi
@@ -60,6 +65,13 @@ def _cycle_states(
         parts.append({**st, "t": st["t"] + offset})
         offset += float(x[-1])
     return {k: np.concatenate([p[k] for p in parts]) for k in ("t", "q", "tau", "xyz")}
+
+
+def _motion(label: str, states: dict[str, np.ndarray]) -> Motion:
+    """A cycle's joint motion for the animation (the shared instant of out and back once)."""
+    t = states["t"]
+    keep = np.concatenate([[True], np.diff(t) > 0.0])
+    return Motion(label, t[keep], states["q"][keep].T)
 
 
 def _series_figure(
@@ -245,6 +257,41 @@ def write_figures_and_report(
         )
     )
 
+    main_label, main_states, _ = curves[1]
+    anim = write_animation(
+        out / ANIMATION_FILE,
+        guess_out.robot,
+        [_motion("guess", curves[0][1]), _motion(main_label, main_states)],
+        fps=10,
+        width_px=560,
+        height_px=320,
+        title="Delta: the cycle, out and back",
+        record=False,  # the staged folder's manifest lists it
+    )
+    series = [(label, st["t"], st, style is _GUESS) for label, st, style in curves]
+    explore = [
+        time_series_interactive(
+            [(label, t, st[key], dashed) for label, t, st, dashed in series],
+            ylabel=ylabel,
+            scale=scale,
+            joint_labels=[j.label for j in guess_out.robot.actuated],
+            title=title,
+        )
+        for key, scale, ylabel, title in (
+            ("q", _RAD_TO_DEG, "theta [deg]", "Joint angles over the cycle"),
+            ("tau", 1.0, "tau [N m]", "Actuator torques over the cycle"),
+        )
+    ]
+    explore.append(
+        pareto_interactive(
+            2.0 * front.energy,
+            2.0 * front.time,
+            energy_label="actuator work per cycle [J]",
+            weighted=[(e, t, lbl) for t, e, lbl in weighted],
+            title="Energy-time front of the cycle",
+        )
+    )
+
     show = [c for c in CYCLE_COLUMNS if c not in ("w1", "w2", "kept")]
     table = Table(
         columns=tuple(show),
@@ -283,6 +330,23 @@ def write_figures_and_report(
                 "undetermined; the front below shows that end.",
             ),
             tables=(table, runs),
+        ),
+        ReportSection(
+            heading="The motion",
+            paragraphs=(
+                f"The whole robot over the cycle in real time, the guess beside {main_label}: "
+                "base, upper arms, both rods of each forearm parallelogram, the platform and "
+                "the trace of its centre.",
+            ),
+            figures=(FigureRef(path=anim, caption=ANIMATION_FILE, alt="animation"),),
+        ),
+        ReportSection(
+            heading="Explore: joint curves, torques and the front",
+            paragraphs=(
+                "Interactive: drag to zoom, hover for the values (each front point's cycle "
+                "time and work).",
+            ),
+            interactive=tuple(explore),
         ),
         ReportSection(
             heading="Joint angles, torques and the path",

@@ -13,7 +13,9 @@ from ..config import PAPER_WEIGHTS
 from ..optimizers import ParetoResult, Result
 from ..optimizers.base import package_versions
 from ..problem import EnergyMeasure, TrajectoryProblem
+from ..reporting.animation import Motion, write_animation
 from ..reporting.figures import (
+    QUANTITY_LABELS,
     Quantity,
     convergence_figure,
     pareto_figure,
@@ -22,10 +24,16 @@ from ..reporting.figures import (
     time_series_figure,
 )
 from ..reporting.html import FigureRef, ReportSection, Table, atomic_write_text, render_report
+from ..reporting.interactive import pareto_interactive, time_series_interactive
 from .published import PAPER_E0, PAPER_T0, PAPER_TABLE2
 from .settings import settings_command
 
-__all__ = ["FIGURE_FILES", "write_figures_and_report"]
+__all__ = ["ANIMATION_FILE", "FIGURE_FILES", "write_figures_and_report"]
+
+#: The animation of the main case, (w1, w2) = (0.8, 0.2), guess beside optimum.
+ANIMATION_FILE = "animation.gif"
+#: Its frame rate (1/s) and size (px): small and fast (``make demo`` stays under 15 s).
+ANIMATION_FPS, ANIMATION_SIZE_PX = 10, (560, 300)
 
 #: Figure files written by :func:`write_figures_and_report`.
 FIGURE_FILES = (
@@ -115,6 +123,39 @@ def write_figures_and_report(
     )
     fig = convergence_figure(hist, title="Convergence, mean_absolute_power")
     paths.append(save_figure(fig, out / "convergence.png"))
+    anim = write_animation(
+        out / ANIMATION_FILE,
+        problem.robot,
+        [Motion("guess", guess["t"], guess["q"].T), Motion("optimum", opt["t"], opt["q"].T)],
+        title=f"CaPaMan, {tag}",
+        fps=ANIMATION_FPS,
+        width_px=ANIMATION_SIZE_PX[0],
+        height_px=ANIMATION_SIZE_PX[1],
+        record=False,  # the staged folder's manifest lists it
+    )
+    unit = problem.energy_unit
+    labels = [j.label for j in problem.robot.actuated]
+    explore = [
+        time_series_interactive(
+            [("guess", guess["t"], guess[key_s], True), ("optimum", opt["t"], opt[key_s], False)],
+            ylabel=QUANTITY_LABELS[quantity][1],
+            scale=QUANTITY_LABELS[quantity][0],
+            joint_labels=labels,
+            title=f"{title}, {tag}",
+        )
+        for _, key_s, quantity, title in _SERIES
+        if quantity in ("angle", "torque")
+    ]
+    explore.append(
+        pareto_interactive(
+            pareto.energy,
+            pareto.time,
+            energy_label=f"E, mean absolute power [{unit}]",
+            weighted=[(e, t, lbl) for e, t, lbl in weighted],
+            guess=(problem.energy_guess, problem.time_guess),
+            title="Energy-time front (NSGA-II), mean_absolute_power",
+        )
+    )
 
     distances = [(label, pareto.distance(e, t)) for e, t, label in weighted]
     sections = [
@@ -173,6 +214,25 @@ def write_figures_and_report(
                 ),
             ),
             code=(table2_md.split("## What can and cannot be compared")[-1].strip(),),
+        ),
+        ReportSection(
+            heading="The motion (w1 = 0.8, w2 = 0.2, paper preset)",
+            paragraphs=(
+                "The whole mechanism in real time, guess (T0 = 2 s) beside the optimum: base "
+                "and frame links, cranks, followers, couplers, prismatic strokes, connecting "
+                "bars, the platform and the trace of its centre. `parapath animate "
+                "RESULT_DIR` makes the same animation of any result folder.",
+            ),
+            figures=(FigureRef(path=anim, caption=ANIMATION_FILE, alt="animation"),),
+        ),
+        ReportSection(
+            heading="Explore: joint curves, torques and the front",
+            paragraphs=(
+                "Interactive versions of Figs. 6 and 10 and of the front: drag to zoom, hover "
+                "for the values (each front point's travel time and energy); the static "
+                "figures above and below are the same data.",
+            ),
+            interactive=tuple(explore),
         ),
         ReportSection(
             heading="Figures 5-10 (w1 = 0.8, w2 = 0.2, paper preset)",

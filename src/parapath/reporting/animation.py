@@ -106,15 +106,15 @@ class Motion:
 
 
 def frame_times(
-    motions: Sequence[Motion], fps: float, duration: float | None = None
+    motions: Sequence[Motion], fps: int, duration: float | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Playback and motion times of the frames.
 
     Parameters
     ----------
     motions : sequence of Motion
-    fps : float
-        Frames per second of the animation, in (0, 100].
+    fps : int
+        Frames per second of the animation, 1 to 100.
     duration : float, optional
         Playback length, s; default the longest travel time (real time).
 
@@ -127,8 +127,10 @@ def frame_times(
     """
     if not motions:
         raise ParapathInputError("nothing to animate: give at least one motion")
-    if not (math.isfinite(fps) and 0.0 < fps <= 100.0):
-        raise ParapathInputError(f"fps = {fps!r} is not allowed: give a frame rate in (0, 100]")
+    if isinstance(fps, bool) or not isinstance(fps, int | np.integer) or not 1 <= fps <= 100:
+        raise ParapathInputError(
+            f"fps = {fps!r} is not allowed: give a whole number of frames per second, 1 to 100"
+        )
     span = max(m.duration for m in motions)
     play = span if duration is None else float(duration)
     if not (math.isfinite(play) and play > 0.0):
@@ -227,14 +229,14 @@ class AnimationFrames:
         Playback time of each frame.
     times : ndarray, shape (F,), s
         Motion time each frame shows.
-    fps : float
+    fps : int
     """
 
     fig: Figure
     update: Callable[[int], list[Any]]
     playback: np.ndarray
     times: np.ndarray
-    fps: float
+    fps: int
 
     @property
     def n_frames(self) -> int:
@@ -252,7 +254,7 @@ def animation_figure(
     robot: Any,
     motions: Sequence[Motion],
     *,
-    fps: float = 20.0,
+    fps: int = 20,
     duration: float | None = None,
     layout: Layout = "side",
     width_px: int = 800,
@@ -269,8 +271,8 @@ def animation_figure(
     motions : sequence of Motion
         Drawn side by side (``layout="side"``, one panel each, same axes limits) or in one
         panel (``"overlay"``: the first ones faint, the last one in colour).
-    fps : float
-        Frames per second.
+    fps : int
+        Frames per second, 1 to 100.
     duration : float, optional
         Playback length, s; default real time (the longest travel time).
     layout : {"side", "overlay"}
@@ -421,7 +423,7 @@ def write_animation(
     robot: Any,
     motions: Sequence[Motion],
     *,
-    fps: float = 20.0,
+    fps: int = 20,
     duration: float | None = None,
     layout: Layout = "side",
     width_px: int = 800,
@@ -520,7 +522,7 @@ def _guess_motion(problem: dict[str, Any], n: int = 301) -> Motion:
         full = np.array(cp)
         full[:, 2], full[:, -3] = full[:, 0], full[:, -1]
         cp = rest.control_points(rest.free_points(full))
-    samples = SplineTrajectory(cp, float(problem["objective"]["T0_s"])).sample(n)
+    samples = SplineTrajectory(cp, np.asarray(float(problem["objective"]["T0_s"]))).sample(n)
     return Motion("guess", samples.t, samples.alpha.T)
 
 
@@ -571,7 +573,7 @@ def result_motions(result_dir: str | os.PathLike[str]) -> tuple[Any, list[Motion
         else:
             res = data["result"]
             cp = np.asarray(res["control_points_rad"], dtype=float)
-            samples = SplineTrajectory(cp, float(res["time_s"])).sample(301)
+            samples = SplineTrajectory(cp, np.asarray(float(res["time_s"]))).sample(301)
             optimum = Motion("optimum", samples.t, samples.alpha.T)
     except (KeyError, TypeError, ValueError) as exc:
         raise ParapathInputError(
@@ -585,7 +587,7 @@ def animate_result(
     result_dir: str | os.PathLike[str],
     out: str | os.PathLike[str] | None = None,
     *,
-    fps: float = 20.0,
+    fps: int = 20,
     duration: float | None = None,
     layout: Layout = "side",
     width_px: int = 800,

@@ -14,7 +14,9 @@ temporary file in the destination directory, which then replaces the destination
 :func:`os.replace`. On any error the temporary file is removed and an existing destination is left
 untouched.
 
-This module depends only on the standard library (no matplotlib).
+This module depends only on the standard library (no matplotlib); a report with
+:class:`InteractiveFigure` sections inlines plotly.js from the plotly package
+(:mod:`parapath.reporting.interactive`), once per page.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from .folders import check_output_dir, staged_output_dir
 
 __all__ = [
     "FigureRef",
+    "InteractiveFigure",
     "ReportSection",
     "Table",
     "atomic_write_bytes",
@@ -218,6 +221,31 @@ class FigureRef:
 
 
 @dataclass(frozen=True)
+class InteractiveFigure:
+    """An interactive (plotly) figure to embed in a report.
+
+    Parameters
+    ----------
+    spec : str
+        The figure as plotly JSON (``{"data": [...], "layout": {...}}``), as
+        :mod:`parapath.reporting.interactive` makes it.
+    caption : str
+        Caption shown under the figure.
+    height_px : int
+        Height of the figure's box, pixels.
+    """
+
+    spec: str
+    caption: str
+    height_px: int = 450
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "spec", str(self.spec))
+        object.__setattr__(self, "caption", str(self.caption))
+        object.__setattr__(self, "height_px", int(self.height_px))
+
+
+@dataclass(frozen=True)
 class ReportSection:
     """One ``<section>`` of a report: heading, then paragraphs, tables, figures and code blocks.
 
@@ -231,6 +259,9 @@ class ReportSection:
     figures : tuple of FigureRef, optional
     code : tuple of str, optional
         Preformatted blocks (commands, JSON, logs), shown verbatim.
+    interactive : tuple of InteractiveFigure, optional
+        Zoomable figures with hover (plotly.js is inlined once per report), after the
+        static figures.
     """
 
     heading: str
@@ -238,6 +269,7 @@ class ReportSection:
     tables: tuple[Table, ...] = ()
     figures: tuple[FigureRef, ...] = ()
     code: tuple[str, ...] = ()
+    interactive: tuple[InteractiveFigure, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "heading", str(self.heading))
@@ -253,6 +285,13 @@ class ReportSection:
                 raise TypeError(f"figures must contain FigureRef objects, got {type(f).__name__}")
         object.__setattr__(self, "tables", tables)
         object.__setattr__(self, "figures", figures)
+        inter = tuple(self.interactive)
+        for g in inter:
+            if not isinstance(g, InteractiveFigure):
+                raise TypeError(
+                    f"interactive must contain InteractiveFigure objects, got {type(g).__name__}"
+                )
+        object.__setattr__(self, "interactive", inter)
 
 
 # --------------------------------------------------------------------------------------------
@@ -375,11 +414,40 @@ def _render_figure(fig: FigureRef) -> str:
     )
 
 
+#: Class of the ``<script type="application/json">`` elements holding plotly figures.
+PLOTLY_CLASS = "parapath-plotly"
+
+# Draws every embedded figure once the page (and the inlined plotly.js) has loaded.
+_PLOTLY_BOOT = f"""
+document.querySelectorAll("script.{PLOTLY_CLASS}").forEach(function (el) {{
+  var spec = JSON.parse(el.textContent);
+  Plotly.newPlot(document.getElementById(el.dataset.target), spec.data, spec.layout,
+                 {{responsive: true, displaylogo: false}});
+}});
+""".strip()
+
+
+def _render_interactive(fig: InteractiveFigure, ident: str) -> str:
+    # "<" escaped so that no "</script>" can end the element early; still valid JSON.
+    spec = fig.spec.replace("<", "\\u003c")
+    return (
+        f'<figure class="interactive">\n'
+        f'<div id="{ident}" style="width:100%;height:{fig.height_px}px"></div>\n'
+        f'<script type="application/json" class="{PLOTLY_CLASS}" data-target="{ident}">'
+        f"{spec}</script>\n"
+        f"<figcaption>{_esc(fig.caption)} (interactive: drag to zoom, hover for values, "
+        "double-click to reset)</figcaption>\n</figure>"
+    )
+
+
 def _render_section(section: ReportSection, slug: str) -> str:
     parts = [f'<section id="{slug}">', f"<h2>{_esc(section.heading)}</h2>"]
     parts.extend(f"<p>{_esc(p)}</p>" for p in section.paragraphs)
     parts.extend(_render_table(t) for t in section.tables)
     parts.extend(_render_figure(f) for f in section.figures)
+    parts.extend(
+        _render_interactive(f, f"{slug}-plot-{i + 1}") for i, f in enumerate(section.interactive)
+    )
     parts.extend(f"<pre><code>{_esc(c)}</code></pre>" for c in section.code)
     parts.append("</section>")
     return "\n".join(parts)
@@ -428,11 +496,17 @@ def render_report(*, title: str, intro_markdownish: str, sections: Sequence[Repo
         body.append(f'<nav aria-label="Contents"><ul>{links}</ul></nav>')
     body.extend(_render_section(s, slug) for s, slug in zip(sections, slugs, strict=True))
     body.append(f"<footer>Generated by parapath {_esc(__version__)}.</footer>")
+    head_js = ""
+    if any(s.interactive for s in sections):
+        from .interactive import plotly_js  # plotly is needed only for interactive figures
+
+        head_js = f"<script>{plotly_js()}</script>\n"
+        body.append(f"<script>{_PLOTLY_BOOT}</script>")
     return (
         "<!DOCTYPE html>\n"
         '<html lang="en">\n<head>\n<meta charset="utf-8">\n'
         '<meta name="viewport" content="width=device-width, initial-scale=1">\n'
-        f"<title>{_esc(title)}</title>\n<style>\n{_CSS}\n</style>\n</head>\n<body>\n"
+        f"<title>{_esc(title)}</title>\n<style>\n{_CSS}\n</style>\n{head_js}</head>\n<body>\n"
         + "\n".join(body)
         + "\n</body>\n</html>\n"
     )
