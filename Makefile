@@ -3,7 +3,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test lint bench clean report-check
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -13,6 +13,12 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	$(BIN)/parapath paper --out results/paper
+
+# Every report in headless Chromium (docs/reports.md): REPORTS="results/paper other/folder".
+REPORTS ?= results/paper
+report-check: $(STAMP)
+	@test -f results/paper/report.html || $(MAKE) demo
+	$(BIN)/python -m parapath.reporting.browser_check $(REPORTS)
 
 test: $(STAMP)
 	$(BIN)/ruff check .

@@ -220,8 +220,8 @@ def write_figures_and_report(
             paragraphs=(
                 "The whole mechanism in real time, guess (T0 = 2 s) beside the optimum: base "
                 "and frame links, cranks, followers, couplers, prismatic strokes, connecting "
-                "bars, the platform and the trace of its centre. `parapath animate "
-                "RESULT_DIR` makes the same animation of any result folder.",
+                "bars, the platform and the trace of its centre. parapath animate "
+                "RESULT_DIR makes the same animation of any result folder.",
             ),
             figures=(FigureRef(path=anim, caption=ANIMATION_FILE, alt="animation"),),
         ),
