@@ -36,7 +36,7 @@ from parapath.delta_study import (
     study_problem,
 )
 from parapath.delta_study.pipeline import PARETO_COLUMNS
-from parapath.delta_study.report import FIGURE_FILES
+from parapath.delta_study.report import ANIMATION_FILE, FIGURE_FILES
 from parapath.errors import ParapathInputError
 from parapath.path import box_signed_distance
 from parapath.reporting.folders import MANIFEST_NAME
@@ -117,6 +117,7 @@ def test_every_file_exists_and_the_manifest_lists_them(out_dir, study):
         "report.html",
         "guess/trajectory.csv",
         *FIGURE_FILES,
+        ANIMATION_FILE,
     }
     for w in STUDY_WEIGHTS:
         for move in MOVES:
@@ -269,7 +270,8 @@ def test_report_html(out_dir):
     embedded = [base64.b64decode(u) for u in uris]
     assert all(d[:8] == PNG_SIGNATURE for d in embedded)  # the images decode
     assert set(embedded) == {(out_dir / name).read_bytes() for name in FIGURE_FILES}
-    assert not re.search(r'(src|href)="(https?:)?//', html)  # self-contained
+    markup = re.sub(r"<script\b[^>]*>.*?</script>", "", html, flags=re.DOTALL)
+    assert not re.search(r'(src|href)="(https?:)?//', markup)  # self-contained
     assert "parapath delta --seed 0 --method hybrid --quick" in html
     assert "numpy" in html and "cycles per minute" in html
 

@@ -31,7 +31,7 @@ from parapath.paper import (
     case_folder,
     reproduce_paper,
 )
-from parapath.paper.report import FIGURE_FILES
+from parapath.paper.report import ANIMATION_FILE, FIGURE_FILES
 from parapath.reporting.folders import MANIFEST_NAME, write_manifest
 from parapath.reporting.html import staged_output_dir
 from parapath.reporting.outputs import TRAJECTORY_COLUMNS, sample_count
@@ -105,6 +105,7 @@ def test_every_file_exists(out_dir):
         "report.html",
         "run.json",
         *FIGURE_FILES,
+        ANIMATION_FILE,  # make demo leaves an animation in results/paper (issue 16)
         "guess/trajectory.csv",
         ".parapath-manifest.json",  # the ownership manifest (docs/outputs.md)
     }
@@ -236,9 +237,13 @@ def test_report_html(out_dir):
     assert len(uris) == len(FIGURE_FILES)
     embedded = {base64.b64decode(u) for u in uris}
     assert embedded == {(out_dir / name).read_bytes() for name in FIGURE_FILES}
-    # Self-contained: no external images, scripts or stylesheets.
-    assert not re.search(r'(src|href)="(https?:)?//', html)
+    # Self-contained: no external images, scripts or stylesheets (outside the inlined
+    # scripts: plotly.js holds attribution links as strings).
+    markup = re.sub(r"<script\b[^>]*>.*?</script>", "", html, flags=re.DOTALL)
+    assert not re.search(r'(src|href)="(https?:)?//', markup)
     assert "Table 2" in html
+    gif = re.findall(r'<img src="data:image/gif;base64,([A-Za-z0-9+/=]+)"', html)
+    assert [base64.b64decode(u) for u in gif] == [(out_dir / ANIMATION_FILE).read_bytes()]
 
 
 # ---------------------------------------------------------------------------- result.json

@@ -418,6 +418,28 @@ def check_animation_path(out: str | os.PathLike[str]) -> Path:
     return path
 
 
+def _save_frames(frames: AnimationFrames, writer: Any, tmp: str, dpi: int) -> None:
+    """Draw each frame once (``FuncAnimation.save`` draws it twice) into the writer.
+
+    An error while drawing is raised as itself, not as the writer's complaint on closing a
+    file with no frames.
+    """
+    failed: list[BaseException] = []
+    try:
+        with writer.saving(frames.fig, tmp, dpi):
+            try:
+                for k in range(frames.n_frames):
+                    frames.update(k)
+                    writer.grab_frame()
+            except BaseException as exc:
+                failed.append(exc)
+                raise
+    except BaseException:
+        if failed:
+            raise failed[0] from None
+        raise
+
+
 def write_animation(
     out: str | os.PathLike[str],
     robot: Any,
@@ -462,11 +484,7 @@ def write_animation(
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
     os.close(fd)
     try:
-        # Each frame drawn once (FuncAnimation.save would draw it twice).
-        with writer.saving(frames.fig, tmp, dpi):
-            for k in range(frames.n_frames):
-                frames.update(k)
-                writer.grab_frame()
+        _save_frames(frames, writer, tmp, dpi)
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
