@@ -347,7 +347,8 @@ def check_in_browser(report: str | os.PathLike[str], timeout_s: float = 120.0) -
         if not (img["complete"] and img["width"] > 0):
             out.problems.append(f"image {i} did not load ({img['src']}...)")
     if res["plots_drawn"] < res["plots"]:
-        out.problems.append(f"only {res['plots_drawn']} of {res['plots']} interactive figures drawn")
+        drawn, total = res["plots_drawn"], res["plots"]
+        out.problems.append(f"only {drawn} of {total} interactive figures drawn")
     if res["text_chars"] < _MIN_TEXT_CHARS or res["height_px"] < _MIN_HEIGHT_PX:
         out.problems.append(
             f"blank page: {res['text_chars']} characters of text, {res['height_px']} px high"
