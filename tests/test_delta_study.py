@@ -39,6 +39,7 @@ from parapath.delta_study.pipeline import PARETO_COLUMNS
 from parapath.delta_study.report import ANIMATION_FILE, FIGURE_FILES
 from parapath.errors import ParapathInputError
 from parapath.path import box_signed_distance
+from parapath.reporting.browser_check import check_media
 from parapath.reporting.folders import MANIFEST_NAME
 from parapath.reporting.outputs import problem_to_dict, trajectory_columns
 
@@ -274,6 +275,9 @@ def test_report_html(out_dir):
     assert not re.search(r'(src|href)="(https?:)?//', markup)  # self-contained
     assert "parapath delta --seed 0 --method hybrid --quick" in html
     assert "numpy" in html and "cycles per minute" in html
+    rep = check_media(html)  # every image (each GIF frame) decodes, every figure's JSON parses
+    assert rep.ok, rep.problems
+    assert len(rep.gif_frames) == 1 and rep.gif_frames[0] > 2 and rep.plots == 3
 
 
 def test_run_json(out_dir):

@@ -31,7 +31,8 @@ from parapath.paper import (
     case_folder,
     reproduce_paper,
 )
-from parapath.paper.report import ANIMATION_FILE, FIGURE_FILES
+from parapath.paper.report import ANIMATION_FILE, ANIMATION_FPS, FIGURE_FILES
+from parapath.reporting.browser_check import check_media
 from parapath.reporting.folders import MANIFEST_NAME, write_manifest
 from parapath.reporting.html import staged_output_dir
 from parapath.reporting.outputs import TRAJECTORY_COLUMNS, sample_count
@@ -244,6 +245,17 @@ def test_report_html(out_dir):
     assert "Table 2" in html
     gif = re.findall(r'<img src="data:image/gif;base64,([A-Za-z0-9+/=]+)"', html)
     assert [base64.b64decode(u) for u in gif] == [(out_dir / ANIMATION_FILE).read_bytes()]
+
+
+def test_report_media_decode(out_dir):
+    # Every embedded image decodes (each GIF frame), every interactive figure's JSON parses.
+    rep = check_media((out_dir / "report.html").read_text())
+    assert rep.ok, rep.problems
+    assert rep.images == len(FIGURE_FILES) + 1 and rep.plots == 3  # angles, torques, front
+    # The animation plays in real time: the longer of T0 = 2 s and the optimum's T.
+    main_case = case_folder("mean_absolute_power", (0.8, 0.2))
+    t_opt = json.loads((out_dir / main_case / "result.json").read_text())["result"]["time_s"]
+    assert rep.gif_frames == [math.ceil(round(max(2.0, t_opt) * ANIMATION_FPS, 9)) + 1]
 
 
 # ---------------------------------------------------------------------------- result.json

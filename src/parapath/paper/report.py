@@ -33,7 +33,7 @@ __all__ = ["ANIMATION_FILE", "FIGURE_FILES", "write_figures_and_report"]
 #: The animation of the main case, (w1, w2) = (0.8, 0.2), guess beside optimum.
 ANIMATION_FILE = "animation.gif"
 #: Its frame rate (1/s) and size (px): small and fast (``make demo`` stays under 15 s).
-ANIMATION_FPS, ANIMATION_SIZE_PX = 10, (560, 300)
+ANIMATION_FPS, ANIMATION_SIZE_PX = 8, (560, 300)
 
 #: Figure files written by :func:`write_figures_and_report`.
 FIGURE_FILES = (

@@ -90,6 +90,7 @@ _INJECT = f"""<script>
         images: imgs,
         text_chars: document.body.innerText.trim().length,
         width_px: document.body.scrollWidth,
+        window_px: window.innerWidth,
         height_px: document.body.scrollHeight,
         sections: Object.fromEntries(Array.prototype.map.call(
           document.querySelectorAll("section[id]"),
@@ -279,12 +280,15 @@ class BrowserReport:
         plots, plots_drawn); empty if the page never finished loading.
     problems : list of str
         Empty when the page passes.
+    warnings : list of str
+        Defects that do not fail the check (a page wider than the window).
     """
 
     report: Path
     media: MediaReport
     result: dict = field(default_factory=dict)
     problems: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
@@ -301,7 +305,11 @@ class BrowserReport:
             f"characters, {r.get('width_px', 0)} x {r.get('height_px', 0)} px, "
             f"{len(r.get('errors', []))} console errors"
         )
-        return head + "".join(f"\n  - {p}" for p in self.problems)
+        return (
+            head
+            + "".join(f"\n  - {p}" for p in self.problems)
+            + "".join(f"\n  warning: {w}" for w in self.warnings)
+        )
 
 
 def _report_path(path: str | os.PathLike[str]) -> Path:
@@ -349,6 +357,11 @@ def check_in_browser(report: str | os.PathLike[str], timeout_s: float = 120.0) -
     if res["plots_drawn"] < res["plots"]:
         drawn, total = res["plots_drawn"], res["plots"]
         out.problems.append(f"only {drawn} of {total} interactive figures drawn")
+    if res["width_px"] > res["window_px"]:
+        out.warnings.append(
+            f"the page is {res['width_px']} px wide in a {res['window_px']} px window "
+            "(something overflows horizontally)"
+        )
     if res["text_chars"] < _MIN_TEXT_CHARS or res["height_px"] < _MIN_HEIGHT_PX:
         out.problems.append(
             f"blank page: {res['text_chars']} characters of text, {res['height_px']} px high"

@@ -304,7 +304,8 @@ body { font-family: system-ui, -apple-system, "Segoe UI", Roboto, sans-serif; li
 h1 { font-size: 1.8rem; border-bottom: 2px solid #ccc; padding-bottom: .3rem; }
 h2 { font-size: 1.35rem; margin-top: 2.2rem; border-bottom: 1px solid #ddd; }
 nav ul { columns: 2; padding-left: 1.2rem; }
-table { border-collapse: collapse; margin: 1rem 0; font-size: .92rem; }
+table { border-collapse: collapse; margin: 1rem 0; font-size: .92rem; display: block;
+        overflow-x: auto; max-width: 100%; }
 caption { caption-side: top; text-align: left; font-weight: 600; padding-bottom: .3rem; }
 th, td { border: 1px solid #ccc; padding: .25rem .6rem; text-align: left; vertical-align: top; }
 th { background: #f3f3f3; }
