@@ -397,7 +397,7 @@ def test_report_media_problems_are_found(small_report):
 @pytest.mark.skipif(find_chromium() is None, reason="Chromium is not installed (make test in CI)")
 def test_browser_check(small_report, tmp_path):
     good = check_in_browser(small_report)
-    assert good.ok, good.summary()
+    assert good.ok and not good.warnings, good.summary()
     assert good.result["plots_drawn"] == 2 and len(good.result["images"]) == 2
     section = ReportSection(heading="Broken", paragraphs=("x",))
     bad_page = render_report(title="bad", intro_markdownish="", sections=[section]).replace(
