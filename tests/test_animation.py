@@ -36,7 +36,7 @@ from parapath.reporting.folders import MANIFEST_NAME, scan_output_dir
 from parapath.reporting.html import FigureRef, ReportSection, render_report
 from parapath.reporting.interactive import pareto_interactive, time_series_interactive
 from parapath.reporting.outputs import problem_to_dict
-from parapath.robots import robot_model
+from parapath.robots import ROBOT_KINDS, robot_model
 from parapath.robots.delta.mujoco_model import cycle_states
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -118,6 +118,19 @@ def test_delta_skeleton_is_assembled_on_the_cycle(delta):
     np.testing.assert_allclose(sk.points["P"], delta.platform_pose(q.T)[0], atol=1e-15)
     g = delta.data.geometry
     assert {k.length for k in sk.links if k.group == "forearm"} == {g.forearm}
+
+
+@pytest.mark.parametrize("kind", ROBOT_KINDS)
+def test_every_robot_draws_an_assembled_skeleton(kind):
+    # Every robot behind the protocol: its reference move, straight in joint space.
+    robot = robot_model(kind)
+    start, end = robot.check_move
+    q = start[:, None] + (end - start)[:, None] * np.linspace(0.0, 1.0, 21)
+    sk = robot.skeleton(q)
+    assert sk.n_states == 21 and sk.links and sk.platform
+    for name, err in sk.length_errors().items():
+        assert np.all(err < LENGTH_TOL_M), (name, err.max())
+    np.testing.assert_allclose(sk.points[sk.centre], robot.platform_pose(q.T)[0], atol=1e-12)
 
 
 def test_skeleton_rejects_bad_shapes(capaman, delta):
