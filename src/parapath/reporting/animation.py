@@ -627,5 +627,5 @@ def animate_result(
         layout=layout,
         width_px=width_px,
         height_px=height_px,
-        title=f"{robot.name}: {folder.name}",
+        title=f"{robot.name}: {'/'.join(folder.resolve().parts[-2:])}",
     )
