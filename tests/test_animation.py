@@ -226,6 +226,25 @@ def test_overlay_layout_and_delta(tmp_path, delta):
         write_animation(tmp_path / "e.gif", delta, [Motion("g", t, q)], layout="grid")  # type: ignore[arg-type]
 
 
+def test_blitted_frames_are_full_redraws(capaman, paper_move):
+    # The GIF's frames are blitted (static part drawn once); they must equal full redraws.
+    t, q = paper_move
+    frames = anim_mod.animation_figure(
+        capaman,
+        [Motion("g", t, q), Motion("o", t, q[:, ::-1].copy())],
+        fps=2,
+        width_px=240,
+        height_px=160,
+    )
+    blitted = list(frames.rgba_frames())
+    assert len(blitted) == frames.n_frames == 5
+    for k in (0, 3):
+        frames.update(k)
+        frames.fig.canvas.draw()
+        full = np.asarray(frames.fig.canvas.buffer_rgba())
+        assert np.array_equal(blitted[k], full)  # bit for bit
+
+
 def test_mp4_needs_ffmpeg(tmp_path, capaman, paper_move):
     t, q = paper_move
     if mp4_available():
@@ -240,10 +259,16 @@ def test_mp4_needs_ffmpeg(tmp_path, capaman, paper_move):
 def test_failed_write_leaves_nothing(tmp_path, capaman, paper_move, monkeypatch):
     t, q = paper_move
 
-    def broken(self, **kwargs):
-        raise OSError("disk full")
+    calls: list[int] = []
+    original = anim_mod._palette
 
-    monkeypatch.setattr(anim_mod.PillowWriter, "grab_frame", broken)
+    def broken(rgba):
+        calls.append(1)
+        if len(calls) == 3:  # in the middle of the frames
+            raise OSError("disk full")
+        return original(rgba)
+
+    monkeypatch.setattr(anim_mod, "_palette", broken)
     with pytest.raises(OSError, match="disk full"):
         write_animation(tmp_path / "a.gif", capaman, [Motion("g", t, q)], fps=2)
     assert list(tmp_path.iterdir()) == []

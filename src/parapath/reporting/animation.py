@@ -3,11 +3,13 @@
 :func:`animation_figure` draws every link of a robot's :meth:`skeleton
 <parapath.robots.base.RobotModel.skeleton>` (base polygon, links by group, platform polygon
 and the platform-centre trace) for one or more :class:`Motion` side by side or overlaid,
-with a time readout, as a :class:`matplotlib.animation.FuncAnimation` on an Agg figure
-(never pyplot). :func:`write_animation` saves it atomically as GIF (Pillow) or MP4 (ffmpeg,
-when installed). :func:`result_motions` and :func:`animate_result` rebuild the robot, the
-guess and the optimum from a finished result folder (``result.json``, ``trajectory.csv``)
-for ``parapath animate``. Formats and options: ``docs/outputs.md``, "Animations".
+with a time readout, on an Agg figure (matplotlib's object API, never pyplot), frame by
+frame (:class:`AnimationFrames`, or a :class:`~matplotlib.animation.FuncAnimation` from it).
+:func:`write_animation` saves it atomically as GIF (Pillow, the frames drawn by blitting)
+or MP4 (matplotlib's FFMpegWriter, when ffmpeg is installed). :func:`result_motions` and
+:func:`animate_result` rebuild the robot, the guess and the optimum from a finished result
+folder (``result.json``, ``trajectory.csv``) for ``parapath animate``. Formats and options:
+``docs/outputs.md``, "Animations".
 
 Time: by default the animation plays in real time (``duration=None``: its length is the
 longest motion's travel time); ``duration`` stretches or squeezes it to that many seconds.
@@ -21,13 +23,13 @@ import json
 import math
 import os
 import tempfile
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter, writers
+from matplotlib.animation import FFMpegWriter, FuncAnimation, writers
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
@@ -55,6 +57,7 @@ ANIMATION_NAME = "animation.gif"
 
 _M_TO_MM = 1e3
 _MAX_FRAMES = 5000  # about 3 min at 25 fps: beyond that a GIF is no longer useful
+_MAX_PIXELS = 1.5e9  # the GIF's frames are held in memory at 1 byte per pixel
 _GROUP_COLOURS = ("C0", "C1", "C2", "C4", "C5", "C6", "C8", "C9")
 
 
@@ -230,6 +233,8 @@ class AnimationFrames:
     times : ndarray, shape (F,), s
         Motion time each frame shows.
     fps : int
+    dynamic : tuple of matplotlib artists
+        The artists ``update`` changes; everything else is the same in every frame.
     """
 
     fig: Figure
@@ -237,11 +242,34 @@ class AnimationFrames:
     playback: np.ndarray
     times: np.ndarray
     fps: int
+    dynamic: tuple[Any, ...] = ()
 
     @property
     def n_frames(self) -> int:
         """F, the number of frames."""
         return int(self.playback.size)
+
+    def rgba_frames(self) -> Iterator[np.ndarray]:
+        """The frames as RGBA arrays (height, width, 4), uint8, by blitting.
+
+        The static part (axes, panes, ticks, titles, the dotted full paths) is drawn once;
+        each frame restores it and draws only :attr:`dynamic` on top: about a sixth of the
+        time of a full redraw, and the same pixels for the side-by-side layout (in the
+        overlay the later motions' dotted paths sit under the earlier motions' links).
+        """
+        canvas = self.fig.canvas
+        for a in self.dynamic:
+            a.set_visible(False)
+        canvas.draw()
+        background = canvas.copy_from_bbox(self.fig.bbox)  # type: ignore[attr-defined]
+        for a in self.dynamic:
+            a.set_visible(True)
+        for k in range(self.n_frames):
+            self.update(k)
+            canvas.restore_region(background)  # type: ignore[attr-defined]
+            for a in self.dynamic:
+                (a.axes if a.axes is not None else self.fig).draw_artist(a)
+            yield np.asarray(canvas.buffer_rgba()).copy()  # type: ignore[attr-defined]
 
     def func_animation(self) -> FuncAnimation:
         """A :class:`matplotlib.animation.FuncAnimation` of the frames (for notebooks)."""
@@ -293,6 +321,11 @@ def animation_figure(
         if not (isinstance(v, int) and 64 <= v <= 4096):
             raise ParapathInputError(f"{name} = {v!r} is not allowed: give 64 to 4096 pixels")
     playback, mtimes = frame_times(motions, fps, duration)
+    if playback.size * width_px * height_px > _MAX_PIXELS:
+        raise ParapathInputError(
+            f"{playback.size} frames of {width_px} x {height_px} px are too many pixels (at "
+            f"most {_MAX_PIXELS:.0e}): lower --fps, --duration or the size"
+        )
     drawn = [_drawn(robot, m, mtimes) for m in motions]
     lim = _limits(drawn)
     group_names = sorted({g for d in drawn for g in d.groups})
@@ -357,8 +390,10 @@ def animation_figure(
         readout.set_text(f"t = {tk:6.3f} s")
         return out
 
-    update(0)
-    return AnimationFrames(fig=fig, update=update, playback=playback, times=mtimes, fps=fps)
+    dynamic = tuple(update(0))
+    return AnimationFrames(
+        fig=fig, update=update, playback=playback, times=mtimes, fps=fps, dynamic=dynamic
+    )
 
 
 # ------------------------------------------------------------------------------ writing
@@ -416,6 +451,28 @@ def check_animation_path(out: str | os.PathLike[str]) -> Path:
                 raise ParapathInputError(f"animation file '{out}': '{parent}' is not a folder")
             break
     return path
+
+
+def _palette(rgba: np.ndarray) -> Any:
+    """One GIF frame: the adaptive 256-colour palette image Pillow's GIF writer (and so
+    matplotlib's PillowWriter) would make of it, built now to hold 1 byte per pixel."""
+    from PIL import Image
+
+    return Image.fromarray(rgba[..., :3]).convert("P", palette=Image.Palette.ADAPTIVE)
+
+
+def _save_gif(frames: AnimationFrames, tmp: str) -> None:
+    """The blitted frames as an endless GIF, 1000 / fps ms per frame (what PillowWriter
+    writes, at a sixth of its drawing time: it redraws every frame in full)."""
+    images = [_palette(rgba) for rgba in frames.rgba_frames()]
+    images[0].save(
+        tmp,
+        format="GIF",
+        save_all=True,
+        append_images=images[1:],
+        duration=int(1000 / frames.fps),
+        loop=0,
+    )
 
 
 def _save_frames(frames: AnimationFrames, writer: Any, tmp: str, dpi: int) -> None:
@@ -480,11 +537,13 @@ def write_animation(
     )
     path.parent.mkdir(parents=True, exist_ok=True)
     suffix = path.suffix.lower()
-    writer = PillowWriter(fps=fps) if suffix == ".gif" else FFMpegWriter(fps=fps)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
     os.close(fd)
     try:
-        _save_frames(frames, writer, tmp, dpi)
+        if suffix == ".gif":
+            _save_gif(frames, tmp)
+        else:
+            _save_frames(frames, FFMpegWriter(fps=fps), tmp, dpi)
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
