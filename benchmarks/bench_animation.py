@@ -53,6 +53,8 @@ def main() -> None:
     con.print(f"[bold]{NAME}[/]  {machine_line(machine())}")
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
+        warm = cases()[0]  # imports (mplot3d, Pillow) and first-draw caches out of the timing
+        write_animation(Path(tmp) / "warm.gif", warm[1], warm[2], fps=1, width_px=64, height_px=64)
         for label, robot, motions, fps, (w, h), targeted in cases():
             n_frames = frame_times(motions, fps)[0].size
             times = []

@@ -262,11 +262,11 @@ def test_failed_write_leaves_nothing(tmp_path, capaman, paper_move, monkeypatch)
     calls: list[int] = []
     original = anim_mod._palette
 
-    def broken(rgba):
+    def broken(rgba, palette):
         calls.append(1)
         if len(calls) == 3:  # in the middle of the frames
             raise OSError("disk full")
-        return original(rgba)
+        return original(rgba, palette)
 
     monkeypatch.setattr(anim_mod, "_palette", broken)
     with pytest.raises(OSError, match="disk full"):
