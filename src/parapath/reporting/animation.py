@@ -32,6 +32,7 @@ import numpy as np
 from matplotlib.animation import FFMpegWriter, FuncAnimation, writers
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 from ..errors import ParapathInputError
 from ..robots.skeleton import Skeleton
@@ -372,8 +373,6 @@ def animation_figure(
     if layout == "overlay":
         names = " / ".join(f"{d.label} (T = {d.duration:.3f} s)" for d in drawn)
         axes[0].set_title(f"{names}; faint: {drawn[0].label}", fontsize=8, pad=0)
-    from matplotlib.lines import Line2D
-
     keys = [("base", "0.3"), *((g, colour[g]) for g in group_names), ("platform", "C3")]
     handles = [Line2D([], [], color=c, lw=1.8, label=g) for g, c in keys]
     fig.legend(handles=handles, loc="lower center", fontsize=6, ncols=len(handles), frameon=False)
