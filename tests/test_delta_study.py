@@ -36,9 +36,10 @@ from parapath.delta_study import (
     study_problem,
 )
 from parapath.delta_study.pipeline import PARETO_COLUMNS
-from parapath.delta_study.report import FIGURE_FILES
+from parapath.delta_study.report import ANIMATION_FILE, FIGURE_FILES
 from parapath.errors import ParapathInputError
 from parapath.path import box_signed_distance
+from parapath.reporting.browser_check import check_media
 from parapath.reporting.folders import MANIFEST_NAME
 from parapath.reporting.outputs import problem_to_dict, trajectory_columns
 
@@ -117,6 +118,7 @@ def test_every_file_exists_and_the_manifest_lists_them(out_dir, study):
         "report.html",
         "guess/trajectory.csv",
         *FIGURE_FILES,
+        ANIMATION_FILE,
     }
     for w in STUDY_WEIGHTS:
         for move in MOVES:
@@ -269,9 +271,13 @@ def test_report_html(out_dir):
     embedded = [base64.b64decode(u) for u in uris]
     assert all(d[:8] == PNG_SIGNATURE for d in embedded)  # the images decode
     assert set(embedded) == {(out_dir / name).read_bytes() for name in FIGURE_FILES}
-    assert not re.search(r'(src|href)="(https?:)?//', html)  # self-contained
+    markup = re.sub(r"<script\b[^>]*>.*?</script>", "", html, flags=re.DOTALL)
+    assert not re.search(r'(src|href)="(https?:)?//', markup)  # self-contained
     assert "parapath delta --seed 0 --method hybrid --quick" in html
     assert "numpy" in html and "cycles per minute" in html
+    rep = check_media(html)  # every image (each GIF frame) decodes, every figure's JSON parses
+    assert rep.ok, rep.problems
+    assert len(rep.gif_frames) == 1 and rep.gif_frames[0] > 2 and rep.plots == 3
 
 
 def test_run_json(out_dir):
