@@ -34,6 +34,7 @@ from .continuous import (
     worse,
     zoom_grid,
 )
+from .compiled import KEY_ROWS, CompiledKernel, MeasureCode, kernel_choice, pack_constraints
 from .errors import ParapathInputError
 from .path import PATH_SCALE, PathLimits, box_signed_distance, via_distance
 from .robots.base import JointKind, RobotModel
@@ -445,6 +446,11 @@ class TrajectoryProblem:
         Cartesian limits on the platform centre: keep-out boxes (group ``path``) and via
         points (group ``via``); ``docs/problem.md``, section 9. The platform positions are
         sampled only when it is given.
+    kernel : {"auto", "numpy", "compiled"}, optional
+        Which evaluation kernel runs :meth:`evaluate` (``docs/kernels.md``): the robot's
+        compiled (numba) kernel where there is one (``"auto"``), always the numpy reference
+        (``"numpy"``), or the compiled one or an error (``"compiled"``). Default: the
+        environment variable ``PARAPATH_KERNEL``, else ``"auto"``. Same results to 1e-12.
     """
 
     robot: RobotModel = field(default_factory=lambda: _default_robot())
@@ -463,6 +469,7 @@ class TrajectoryProblem:
     samples_per_span: int = DEFAULT_SAMPLES_PER_SPAN
     constraint_points: tuple[float, ...] = ()
     path: PathLimits | None = None
+    kernel: str | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "robot", as_robot_model(self.robot))
@@ -565,6 +572,36 @@ class TrajectoryProblem:
                 "measure or task"
             )
         object.__setattr__(self, "_e0", float(e0))
+        object.__setattr__(self, "_compiled", self._compiled_kernel())
+
+    def _compiled_kernel(self) -> CompiledKernel | None:
+        """The robot's compiled kernel when this problem can use it (docs/kernels.md):
+        chosen (``kernel``), available (numba, ``robot.compiled_kernel()``), and every part
+        of the problem has a compiled form (no Cartesian path constraints, known keys and
+        energy measure); else None (numpy)."""
+        try:
+            choice = kernel_choice(self.kernel)
+        except ValueError as exc:
+            raise ParapathInputError(str(exc)) from None
+        object.__setattr__(self, "kernel", choice)
+        if choice == "numpy":
+            return None
+        hook = getattr(self.robot, "compiled_kernel", None)
+        kernel = hook() if callable(hook) else None
+        why = None
+        if kernel is None:
+            why = f"{self.robot.name} has no compiled kernel here (or numba is not installed)"
+        elif self.path is not None:
+            why = "Cartesian path constraints run on the numpy kernel"
+        elif self.energy_measure.value not in MeasureCode.BY_NAME or any(
+            c.key not in KEY_ROWS or c.over != "every" for c in self._constraints  # type: ignore[attr-defined]
+        ):
+            why = "a constraint or the energy measure has no compiled form"
+        if why is None:
+            return kernel
+        if choice == "compiled":
+            raise ParapathInputError(f"kernel = 'compiled' is not possible: {why}; use 'auto'")
+        return None
 
     def _check_endpoints(self) -> None:
         """Refuse tasks that no trajectory can solve, before any search (docs/problem.md)."""
@@ -1004,6 +1041,8 @@ class TrajectoryProblem:
         """
         x = self.check_x(x)
         n = self.n_grid if n_samples is None else check_n_samples(n_samples)
+        if self._compiled is not None:  # type: ignore[attr-defined]
+            return self._evaluate_compiled(x, n, sample_constraints, smoothing)
         rows = _chunk_rows(n)
         if x.shape[0] > rows:  # bounded memory: evaluate in chunks of rows
             parts = [
@@ -1044,6 +1083,59 @@ class TrajectoryProblem:
             g=g,
             f_exact=f_exact,
             names=self.constraint_names,
+        )
+
+    def _evaluate_compiled(
+        self, x: np.ndarray, n: int, sample_constraints: bool, smoothing: float
+    ) -> Evaluation:
+        """:meth:`evaluate` by the robot's compiled kernel: one fused pass, no chunks."""
+        if not (math.isfinite(smoothing) and smoothing >= 0.0):
+            raise ParapathInputError(f"smoothing = {smoothing!r} must be finite and >= 0")
+        kernel = cast(CompiledKernel, self._compiled)  # type: ignore[attr-defined]
+        free = x[:, :-1].reshape(-1, self.n_joints, self.n_free)
+        cp = self.rest_to_rest.control_points(free)
+        T = x[:, -1]
+        basis = self._basis(n, True)
+        cons = self._constraints  # type: ignore[attr-defined]
+        eps = smoothing * self._power_scale  # type: ignore[attr-defined]
+        r = kernel.evaluate(
+            cp,
+            T,
+            basis,
+            n,
+            simpson_weights(n),
+            self.energy_measure.value,
+            eps,
+            pack_constraints(cons, basis.shape[1]),
+            sample_constraints,
+        )
+        w1, w2 = self.weights
+        f = w1 * r["energy"] / self.energy_guess + w2 * T / self.time_guess
+        f_exact = None
+        if smoothing > 0.0:
+            f_exact = w1 * r["exact"] / self.energy_guess + w2 * T / self.time_guess
+        names = self.constraint_names
+        col = {name: i for i, name in enumerate(names)}
+        lim = self.limits
+        viol = np.zeros((x.shape[0], len(names)))
+        scale = np.ones(len(names))
+        viol[:, col["assembly"]] = 1.0 - r["n_ok"] / basis.shape[1]
+        for k, c in enumerate(cons):
+            i = col[c.group]
+            viol[:, i] = np.maximum(viol[:, i], np.maximum(r["cmax"][:, k], 0.0))
+            scale[i] = c.scale
+        viol[:, col["time"]] = np.maximum(np.maximum(lim.time_min - T, T - lim.time_max), 0.0)
+        scale[col["time"]] = max(lim.time_max - lim.time_min, lim.time_min)
+        return Evaluation(
+            f=f,
+            energy=r["energy"],
+            time=T,
+            violation=viol,
+            cv=(viol / scale).sum(axis=-1),
+            peak_torque=r["peak"],
+            g=r["g"],
+            f_exact=f_exact,
+            names=names,
         )
 
     def _violations(self, x, d, tau, ok):

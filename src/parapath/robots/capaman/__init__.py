@@ -9,7 +9,7 @@ MuJoCo verification in :mod:`.mujoco_model`, data in ``data/capaman.toml``) to
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -18,6 +18,8 @@ from ..base import Joint, JointKind, RobotMotion
 from . import _kernel
 from .dynamics import mechanical_energy
 from .kinematics import forward_kinematics, inverse_kinematics_position
+if TYPE_CHECKING:
+    from ...compiled import CompiledKernel
 from .model import (
     PAPER_ALPHA_END,
     PAPER_ALPHA_START,
@@ -101,6 +103,12 @@ class CapamanModel:
             singularity=raw.get("det_ratio") if singularity else None,
             extra={"tau_p": raw["tau_p"], "tau_m": raw["tau_m"]},
         )
+
+    def compiled_kernel(self) -> CompiledKernel | None:
+        """The numba kernel of this CaPaMan (``docs/kernels.md``); None without numba."""
+        from ._compiled import capaman_kernel
+
+        return capaman_kernel(self._c, self._m)  # type: ignore[attr-defined]
 
     def platform_pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Platform centre (..., 3), m, and yaw, pitch, roll (..., 3), rad."""

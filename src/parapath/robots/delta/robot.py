@@ -8,7 +8,7 @@ configs, reporting and the checks use.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -18,6 +18,8 @@ from ..base import Joint, JointKind, RobotMotion
 from . import _kernel
 from .dynamics import ForearmModel, mechanical_energy
 from .kinematics import forward_kinematics, inverse_kinematics, singularity_measure
+if TYPE_CHECKING:
+    from ...compiled import CompiledKernel
 from .model import DeltaRobot, default_delta, delta_to_config
 
 __all__ = ["DeltaModel", "default_delta_model"]
@@ -99,6 +101,12 @@ class DeltaModel:
             singularity=sing,
             extra={"tau_arm": raw["tau_arm"], "tau_fore": raw["tau_fore"]},
         )
+
+    def compiled_kernel(self) -> CompiledKernel | None:
+        """The numba kernel of this Delta (``docs/kernels.md``); None without numba."""
+        from ._compiled import delta_kernel
+
+        return delta_kernel(self._c, self.forearm_model == "rigid")  # type: ignore[attr-defined]
 
     def platform_pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Platform centre (..., 3), m; the platform only translates (angles 0)."""
