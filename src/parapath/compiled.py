@@ -6,8 +6,8 @@ whole population in one fused pass: for each candidate and sample, the spline va
 the basis, the robot's kinematics and inverse dynamics, and the running energy quadrature,
 peak efforts and per-constraint maxima, without (P, N) temporaries. This module holds what
 every robot's driver shares: the jit decorator with its fallbacks, the per-sample spline,
-energy and constraint bookkeeping (:func:`spline_state`, :func:`record_sample`,
-:func:`finish_candidate`), the constraint packing and the dispatch between the serial and
+energy and constraint bookkeeping (:func:`candidate_block`, :func:`reduce_block`, the
+call-free :func:`sin_cos`), the constraint packing and the dispatch between the serial and
 the parallel driver. It never imports a robot package.
 
 The numpy kernels of the robots stay the reference: every compiled output is held to them
@@ -46,6 +46,7 @@ __all__ = [
     "numba_available",
     "pack_constraints",
     "prange",
+    "to_fixed_tuple",
 ]
 
 #: ``"auto"``: compiled where available; ``"numpy"``: always the numpy reference;
@@ -68,6 +69,11 @@ KEY_ROWS = {
     "passive": 5,
     "singularity": 6,
 }
+#: Values per sample in the drivers' state blocks (1-D, sample-major: a compile-time stride
+#: lets the state loops vectorise without run-time alias checks): q, q_dot, q_ddot, q_dddot,
+#: tau (n each), passive (n_p), ok, singularity; 5 n + n_p + 2 <= STRIDE.
+STRIDE = 20
+BL = 128
 #: Columns of the packed integer constraint table.
 _C_KEY, _C_K, _C_UPPER, _C_ABS, _C_NEEDS, _C_GRAD = range(6)
 
@@ -110,12 +116,13 @@ def kernel_choice(choice: str | None = None) -> KernelChoice:
     return value  # type: ignore[return-value]
 
 
-def jit(parallel: bool = False) -> Callable[[Callable[..., Any]], Any]:
+def jit(parallel: bool = False, inline: bool = False) -> Callable[[Callable[..., Any]], Any]:
     """``numba.njit(cache=True, fastmath=False, error_model="numpy")``, with fallbacks.
 
     * ``error_model="numpy"``: 1 / 0 and sqrt(-1) give inf and NaN as in the numpy kernels
       (unassembled states), never an exception;
     * no ``fastmath``: the sums keep the reference's order of operations (the 1e-12 test);
+    * ``inline=True``: inlined into the callers in numba's IR (the per-state bodies);
     * when no cache location is writable (the package folder read-only and
       ``NUMBA_CACHE_DIR`` unusable), numba refuses ``cache=True``: the function is then
       compiled in every process (a few seconds) instead of loaded;
@@ -127,6 +134,8 @@ def jit(parallel: bool = False) -> Callable[[Callable[..., Any]], Any]:
         if _nb is None:
             return fn
         opts: dict[str, Any] = {"fastmath": False, "error_model": "numpy", "parallel": parallel}
+        if inline:  # inlined in numba's IR: the state loops see one body, and vectorise
+            opts["inline"] = "always"
         try:
             return _nb.njit(cache=True, **opts)(fn)
         except RuntimeError as exc:  # "cannot cache function ...: no locator available"
@@ -141,50 +150,119 @@ def jit(parallel: bool = False) -> Callable[[Callable[..., Any]], Any]:
 
 
 prange = _nb.prange if _nb is not None else range
+if _nb is not None:  # an array's first entries as a tuple (constants into registers)
+    from numba.np.unsafe.ndarray import to_fixed_tuple
+else:  # pragma: no cover
+    to_fixed_tuple = None
+
+# pi / 2 in three parts (Cody-Waite): the first with 33 significant bits, so that k * part1
+# is exact for |k| < 2^20; the last is pi / 2 - fl(pi / 2).
+_PIO2 = math.pi / 2.0
+_PIO2_1 = float(np.frombuffer((np.frombuffer(np.float64(_PIO2).tobytes(), np.uint64)
+                 & np.uint64(0xFFFFFFFFFFE00000)).tobytes(), np.float64)[0])  # fmt: skip
+_PIO2_2 = _PIO2 - _PIO2_1
+_PIO2_3 = 6.123233995736766e-17
+_TWO_OVER_PI = 2.0 / math.pi
+# Taylor coefficients (-1)^k / (2k + 1)! of sin (from r^3) and (-1)^k / (2k)! of cos (from r^4).
+_S3, _S5, _S7, _S9, _S11, _S13, _S15, _S17 = (
+    (-1.0) ** k / math.factorial(2 * k + 1) for k in range(1, 9)
+)
+_C4, _C6, _C8, _C10, _C12, _C14, _C16, _C18 = (
+    (-1.0) ** k / math.factorial(2 * k) for k in range(2, 10)
+)
 
 
 # ------------------------------------------------------------------ shared per-sample code
 
 
-@jit()
-def spline_state(basis, cp, p, i, t1, t2, t3, s):  # pragma: no cover - compiled
-    """Rows 0..3 of s: q, q_dot, q_ddot, q_dddot of candidate p at sample i.
+@jit(inline=True)
+def sin_cos(x):  # pragma: no cover - compiled
+    """sin and cos of one angle (rad) by Cody-Waite reduction to [-pi/4, pi/4] and Taylor
+    polynomials (error below 1e-19 there): a few ulp like libm for |x| < 1e5 rad, without a
+    call, so that the state loops vectorise."""
+    k = math.floor(x * _TWO_OVER_PI + 0.5)
+    r = ((x - k * _PIO2_1) - k * _PIO2_2) - k * _PIO2_3
+    r2 = r * r
+    sp = _S17
+    sp = sp * r2 + _S15
+    sp = sp * r2 + _S13
+    sp = sp * r2 + _S11
+    sp = sp * r2 + _S9
+    sp = sp * r2 + _S7
+    sp = sp * r2 + _S5
+    sp = sp * r2 + _S3
+    sr = r + r * r2 * sp
+    cp = _C18
+    cp = cp * r2 + _C16
+    cp = cp * r2 + _C14
+    cp = cp * r2 + _C12
+    cp = cp * r2 + _C10
+    cp = cp * r2 + _C8
+    cp = cp * r2 + _C6
+    cp = cp * r2 + _C4
+    cr = 1.0 - 0.5 * r2 + r2 * r2 * cp
+    quad = int(k) & 3  # x = k pi / 2 + r: swap in odd quadrants, signs by quadrant
+    odd = (quad & 1) == 1
+    s0 = cr if odd else sr
+    c0 = sr if odd else cr
+    s = -s0 if (quad & 2) == 2 else s0
+    c = -c0 if ((quad + 1) & 2) == 2 else c0
+    return s, c
 
-    basis (4, L, m), cp (P, n, m); t1, t2, t3 = T, T^2, T^3 (s).
-    """
-    n = cp.shape[1]
-    m = cp.shape[2]
+
+@jit()
+def candidate_block(p, w, cp, T, basis_t, n, start, nb):  # pragma: no cover - compiled
+    """Rows 0 .. 4n - 1 of the block w (q, q_dot, q_ddot, q_dddot per joint; row r at
+    r * BL) for samples start .. start + nb - 1 of candidate p: basis_t (4, m, L) times
+    the control points cp[p] (n, m), / T^j."""
+    t1 = T[p]
+    t2 = t1 * t1
+    t3 = t1**3.0
+    m = basis_t.shape[1]
     for j in range(4):
         for k in range(n):
-            v = 0.0
+            o = (j * n + k) * BL
+            for i in range(nb):
+                w[o + i] = 0.0
             for r in range(m):
-                v += basis[j, i, r] * cp[p, k, r]
-            if j == 1:
-                v = v / t1
-            elif j == 2:
-                v = v / t2
-            elif j == 3:
-                v = v / t3
-            s[j, k] = v
+                b = cp[p, k, r]
+                for i in range(nb):
+                    w[o + i] += basis_t[j, r, start + i] * b
+            if j > 0:
+                tj = t1 if j == 1 else (t2 if j == 2 else t3)
+                for i in range(nb):
+                    w[o + i] = w[o + i] / tj
 
 
 @jit()
-def record_sample(
-    p, i, ok, s, n, n_quad, wq, measure, eps, acc, cint, cbound, cscale, goff, want_g, peak, cmax, g, n_all
+def reduce_block(
+    p, w, n, n_p, start, nb, n_all, n_quad, wq, measure, eps, tables, want_g, out, g
 ):  # pragma: no cover - compiled
-    """Energy integrand, peak efforts and constraint excesses of one sample.
+    """Running energy sums, assembled count, peak efforts and constraint maxima of
+    candidate p over the block's samples start .. start + nb - 1 (of n_all).
 
-    acc (3,): smoothed energy sum, exact energy sum, assembled samples; peak (P, n);
-    cmax (P, C) (running maxima of the excess where it counts); g (P, n_g) when want_g.
+    w rows (at r * BL): q, q_dot, q_ddot, q_dddot, tau (n each), passive (n_p), ok (1.0 /
+    0.0), singularity. out = (energy, exact, peak, n_ok, cmax): energy, exact and n_ok hold
+    the running sums until :func:`finish_candidate`; peak starts at 0 and cmax at -inf. g
+    (P, n_g) is filled when want_g (1.0 where a constraint that needs the assembly is
+    unassembled).
     """
-    if ok:
-        acc[2] += 1.0
-    if i < n_quad:
+    energy, exact, peak, n_ok, cmax = out
+    cint, cbound, cscale, goff = tables
+    okr = (5 * n + n_p) * BL
+    cnt = n_ok[p]
+    for i in range(nb):
+        cnt += w[okr + i]
+    n_ok[p] = cnt
+    acc = energy[p]
+    accx = exact[p]
+    for i in range(min(nb, n_quad - start)):
+        ok = w[okr + i] != 0.0
         integ = 0.0
-        exact = 0.0
+        ex = 0.0
         for j in range(n):
-            t = s[4, j] if ok else 0.0
-            pw = t * s[1, j]
+            t = w[(4 * n + j) * BL + i] if ok else 0.0
+            pw = t * w[(n + j) * BL + i]
             if measure == 3:
                 v = t * t
                 x = v
@@ -198,46 +276,60 @@ def record_sample(
                 x = abs(pw)
                 v = (math.sqrt(pw * pw + eps * eps) - eps) if eps > 0.0 else x
             integ += v
-            exact += x
-        acc[0] += wq[i] * integ
-        acc[1] += wq[i] * exact
+            ex += x
+        acc += wq[start + i] * integ
+        accx += wq[start + i] * ex
+    energy[p] = acc
+    exact[p] = accx
     for j in range(n):
-        t = abs(s[4, j]) if ok else 0.0
-        if t > peak[p, j]:
-            peak[p, j] = t
+        mx = peak[p, j]
+        o = (4 * n + j) * BL
+        for i in range(nb):
+            t = abs(w[o + i]) if w[okr + i] != 0.0 else 0.0
+            if t > mx:
+                mx = t
+        peak[p, j] = mx
     for c in range(cint.shape[0]):
         key = cint[c, 0]
-        k = cint[c, 1]
+        base = key * n if key <= 5 else 5 * n + n_p + 1
         upper = cint[c, 2] != 0
         absolute = cint[c, 3] != 0
-        masked = cint[c, 4] != 0 and not ok
-        for r in range(k):
-            if masked:
-                if want_g and cint[c, 5] != 0:
-                    g[p, goff[c] + r * n_all + i] = 1.0
-                continue
-            v = s[key, r]
-            if absolute:
-                v = abs(v)
-            ex = v - cbound[c, r] if upper else cbound[c, r] - v
-            if ex > cmax[p, c]:
-                cmax[p, c] = ex
-            if want_g and cint[c, 5] != 0:
-                g[p, goff[c] + r * n_all + i] = ex / cscale[c]
+        needs = cint[c, 4] != 0
+        grad = want_g and cint[c, 5] != 0
+        mx = cmax[p, c]
+        for r in range(cint[c, 1]):
+            o = (base + r) * BL
+            col = goff[c] + r * n_all + start
+            b = cbound[c, r]
+            for i in range(nb):
+                if needs and w[okr + i] == 0.0:
+                    if grad:
+                        g[p, col + i] = 1.0
+                    continue
+                v = w[o + i]
+                if absolute:
+                    v = abs(v)
+                e = v - b if upper else b - v
+                if e > mx:
+                    mx = e
+                if grad:
+                    g[p, col + i] = e / cscale[c]
+        cmax[p, c] = mx
 
 
 @jit()
-def finish_candidate(p, T, n_quad, measure, acc, energy, exact, n_ok):  # pragma: no cover
-    """Energy (smoothed and exact) of candidate p from the running sums."""
-    dt = T / (n_quad - 1)
-    e = acc[0] * dt
-    x = acc[1] * dt
+def finish_candidate(p, T, n_quad, measure, out):  # pragma: no cover - compiled
+    """Energy (smoothed and exact) of candidate p from its running sums."""
+    energy, exact, _, _, _ = out
+    t = T[p]
+    dt = t / (n_quad - 1)
+    e = energy[p] * dt
+    x = exact[p] * dt
     if measure == 1:
-        e = e / T
-        x = x / T
+        e = e / t
+        x = x / t
     energy[p] = e
     exact[p] = x
-    n_ok[p] = acc[2]
 
 
 # ------------------------------------------------------------------ Python side
@@ -283,9 +375,10 @@ class CompiledKernel:
     consts : ndarray (K,)
         The robot's packed constants (the robot's kernel module defines the layout).
     serial, parallel : callable
-        ``driver(consts, cp, T, basis, n_quad, wq, measure, eps, cint, cbound, cscale, goff,
-        want_g, energy, exact, peak, n_ok, cmax, g)``: one population, single-threaded or
-        with ``prange`` over candidates (outputs filled in place).
+        ``driver(consts, cp, T, basis_t, n_quad, wq, measure, eps, (cint, cbound, cscale,
+        goff), want_g, (energy, exact, peak, n_ok, cmax), g)``: one population,
+        single-threaded or with ``prange`` over candidates (outputs filled in place), by
+        :func:`candidate_block`, the robot's state loop and :func:`reduce_block`.
     motion : callable
         ``motion(consts, q, qd, qdd, tau, passive, ok, singularity)``: batched inverse
         dynamics of joint-first (n, M) states into the given outputs (benchmarks, tests).
@@ -353,33 +446,27 @@ class CompiledKernel:
         """
         cint, cbound, cscale, goff, n_g = tables
         n_pop = cp.shape[0]
-        energy = np.empty(n_pop)
-        exact = np.empty(n_pop)
+        energy = np.zeros(n_pop)
+        exact = np.zeros(n_pop)
         peak = np.zeros((n_pop, cp.shape[1]))
-        n_ok = np.empty(n_pop)
+        n_ok = np.zeros(n_pop)
         cmax = np.full((n_pop, cint.shape[0]), -np.inf)
         g = np.empty((n_pop, n_g)) if want_g else np.empty((1, 1))
         threads = _nb.get_num_threads() if _nb is not None else 1
-        driver = self.parallel if (n_pop >= PARALLEL_MIN_CANDIDATES and threads > 1) else self.serial
+        parallel = n_pop >= PARALLEL_MIN_CANDIDATES and threads > 1
+        driver = self.parallel if parallel else self.serial
         driver(
             self.consts,
             np.ascontiguousarray(cp, dtype=float),
             np.ascontiguousarray(T, dtype=float),
-            np.ascontiguousarray(basis, dtype=float),
+            np.ascontiguousarray(np.swapaxes(basis, 1, 2), dtype=float),
             int(n_quad),
             np.ascontiguousarray(weights, dtype=float),
             int(MeasureCode.BY_NAME[str(measure)]),
             float(eps),
-            cint,
-            cbound,
-            cscale,
-            goff,
+            (cint, cbound, cscale, goff),
             bool(want_g),
-            energy,
-            exact,
-            peak,
-            n_ok,
-            cmax,
+            (energy, exact, peak, n_ok, cmax),
             g,
         )
         return {

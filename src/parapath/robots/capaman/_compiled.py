@@ -17,13 +17,16 @@ import math
 import numpy as np
 
 from ...compiled import (
+    BL,
     CompiledKernel,
     finish_candidate,
+    candidate_block,
     jit,
     numba_available,
     prange,
-    record_sample,
-    spline_state,
+    reduce_block,
+    sin_cos,
+    to_fixed_tuple,
 )
 from ._kernel import GeometryConstants, MassConstants
 
@@ -61,59 +64,59 @@ def pack(c: GeometryConstants, m: MassConstants) -> np.ndarray:
 # ---------------------------------------------------------------- 3-tuple arithmetic
 
 
-@jit()
+@jit(inline=True)
 def _t3(c, off):  # pragma: no cover - compiled
     return (c[off], c[off + 1], c[off + 2])
 
 
-@jit()
+@jit(inline=True)
 def _r(x):  # pragma: no cover - compiled
     """Roll to the second leg of each pair (numpy kernel: x[_J])."""
     return (x[1], x[2], x[0])
 
 
-@jit()
+@jit(inline=True)
 def _rb(x):  # pragma: no cover - compiled
     """Roll back (x[_JB])."""
     return (x[2], x[0], x[1])
 
 
-@jit()
+@jit(inline=True)
 def _add(a, b):  # pragma: no cover - compiled
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
 
 
-@jit()
+@jit(inline=True)
 def _sub(a, b):  # pragma: no cover - compiled
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
-@jit()
+@jit(inline=True)
 def _mul(a, b):  # pragma: no cover - compiled
     return (a[0] * b[0], a[1] * b[1], a[2] * b[2])
 
 
-@jit()
+@jit(inline=True)
 def _sm(s, a):  # pragma: no cover - compiled
     return (s * a[0], s * a[1], s * a[2])
 
 
-@jit()
+@jit(inline=True)
 def _sum(a):  # pragma: no cover - compiled
     return a[0] + a[1] + a[2]
 
 
-@jit()
+@jit(inline=True)
 def _dot(a, b):  # pragma: no cover - compiled
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@jit()
+@jit(inline=True)
 def _cross(a, b):  # pragma: no cover - compiled
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-@jit()
+@jit(inline=True)
 def _solve(m, y):  # pragma: no cover - compiled
     return (
         m[0] * y[0] + m[1] * y[1] + m[2] * y[2],
@@ -122,7 +125,7 @@ def _solve(m, y):  # pragma: no cover - compiled
     )
 
 
-@jit()
+@jit(inline=True)
 def _solve_t(m, y):  # pragma: no cover - compiled
     return (
         m[0] * y[0] + m[3] * y[1] + m[6] * y[2],
@@ -131,24 +134,19 @@ def _solve_t(m, y):  # pragma: no cover - compiled
     )
 
 
-@jit()
-def _sin_cos(a):  # pragma: no cover - compiled
-    """_kernel.sin_cos for one angle."""
-    t = math.tan(0.5 * a)
-    tt = t * t
-    d = 1.0 / (1.0 + tt)
-    if abs(a) > 3.0:
-        return math.sin(a), math.cos(a)
-    return 2.0 * t * d, (1.0 - tt) * d
+@jit(inline=True)
+def _pick(flag, a, b):  # pragma: no cover - compiled
+    """a if flag else b, entry by entry (selects, not a branch)."""
+    return (a[0] if flag else b[0], a[1] if flag else b[1], a[2] if flag else b[2])
 
 
-@jit()
+@jit(inline=True)
 def _ginv(sc, n, v):  # pragma: no cover - compiled
     nv = 0.5 * (n[0] * v[0] + n[1] * v[1] + n[2] * v[2])
     return (sc * (v[0] - n[0] * nv), sc * (v[1] - n[1] * nv), sc * (v[2] - n[2] * nv))
 
 
-@jit()
+@jit(inline=True)
 def _rho_cross(rhx, rhy, rhz, wx, wy, wz):  # pragma: no cover - compiled
     return (
         _sum(_sub(_mul(rhy, wz), _mul(rhz, wy))),
@@ -157,7 +155,7 @@ def _rho_cross(rhx, rhy, rhz, wx, wy, wz):  # pragma: no cover - compiled
     )
 
 
-@jit()
+@jit(inline=True)
 def _apply_inertia(c, e1, e2, n, v):  # pragma: no cover - compiled
     """R I R^T v with R = [e1 e2 n] (_kernel._apply_inertia)."""
     b0 = e1[0] * v[0] + e1[1] * v[1] + e1[2] * v[2]
@@ -177,22 +175,23 @@ def _apply_inertia(c, e1, e2, n, v):  # pragma: no cover - compiled
 # ---------------------------------------------------------------- one state
 
 
-@jit()
-def _state(c, s):  # pragma: no cover - compiled
-    """Inverse dynamics of the state in rows 0..2 of s: tau into row 4, strokes into row 5.
+@jit(inline=True)
+def _state(c, q0, q1, q2, qd0, qd1, qd2, qdd0, qdd1, qdd2):  # pragma: no cover - compiled
+    """Inverse dynamics of one state (crank angles, rates, accelerations).
 
-    Returns (assembled, Hadamard ratio of the closure matrix).
+    Returns (tau0, tau1, tau2, stroke0, stroke1, stroke2, assembled (1.0 or 0.0), Hadamard
+    ratio of the closure matrix).
     """
     b, h, rp, rf = c[_B], c[_H], c[_RP], c[_RF]
     rx, ry, tx, ty = _t3(c, _RX), _t3(c, _RY), _t3(c, _TX), _t3(c, _TY)
     rxj, ryj, txj, tyj = _r(rx), _r(ry), _r(tx), _r(ty)
     c0, s0 = c[_C0], c[_S0]
-    s_0, c_0 = _sin_cos(s[0, 0])
-    s_1, c_1 = _sin_cos(s[0, 1])
-    s_2, c_2 = _sin_cos(s[0, 2])
+    s_0, c_0 = sin_cos(q0)
+    s_1, c_1 = sin_cos(q1)
+    s_2, c_2 = sin_cos(q2)
     sa, ca = (s_0, s_1, s_2), (c_0, c_1, c_2)
-    ad = (s[1, 0], s[1, 1], s[1, 2])
-    add = (s[2, 0], s[2, 1], s[2, 2])
+    ad = (qd0, qd1, qd2)
+    add = (qdd0, qdd1, qdd2)
     # position_chunk
     ct = _sm(b, ca)
     z = (b * sa[0] + h, b * sa[1] + h, b * sa[2] + h)
@@ -306,42 +305,38 @@ def _state(c, s):  # pragma: no cover - compiled
     ratio = abs(det) / norms
     # _platform_share
     g = _t3(c, _G)
-    has_com = c[_HAS_COM] != 0.0
-    if has_com:
-        com = _t3(c, _COM)
-        rc = (
-            com[0] * e1[0] + com[1] * e2[0] + com[2] * n[0],
-            com[0] * e1[1] + com[1] * e2[1] + com[2] * n[1],
-            com[0] * e1[2] + com[1] * e2[2] + com[2] * n[2],
-        )
-        w_x_rc = _cross(om, rc)
-        acc_g = _add(_add(acc, _cross(omd, rc)), _cross(om, w_x_rc))
-    else:
-        rc = (0.0, 0.0, 0.0)
-        acc_g = acc
+    # Both branches of the numpy kernel's `if` are evaluated and one is selected (a loop
+    # without branches vectorises); a zero centre of mass adds exact zeros.
+    com = _t3(c, _COM)
+    rc = (
+        com[0] * e1[0] + com[1] * e2[0] + com[2] * n[0],
+        com[0] * e1[1] + com[1] * e2[1] + com[2] * n[1],
+        com[0] * e1[2] + com[1] * e2[2] + com[2] * n[2],
+    )
+    w_x_rc = _cross(om, rc)
+    acc_g = _add(_add(acc, _cross(omd, rc)), _cross(om, w_x_rc))
     m_p = c[_MP]
     wf = (m_p * (acc_g[0] - g[0]), m_p * (acc_g[1] - g[1]), m_p * (acc_g[2] - g[2]))
-    if c[_AXISYM] != 0.0:
-        i_xy = c[_IXY]
-        dI = c[_IZ] - i_xy
-        nw = n[0] * om[0] + n[1] * om[1] + n[2] * om[2]
-        nwd = n[0] * omd[0] + n[1] * omd[1] + n[2] * omd[2]
-        iw = (
-            i_xy * om[0] + dI * n[0] * nw,
-            i_xy * om[1] + dI * n[1] * nw,
-            i_xy * om[2] + dI * n[2] * nw,
-        )
-        iwd = (
-            i_xy * omd[0] + dI * n[0] * nwd,
-            i_xy * omd[1] + dI * n[1] * nwd,
-            i_xy * omd[2] + dI * n[2] * nwd,
-        )
-    else:
-        iw = _apply_inertia(c, e1, e2, n, om)
-        iwd = _apply_inertia(c, e1, e2, n, omd)
-    wm = _add(iwd, _cross(om, iw))
-    if has_com:
-        wm = _add(wm, _cross(rc, wf))
+    i_xy = c[_IXY]
+    dI = c[_IZ] - i_xy
+    nw = n[0] * om[0] + n[1] * om[1] + n[2] * om[2]
+    nwd = n[0] * omd[0] + n[1] * omd[1] + n[2] * omd[2]
+    iw_a = (
+        i_xy * om[0] + dI * n[0] * nw,
+        i_xy * om[1] + dI * n[1] * nw,
+        i_xy * om[2] + dI * n[2] * nw,
+    )
+    iwd_a = (
+        i_xy * omd[0] + dI * n[0] * nwd,
+        i_xy * omd[1] + dI * n[1] * nwd,
+        i_xy * omd[2] + dI * n[2] * nwd,
+    )
+    iw_g = _apply_inertia(c, e1, e2, n, om)
+    iwd_g = _apply_inertia(c, e1, e2, n, omd)
+    axisym = c[_AXISYM] != 0.0
+    iw = _pick(axisym, iw_a, iw_g)
+    iwd = _pick(axisym, iwd_a, iwd_g)
+    wm = _add(_add(iwd, _cross(om, iw)), _cross(rc, wf))
     nm = 0.5 * (n[0] * wm[0] + n[1] * wm[1] + n[2] * wm[2])
     mu = (sc * (wm[0] - n[0] * nm), sc * (wm[1] - n[1] * nm), sc * (wm[2] - n[2] * nm))
     th = (wf[0] * (1.0 / 3.0), wf[1] * (1.0 / 3.0), wf[2] * (1.0 / 3.0))
@@ -359,86 +354,88 @@ def _state(c, s):  # pragma: no cover - compiled
     tp = _sub(_add(phi_v, _rb(fz)), ez)
     i_leg = c[_ILEG]
     gc, gs = _t3(c, _GC), _t3(c, _GS)
-    ok = True
-    for k in range(3):
-        tm = i_leg * add[k] + gc[k] * ca[k] + gs[k] * sa[k]
-        t = tp[k] + tm
-        s[4, k] = t
-        s[5, k] = stroke[k]
-        if not (math.isfinite(t) and math.isfinite(stroke[k])):
-            ok = False
-    return ok, ratio
+    tau = _add(tp, _add(_add(_sm(i_leg, add), _mul(gc, ca)), _mul(gs, sa)))
+    fin = math.isfinite(tau[0]) & math.isfinite(tau[1]) & math.isfinite(tau[2])
+    fin = fin & math.isfinite(stroke[0]) & math.isfinite(stroke[1]) & math.isfinite(stroke[2])
+    ok = 1.0 if fin else 0.0
+    return tau[0], tau[1], tau[2], stroke[0], stroke[1], stroke[2], ok, ratio
 
 
 # ---------------------------------------------------------------- drivers
 
 
 @jit()
-def _candidate(
-    p, c, cp, T, basis, n_quad, wq, measure, eps, cint, cbound, cscale, goff, want_g, energy,
-    exact, peak, n_ok, cmax, g
-):  # pragma: no cover - compiled
-    """Every sample of candidate p (the fused loop)."""
-    n = cp.shape[1]
-    n_all = basis.shape[1]
-    s = np.zeros((7, max(n, 3)))
-    acc = np.zeros(3)
-    t1 = T[p]
-    t2 = t1 * t1
-    t3 = t1**3.0
+def _block(c, w, n_all):  # pragma: no cover - compiled
+    """The states of the block w (STRIDE values per sample: q, q_dot, q_ddot, q_dddot,
+    tau, stroke (3 each), ok, singularity), samples 0..n_all - 1 (a vectorisable loop)."""
+    k = to_fixed_tuple(c, _SIZE)  # scalars, not the array: no reference counts in the loop
     for i in range(n_all):
-        spline_state(basis, cp, p, i, t1, t2, t3, s)
-        ok, ratio = _state(c, s)
-        s[6, 0] = ratio
-        record_sample(
-            p, i, ok, s, n, n_quad, wq, measure, eps, acc, cint, cbound, cscale, goff, want_g,
-            peak, cmax, g, n_all
+        t0, t1, t2, s0, s1, s2, ok, ratio = _state(
+            k, w[i], w[BL + i], w[2 * BL + i], w[3 * BL + i], w[4 * BL + i], w[5 * BL + i],
+            w[6 * BL + i], w[7 * BL + i], w[8 * BL + i]
         )
-    finish_candidate(p, t1, n_quad, measure, acc, energy, exact, n_ok)
+        w[12 * BL + i] = t0
+        w[13 * BL + i] = t1
+        w[14 * BL + i] = t2
+        w[15 * BL + i] = s0
+        w[16 * BL + i] = s1
+        w[17 * BL + i] = s2
+        w[18 * BL + i] = ok
+        w[19 * BL + i] = ratio
 
 
 @jit()
-def _serial(
-    c, cp, T, basis, n_quad, wq, measure, eps, cint, cbound, cscale, goff, want_g, energy, exact,
-    peak, n_ok, cmax, g
-):  # pragma: no cover - compiled
-    for p in range(cp.shape[0]):
-        _candidate(
-            p, c, cp, T, basis, n_quad, wq, measure, eps, cint, cbound, cscale, goff, want_g,
-            energy, exact, peak, n_ok, cmax, g
+def _candidate(p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g):  # pragma: no cover
+    """Every sample of candidate p, BL at a time: spline, states, reductions."""
+    n_all = basis_t.shape[2]
+    for start in range(0, n_all, BL):
+        nb = min(BL, n_all - start)
+        candidate_block(p, w, cp, T, basis_t, 3, start, nb)
+        _block(c, w, nb)
+        reduce_block(
+            p, w, 3, 3, start, nb, n_all, n_quad, wq, measure, eps, tables, want_g, out, g
         )
+    finish_candidate(p, T, n_quad, measure, out)
+
+
+@jit()
+def _serial(c, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g):  # pragma: no cover
+    w = np.zeros(20 * BL)
+    for p in range(cp.shape[0]):
+        _candidate(p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g)
 
 
 @jit(parallel=True)
-def _parallel(
-    c, cp, T, basis, n_quad, wq, measure, eps, cint, cbound, cscale, goff, want_g, energy, exact,
-    peak, n_ok, cmax, g
-):  # pragma: no cover - compiled
-    for p in prange(cp.shape[0]):
-        _candidate(
-            p, c, cp, T, basis, n_quad, wq, measure, eps, cint, cbound, cscale, goff, want_g,
-            energy, exact, peak, n_ok, cmax, g
-        )
+def _parallel(c, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g):  # pragma: no cover
+    n_pop = cp.shape[0]
+    n_chunks = (n_pop + 7) // 8
+    for ch in prange(n_chunks):
+        w = np.zeros(20 * BL)
+        for p in range(ch * 8, min(n_pop, ch * 8 + 8)):
+            _candidate(p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g)
 
 
 @jit(parallel=True)
 def _motion(c, q, qd, qdd, tau, passive, ok, sing):  # pragma: no cover - compiled
-    """Batched inverse dynamics of joint-first (3, M) states (chunks of 512 per thread)."""
+    """Batched inverse dynamics of joint-first (3, M) states (blocks of BL)."""
     m = q.shape[1]
-    n_chunks = (m + 511) // 512
+    n_chunks = (m + BL - 1) // BL
     for ch in prange(n_chunks):
-        s = np.zeros((7, 3))
-        for i in range(ch * 512, min(m, ch * 512 + 512)):
+        w = np.zeros(20 * BL)
+        lo = ch * BL
+        nb = min(m, lo + BL) - lo
+        for k in range(3):
+            for i in range(nb):
+                w[k * BL + i] = q[k, lo + i]
+                w[(3 + k) * BL + i] = qd[k, lo + i]
+                w[(6 + k) * BL + i] = qdd[k, lo + i]
+        _block(c, w, nb)
+        for i in range(nb):
             for k in range(3):
-                s[0, k] = q[k, i]
-                s[1, k] = qd[k, i]
-                s[2, k] = qdd[k, i]
-            good, ratio = _state(c, s)
-            for k in range(3):
-                tau[k, i] = s[4, k]
-                passive[k, i] = s[5, k]
-            ok[i] = good
-            sing[i] = ratio
+                tau[k, lo + i] = w[(12 + k) * BL + i]
+                passive[k, lo + i] = w[(15 + k) * BL + i]
+            ok[lo + i] = w[18 * BL + i] != 0.0
+            sing[lo + i] = w[(18 + 1) * BL + i]
 
 
 def capaman_kernel(c: GeometryConstants, m: MassConstants) -> CompiledKernel | None:

@@ -14,15 +14,18 @@ import math
 import numpy as np
 
 from ...compiled import (
+    BL,
     CompiledKernel,
     finish_candidate,
+    candidate_block,
     jit,
     numba_available,
     prange,
-    record_sample,
-    spline_state,
+    reduce_block,
+    sin_cos,
+    to_fixed_tuple,
 )
-from ..capaman._compiled import _add, _cross, _dot, _mul, _r, _rb, _sm, _sub, _sum, _t3
+from ..capaman._compiled import _add, _cross, _dot, _mul, _pick, _r, _rb, _sm, _sub, _sum, _t3
 from ._kernel import DeltaConstants
 
 __all__ = ["delta_kernel", "pack"]
@@ -45,19 +48,22 @@ def pack(c: DeltaConstants, rigid: bool) -> np.ndarray:
     return out
 
 
-@jit()
-def _state(c, s):  # pragma: no cover - compiled
-    """Inverse dynamics of the state in rows 0..2 of s: tau into row 4 (no passive rows).
+@jit(inline=True)
+def _state(c, q0, q1, q2, qd0, qd1, qd2, qdd0, qdd1, qdd2):  # pragma: no cover - compiled
+    """Inverse dynamics of one state (arm angles, rates, accelerations).
 
-    Returns (assembled, singularity measure mu; 0 where NaN).
+    Returns (tau0, tau1, tau2, assembled (1.0 or 0.0), singularity measure mu, 0 where
+    NaN).
     """
     big_l, ell, off = c[_L], c[_ELL], c[_OFF]
     rx, ry = _t3(c, _RX), _t3(c, _RY)
-    th = (s[0, 0], s[0, 1], s[0, 2])
-    thd = (s[1, 0], s[1, 1], s[1, 2])
-    thdd = (s[2, 0], s[2, 1], s[2, 2])
-    cs = (math.cos(th[0]), math.cos(th[1]), math.cos(th[2]))
-    sn = (math.sin(th[0]), math.sin(th[1]), math.sin(th[2]))
+    thd = (qd0, qd1, qd2)
+    thdd = (qdd0, qdd1, qdd2)
+    sn0, cs0 = sin_cos(q0)
+    sn1, cs1 = sin_cos(q1)
+    sn2, cs2 = sin_cos(q2)
+    cs = (cs0, cs1, cs2)
+    sn = (sn0, sn1, sn2)
     rho = (off + big_l * cs[0], off + big_l * cs[1], off + big_l * cs[2])
     cx_, cy_, cz_ = _mul(rho, rx), _mul(rho, ry), _sm(-big_l, sn)
     ax, ay, az = cx_[1] - cx_[0], cy_[1] - cy_[0], cz_[1] - cz_[0]
@@ -71,7 +77,7 @@ def _state(c, s):  # pragma: no cover - compiled
     qy = (mz * nx - mx * nz) * inv2
     qz = (mx * ny - my * nx) * inv2
     d2 = ell * ell - (qx * qx + qy * qy + qz * qz)
-    valid = (d2 >= 0.0) and (nn > 1e-20 * aa * bb)
+    valid = (d2 >= 0.0) & (nn > 1e-20 * aa * bb)
     sgn = -1.0 if nz > 0.0 else 1.0
     hh = sgn * math.sqrt((d2 if valid else math.nan) / nn)
     px, py, pz = cx_[0] + qx + hh * nx, cy_[0] + qy + hh * ny, cz_[0] + qz + hh * nz
@@ -113,67 +119,68 @@ def _state(c, s):  # pragma: no cover - compiled
     i_arm, m_cx, m_cz = c[_IARM], c[_MCX], c[_MCZ]
     tau_arm = _sub(_add(_sm(i_arm, thdd), _sm(m_cx, g_w)), _sm(m_cz, g_u))
     m_f = c[_MF]
-    if c[_RIGID] != 0.0:
-        lam = c[_LAM]
-        lam1 = 1.0 - lam
-        i_rod = c[_IROD]
-        fx = (
-            m_f * (lam1 * edx[0] + lam * ax_ - gx),
-            m_f * (lam1 * edx[1] + lam * ax_ - gx),
-            m_f * (lam1 * edx[2] + lam * ax_ - gx),
-        )
-        fy = (
-            m_f * (lam1 * edy[0] + lam * ay_ - gy),
-            m_f * (lam1 * edy[1] + lam * ay_ - gy),
-            m_f * (lam1 * edy[2] + lam * ay_ - gy),
-        )
-        fz = (
-            m_f * (lam1 * edz[0] + lam * az_ - gz),
-            m_f * (lam1 * edz[1] + lam * az_ - gz),
-            m_f * (lam1 * edz[2] + lam * az_ - gz),
-        )
-        sddx = (ax_ - edx[0], ax_ - edx[1], ax_ - edx[2])
-        sddy = (ay_ - edy[0], ay_ - edy[1], ay_ - edy[2])
-        sddz = (az_ - edz[0], az_ - edz[1], az_ - edz[2])
-        ell2 = ell * ell
-        pr = _add(_add(_mul(sx, sddx), _mul(sy, sddy)), _mul(sz, sddz))
-        proj = (pr[0] / ell2, pr[1] / ell2, pr[2] / ell2)
-        rx_ = _sm(i_rod, _sub(sddx, _mul(sx, proj)))
-        ry_ = _sm(i_rod, _sub(sddy, _mul(sy, proj)))
-        rz_ = _sm(i_rod, _sub(sddz, _mul(sz, proj)))
-        phx = _sum(_add(_sm(lam, fx), rx_))
-        phy = _sum(_add(_sm(lam, fy), ry_))
-        phz = _sum(_add(_sm(lam, fz), rz_))
-        psi_e = _add(
-            _add(_mul(e1x, _sub(_sm(lam1, fx), rx_)), _mul(e1y, _sub(_sm(lam1, fy), ry_))),
-            _mul(e1z, _sub(_sm(lam1, fz), rz_)),
-        )
-    else:
-        ef = c[_EF]
-        me = ef * m_f
-        mw = 3.0 * (1.0 - ef) * m_f
-        phx, phy, phz = mw * (ax_ - gx), mw * (ay_ - gy), mw * (az_ - gz)
-        psi_e = _sm(
-            me,
+    # Both forearm models are evaluated and one selected (no branch: the loop vectorises).
+    lam = c[_LAM]
+    lam1 = 1.0 - lam
+    i_rod = c[_IROD]
+    fx = (
+        m_f * (lam1 * edx[0] + lam * ax_ - gx),
+        m_f * (lam1 * edx[1] + lam * ax_ - gx),
+        m_f * (lam1 * edx[2] + lam * ax_ - gx),
+    )
+    fy = (
+        m_f * (lam1 * edy[0] + lam * ay_ - gy),
+        m_f * (lam1 * edy[1] + lam * ay_ - gy),
+        m_f * (lam1 * edy[2] + lam * ay_ - gy),
+    )
+    fz = (
+        m_f * (lam1 * edz[0] + lam * az_ - gz),
+        m_f * (lam1 * edz[1] + lam * az_ - gz),
+        m_f * (lam1 * edz[2] + lam * az_ - gz),
+    )
+    sddx = (ax_ - edx[0], ax_ - edx[1], ax_ - edx[2])
+    sddy = (ay_ - edy[0], ay_ - edy[1], ay_ - edy[2])
+    sddz = (az_ - edz[0], az_ - edz[1], az_ - edz[2])
+    ell2 = ell * ell
+    pr = _add(_add(_mul(sx, sddx), _mul(sy, sddy)), _mul(sz, sddz))
+    proj = (pr[0] / ell2, pr[1] / ell2, pr[2] / ell2)
+    rx_ = _sm(i_rod, _sub(sddx, _mul(sx, proj)))
+    ry_ = _sm(i_rod, _sub(sddy, _mul(sy, proj)))
+    rz_ = _sm(i_rod, _sub(sddz, _mul(sz, proj)))
+    phx_r = _sum(_add(_sm(lam, fx), rx_))
+    phy_r = _sum(_add(_sm(lam, fy), ry_))
+    phz_r = _sum(_add(_sm(lam, fz), rz_))
+    psi_r = _add(
+        _add(_mul(e1x, _sub(_sm(lam1, fx), rx_)), _mul(e1y, _sub(_sm(lam1, fy), ry_))),
+        _mul(e1z, _sub(_sm(lam1, fz), rz_)),
+    )
+    ef = c[_EF]
+    me = ef * m_f
+    mw = 3.0 * (1.0 - ef) * m_f
+    phx_l, phy_l, phz_l = mw * (ax_ - gx), mw * (ay_ - gy), mw * (az_ - gz)
+    psi_l = _sm(
+        me,
+        _add(
             _add(
-                _add(
-                    _mul(e1x, (edx[0] - gx, edx[1] - gx, edx[2] - gx)),
-                    _mul(e1y, (edy[0] - gy, edy[1] - gy, edy[2] - gy)),
-                ),
-                _mul(e1z, (edz[0] - gz, edz[1] - gz, edz[2] - gz)),
+                _mul(e1x, (edx[0] - gx, edx[1] - gx, edx[2] - gx)),
+                _mul(e1y, (edy[0] - gy, edy[1] - gy, edy[2] - gy)),
             ),
-        )
+            _mul(e1z, (edz[0] - gz, edz[1] - gz, edz[2] - gz)),
+        ),
+    )
+    rigid = c[_RIGID] != 0.0
+    phx = phx_r if rigid else phx_l
+    phy = phy_r if rigid else phy_l
+    phz = phz_r if rigid else phz_l
+    psi_e = _pick(rigid, psi_r, psi_l)
     m_p = c[_MP]
     fpx, fpy, fpz = m_p * (ax_ - gx), m_p * (ay_ - gy), m_p * (az_ - gz)
     gi = (g[0] * inv_det, g[1] * inv_det, g[2] * inv_det)
     tau_plat = _mul(gi, _add(_add(_sm(fpx, colx), _sm(fpy, coly)), _sm(fpz, colz)))
     tau_fore = _add(psi_e, _mul(gi, _add(_add(_sm(phx, colx), _sm(phy, coly)), _sm(phz, colz))))
-    ok = math.isfinite(px) and math.isfinite(py) and math.isfinite(pz)
-    for k in range(3):
-        t = tau_arm[k] + tau_fore[k] + tau_plat[k]
-        s[4, k] = t
-        if not math.isfinite(t):
-            ok = False
+    tau = _add(_add(tau_arm, tau_fore), tau_plat)
+    fin = math.isfinite(px) & math.isfinite(py) & math.isfinite(pz)
+    fin = fin & math.isfinite(tau[0]) & math.isfinite(tau[1]) & math.isfinite(tau[2])
     # singularity_measure: |det(s_k / l)| min_k |g_k| / (L l)
     d0 = (sx[0] / ell, sy[0] / ell, sz[0] / ell)
     d1 = (sx[1] / ell, sy[1] / ell, sz[1] / ell)
@@ -182,76 +189,78 @@ def _state(c, s):  # pragma: no cover - compiled
     le = big_l * ell
     gmin = min(abs(g[0] / le), min(abs(g[1] / le), abs(g[2] / le)))
     mu = abs(det) * gmin
-    if not math.isfinite(mu):
-        mu = 0.0
-    return ok, mu
+    mu = mu if math.isfinite(mu) else 0.0
+    return tau[0], tau[1], tau[2], 1.0 if fin else 0.0, mu
 
 
 @jit()
-def _candidate(
-    p, c, cp, T, basis, n_quad, wq, measure, eps, cint, cbound, cscale, goff, want_g, energy,
-    exact, peak, n_ok, cmax, g
-):  # pragma: no cover - compiled
-    """Every sample of candidate p (the fused loop; as CaPaMan's)."""
-    n = cp.shape[1]
-    n_all = basis.shape[1]
-    s = np.zeros((7, max(n, 3)))
-    acc = np.zeros(3)
-    t1 = T[p]
-    t2 = t1 * t1
-    t3 = t1**3.0
+def _block(c, w, n_all):  # pragma: no cover - compiled
+    """The states of the block w (row r at r * BL: q, q_dot, q_ddot, q_dddot, tau (3
+    each), ok, singularity), samples 0..n_all - 1 (a vectorised loop)."""
+    k = to_fixed_tuple(c, _SIZE)  # scalars, not the array: no reference counts in the loop
     for i in range(n_all):
-        spline_state(basis, cp, p, i, t1, t2, t3, s)
-        ok, mu = _state(c, s)
-        s[6, 0] = mu
-        record_sample(
-            p, i, ok, s, n, n_quad, wq, measure, eps, acc, cint, cbound, cscale, goff, want_g,
-            peak, cmax, g, n_all
+        t0, t1, t2, ok, mu = _state(
+            k, w[i], w[BL + i], w[2 * BL + i], w[3 * BL + i], w[4 * BL + i], w[5 * BL + i],
+            w[6 * BL + i], w[7 * BL + i], w[8 * BL + i]
         )
-    finish_candidate(p, t1, n_quad, measure, acc, energy, exact, n_ok)
+        w[12 * BL + i] = t0
+        w[13 * BL + i] = t1
+        w[14 * BL + i] = t2
+        w[15 * BL + i] = ok
+        w[16 * BL + i] = mu
 
 
 @jit()
-def _serial(
-    c, cp, T, basis, n_quad, wq, measure, eps, cint, cbound, cscale, goff, want_g, energy, exact,
-    peak, n_ok, cmax, g
-):  # pragma: no cover - compiled
-    for p in range(cp.shape[0]):
-        _candidate(
-            p, c, cp, T, basis, n_quad, wq, measure, eps, cint, cbound, cscale, goff, want_g,
-            energy, exact, peak, n_ok, cmax, g
+def _candidate(p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g):  # pragma: no cover
+    """Every sample of candidate p, BL at a time: spline, states, reductions."""
+    n_all = basis_t.shape[2]
+    for start in range(0, n_all, BL):
+        nb = min(BL, n_all - start)
+        candidate_block(p, w, cp, T, basis_t, 3, start, nb)
+        _block(c, w, nb)
+        reduce_block(
+            p, w, 3, 0, start, nb, n_all, n_quad, wq, measure, eps, tables, want_g, out, g
         )
+    finish_candidate(p, T, n_quad, measure, out)
+
+
+@jit()
+def _serial(c, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g):  # pragma: no cover
+    w = np.zeros(20 * BL)
+    for p in range(cp.shape[0]):
+        _candidate(p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g)
 
 
 @jit(parallel=True)
-def _parallel(
-    c, cp, T, basis, n_quad, wq, measure, eps, cint, cbound, cscale, goff, want_g, energy, exact,
-    peak, n_ok, cmax, g
-):  # pragma: no cover - compiled
-    for p in prange(cp.shape[0]):
-        _candidate(
-            p, c, cp, T, basis, n_quad, wq, measure, eps, cint, cbound, cscale, goff, want_g,
-            energy, exact, peak, n_ok, cmax, g
-        )
+def _parallel(c, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g):  # pragma: no cover
+    n_pop = cp.shape[0]
+    n_chunks = (n_pop + 7) // 8
+    for ch in prange(n_chunks):
+        w = np.zeros(20 * BL)
+        for p in range(ch * 8, min(n_pop, ch * 8 + 8)):
+            _candidate(p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g)
 
 
 @jit(parallel=True)
 def _motion(c, q, qd, qdd, tau, passive, ok, sing):  # pragma: no cover - compiled
-    """Batched inverse dynamics of joint-first (3, M) states (chunks of 512 per thread)."""
+    """Batched inverse dynamics of joint-first (3, M) states (blocks of BL)."""
     m = q.shape[1]
-    n_chunks = (m + 511) // 512
+    n_chunks = (m + BL - 1) // BL
     for ch in prange(n_chunks):
-        s = np.zeros((7, 3))
-        for i in range(ch * 512, min(m, ch * 512 + 512)):
+        w = np.zeros(20 * BL)
+        lo = ch * BL
+        nb = min(m, lo + BL) - lo
+        for k in range(3):
+            for i in range(nb):
+                w[k * BL + i] = q[k, lo + i]
+                w[(3 + k) * BL + i] = qd[k, lo + i]
+                w[(6 + k) * BL + i] = qdd[k, lo + i]
+        _block(c, w, nb)
+        for i in range(nb):
             for k in range(3):
-                s[0, k] = q[k, i]
-                s[1, k] = qd[k, i]
-                s[2, k] = qdd[k, i]
-            good, mu = _state(c, s)
-            for k in range(3):
-                tau[k, i] = s[4, k]
-            ok[i] = good
-            sing[i] = mu
+                tau[k, lo + i] = w[(12 + k) * BL + i]
+            ok[lo + i] = w[15 * BL + i] != 0.0
+            sing[lo + i] = w[(15 + 1) * BL + i]
 
 
 def delta_kernel(c: DeltaConstants, rigid: bool) -> CompiledKernel | None:
