@@ -203,7 +203,7 @@ def test_evaluate_matches_numpy(name, measure):
                 v = a.violation
                 broken = (v > 0).any(axis=0)
                 broken[0] |= name.startswith("capaman")
-                assert np.all(broken), dict(zip(a.names, (v > 0).sum(axis=0)))
+                assert np.all(broken), dict(zip(a.names, (v > 0).sum(axis=0), strict=True))
                 assert np.all((v == 0).any(axis=0))
 
 

@@ -26,10 +26,11 @@ import os
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 
+_nb: Any
 try:  # numba is a dependency, but a missing wheel must not break parapath
     import numba as _nb
 except ImportError:  # pragma: no cover - exercised by a subprocess test
@@ -87,7 +88,7 @@ class MeasureCode:
     TORQUE_SQUARED = 3
     NET = 4
 
-    BY_NAME = {
+    BY_NAME: ClassVar[dict[str, int]] = {
         "absolute": 0,
         "mean_absolute_power": 1,
         "positive": 2,
@@ -149,11 +150,10 @@ def jit(parallel: bool = False, inline: bool = False) -> Callable[[Callable[...,
     return deco
 
 
-prange = _nb.prange if _nb is not None else range
-if _nb is not None:  # an array's first entries as a tuple (constants into registers)
+prange: Any = _nb.prange if _nb is not None else range
+to_fixed_tuple: Any = None  # an array's first entries as a tuple (constants into registers)
+if _nb is not None:
     from numba.np.unsafe.ndarray import to_fixed_tuple
-else:  # pragma: no cover
-    to_fixed_tuple = None
 
 # pi / 2 in three parts (Cody-Waite): the first with 33 significant bits, so that k * part1
 # is exact for |k| < 2^20; the last is pi / 2 - fl(pi / 2).
@@ -418,7 +418,7 @@ class CompiledKernel:
         eps: float,
         tables: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int],
         want_g: bool,
-    ) -> dict[str, np.ndarray]:
+    ) -> dict[str, Any]:
         """One fused pass over a population.
 
         Parameters

@@ -22,6 +22,7 @@ from typing import Any, Literal, cast
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .compiled import KEY_ROWS, CompiledKernel, MeasureCode, kernel_choice, pack_constraints
 from .continuous import (
     NEAR_ACTIVE,
     DenseCheck,
@@ -34,7 +35,6 @@ from .continuous import (
     worse,
     zoom_grid,
 )
-from .compiled import KEY_ROWS, CompiledKernel, MeasureCode, kernel_choice, pack_constraints
 from .errors import ParapathInputError
 from .path import PATH_SCALE, PathLimits, box_signed_distance, via_distance
 from .robots.base import JointKind, RobotModel
@@ -594,7 +594,8 @@ class TrajectoryProblem:
         elif self.path is not None:
             why = "Cartesian path constraints run on the numpy kernel"
         elif self.energy_measure.value not in MeasureCode.BY_NAME or any(
-            c.key not in KEY_ROWS or c.over != "every" for c in self._constraints  # type: ignore[attr-defined]
+            c.key not in KEY_ROWS or c.over != "every"
+            for c in self._constraints  # type: ignore[attr-defined]
         ):
             why = "a constraint or the energy measure has no compiled form"
         if why is None:

@@ -18,6 +18,7 @@ from ..base import Joint, JointKind, RobotMotion
 from . import _kernel
 from .dynamics import mechanical_energy
 from .kinematics import forward_kinematics, inverse_kinematics_position
+
 if TYPE_CHECKING:
     from ...compiled import CompiledKernel
 from .model import (

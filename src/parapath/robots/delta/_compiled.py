@@ -16,8 +16,8 @@ import numpy as np
 from ...compiled import (
     BL,
     CompiledKernel,
-    finish_candidate,
     candidate_block,
+    finish_candidate,
     jit,
     numba_available,
     prange,
@@ -200,8 +200,16 @@ def _block(c, w, n_all):  # pragma: no cover - compiled
     k = to_fixed_tuple(c, _SIZE)  # scalars, not the array: no reference counts in the loop
     for i in range(n_all):
         t0, t1, t2, ok, mu = _state(
-            k, w[i], w[BL + i], w[2 * BL + i], w[3 * BL + i], w[4 * BL + i], w[5 * BL + i],
-            w[6 * BL + i], w[7 * BL + i], w[8 * BL + i]
+            k,
+            w[i],
+            w[BL + i],
+            w[2 * BL + i],
+            w[3 * BL + i],
+            w[4 * BL + i],
+            w[5 * BL + i],
+            w[6 * BL + i],
+            w[7 * BL + i],
+            w[8 * BL + i],
         )
         w[12 * BL + i] = t0
         w[13 * BL + i] = t1
@@ -211,7 +219,9 @@ def _block(c, w, n_all):  # pragma: no cover - compiled
 
 
 @jit()
-def _candidate(p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g):  # pragma: no cover
+def _candidate(
+    p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g
+):  # pragma: no cover
     """Every sample of candidate p, BL at a time: spline, states, reductions."""
     n_all = basis_t.shape[2]
     for start in range(0, n_all, BL):
@@ -225,14 +235,18 @@ def _candidate(p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g
 
 
 @jit()
-def _serial(c, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g):  # pragma: no cover
+def _serial(
+    c, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g
+):  # pragma: no cover
     w = np.zeros(20 * BL)
     for p in range(cp.shape[0]):
         _candidate(p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g)
 
 
 @jit(parallel=True)
-def _parallel(c, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g):  # pragma: no cover
+def _parallel(
+    c, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g
+):  # pragma: no cover
     n_pop = cp.shape[0]
     n_chunks = (n_pop + 7) // 8
     for ch in prange(n_chunks):

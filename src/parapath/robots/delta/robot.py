@@ -18,6 +18,7 @@ from ..base import Joint, JointKind, RobotMotion
 from . import _kernel
 from .dynamics import ForearmModel, mechanical_energy
 from .kinematics import forward_kinematics, inverse_kinematics, singularity_measure
+
 if TYPE_CHECKING:
     from ...compiled import CompiledKernel
 from .model import DeltaRobot, default_delta, delta_to_config
