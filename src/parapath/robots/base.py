@@ -8,6 +8,11 @@ mechanical energy (for the physics checks) and its own config section. The probl
 toppra's constraints take an inverse-dynamics callable. How to add a robot:
 ``docs/robots.md``.
 
+Optional: ``compiled_kernel()`` returning a :class:`parapath.compiled.CompiledKernel` (or
+None), the robot's numba kernel for :meth:`TrajectoryProblem.evaluate`
+(``docs/kernels.md``). It is not part of the protocol class, so robots without it (user
+robots, MJCF robots) still satisfy ``isinstance(robot, RobotModel)`` and run on numpy.
+
 Array convention of :meth:`RobotModel.motion`: *joint-first* arrays of shape (n, M), one
 row per joint and M states, so that a robot's kernel can work on contiguous rows.
 """

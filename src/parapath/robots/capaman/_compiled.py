@@ -20,6 +20,7 @@ from ...compiled import (
     BL,
     CompiledKernel,
     candidate_block,
+    expand_tuple_ops,
     finish_candidate,
     jit,
     numba_available,
@@ -141,12 +142,14 @@ def _pick(flag, a, b):  # pragma: no cover - compiled
 
 
 @jit(inline=True)
+@expand_tuple_ops
 def _ginv(sc, n, v):  # pragma: no cover - compiled
     nv = 0.5 * (n[0] * v[0] + n[1] * v[1] + n[2] * v[2])
     return (sc * (v[0] - n[0] * nv), sc * (v[1] - n[1] * nv), sc * (v[2] - n[2] * nv))
 
 
 @jit(inline=True)
+@expand_tuple_ops
 def _rho_cross(rhx, rhy, rhz, wx, wy, wz):  # pragma: no cover - compiled
     return (
         _sum(_sub(_mul(rhy, wz), _mul(rhz, wy))),
@@ -156,6 +159,7 @@ def _rho_cross(rhx, rhy, rhz, wx, wy, wz):  # pragma: no cover - compiled
 
 
 @jit(inline=True)
+@expand_tuple_ops
 def _apply_inertia(c, e1, e2, n, v):  # pragma: no cover - compiled
     """R I R^T v with R = [e1 e2 n] (_kernel._apply_inertia)."""
     b0 = e1[0] * v[0] + e1[1] * v[1] + e1[2] * v[2]
@@ -175,7 +179,6 @@ def _apply_inertia(c, e1, e2, n, v):  # pragma: no cover - compiled
 # ---------------------------------------------------------------- one state
 
 
-@jit(inline=True)
 def _state(c, q0, q1, q2, qd0, qd1, qd2, qdd0, qdd1, qdd2):  # pragma: no cover - compiled
     """Inverse dynamics of one state (crank angles, rates, accelerations).
 
@@ -295,10 +298,12 @@ def _state(c, q0, q1, q2, qd0, qd1, qd2, qdd0, qdd1, qdd2):  # pragma: no cover 
     e2 = (k1 * _sum(_mul(rhx, ry)), k1 * _sum(_mul(rhy, ry)), k1 * _sum(_mul(rhz, ry)))
     n = _cross(e1, e2)
     sc = c[_SC]
-    om = _ginv(sc, n, _rho_cross(rhx, rhy, rhz, vx, vy, vzk))
+    rcv = _rho_cross(rhx, rhy, rhz, vx, vy, vzk)
+    om = _ginv(sc, n, rcv)
     nom = n[0] * om[0] + n[1] * om[1] + n[2] * om[2]
     igw = ((om[0] + n[0] * nom) / sc, (om[1] + n[1] * nom) / sc, (om[2] + n[2] * nom) / sc)
-    tq2 = _sub(_rho_cross(rhx, rhy, rhz, ax, ay, azk), _cross(om, igw))
+    rca = _rho_cross(rhx, rhy, rhz, ax, ay, azk)
+    tq2 = _sub(rca, _cross(om, igw))
     omd = _ginv(sc, n, tq2)
     acc = (_sum(ax) * third, _sum(ay) * third, _sum(azk) * third)
     norms = math.sqrt((A0 * A0 + B0 * B0) * (A1 * A1 + B1 * B1) * (A2 * A2 + B2 * B2))
@@ -365,6 +370,7 @@ def _state(c, q0, q1, q2, qd0, qd1, qd2, qdd0, qdd1, qdd2):  # pragma: no cover 
 
 
 @jit()
+@expand_tuple_ops(inline=(_state, _ginv, _rho_cross, _apply_inertia))
 def _block(c, w, n_all):  # pragma: no cover - compiled
     """The states of the block w (STRIDE values per sample: q, q_dot, q_ddot, q_dddot,
     tau, stroke (3 each), ok, singularity), samples 0..n_all - 1 (a vectorisable loop)."""

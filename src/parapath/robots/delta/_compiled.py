@@ -17,6 +17,7 @@ from ...compiled import (
     BL,
     CompiledKernel,
     candidate_block,
+    expand_tuple_ops,
     finish_candidate,
     jit,
     numba_available,
@@ -48,7 +49,6 @@ def pack(c: DeltaConstants, rigid: bool) -> np.ndarray:
     return out
 
 
-@jit(inline=True)
 def _state(c, q0, q1, q2, qd0, qd1, qd2, qdd0, qdd1, qdd2):  # pragma: no cover - compiled
     """Inverse dynamics of one state (arm angles, rates, accelerations).
 
@@ -194,6 +194,7 @@ def _state(c, q0, q1, q2, qd0, qd1, qd2, qdd0, qdd1, qdd2):  # pragma: no cover 
 
 
 @jit()
+@expand_tuple_ops(inline=(_state,))
 def _block(c, w, n_all):  # pragma: no cover - compiled
     """The states of the block w (row r at r * BL: q, q_dot, q_ddot, q_dddot, tau (3
     each), ok, singularity), samples 0..n_all - 1 (a vectorised loop)."""
