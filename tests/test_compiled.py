@@ -14,6 +14,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import types
 
 import numpy as np
 import pytest
@@ -22,6 +23,21 @@ from parapath import compiled
 from parapath.errors import ParapathInputError
 from parapath.problem import EnergyMeasure, Limits, Task, TrajectoryProblem
 from parapath.robots.capaman import CapamanModel, default_capaman
+from parapath.robots.capaman import _compiled as cc
+from parapath.robots.capaman._compiled import (
+    _add,
+    _cross,
+    _dot,
+    _mul,
+    _pick,
+    _r,
+    _rb,
+    _sm,
+    _solve,
+    _solve_t,
+    _sub,
+    _sum,
+)
 from parapath.robots.capaman.model import robot_from_config
 from parapath.robots.delta.model import default_delta
 from parapath.robots.delta.robot import DeltaModel
@@ -283,3 +299,22 @@ def test_without_numba_parapath_runs_numpy():
     )
     p = TrajectoryProblem(kernel="numpy")
     assert float(out.stdout.strip()) == float(p.evaluate(p.x_starts).f[1])
+
+
+def _tuple_ops_example(a, b, m, s):
+    u = _sub(_add(_mul(a, b), _sm(s, _r(a))), _cross(a, _rb(b)))
+    return _solve(m, u), _solve_t(m, u), _dot(a, u), _sum(_pick(s > 0, a, b))
+
+
+def test_expand_tuple_ops_is_the_helpers():
+    # The AST expansion computes exactly what the helpers compute (same operations in the
+    # same order: equal to the last bit), checked in plain Python.
+    g = compiled.expand_tuple_ops(_tuple_ops_example)
+    names = ("_add", "_sub", "_mul", "_sm", "_r", "_rb", "_cross", "_solve", "_solve_t")
+    plain = {n: getattr(cc, n).py_func for n in (*names, "_dot", "_sum", "_pick")}
+    f = types.FunctionType(_tuple_ops_example.__code__, {**globals(), **plain})
+    rng = np.random.default_rng(7)
+    for s in (0.3, -0.3):
+        args = (tuple(rng.normal(size=3)), tuple(rng.normal(size=3)), tuple(rng.normal(size=9)), s)
+        assert g(*args) == f(*args)
+    assert "_add" not in g.__code__.co_names  # expanded, not called

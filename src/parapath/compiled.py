@@ -269,8 +269,10 @@ class _InlineBodies(ast.NodeTransformer):
         if isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant):
             body = body[1:]  # the docstring
         ret = body[-1]
-        if not isinstance(ret, ast.Return) or any(
-            isinstance(n, ast.Return) for s in body[:-1] for n in ast.walk(s)
+        if (
+            not isinstance(ret, ast.Return)
+            or ret.value is None
+            or any(isinstance(n, ast.Return) for s in body[:-1] for n in ast.walk(s))
         ):
             raise ValueError(f"{call.func.id}: only a single final return can be inlined")
         binds = [

@@ -22,7 +22,14 @@ from typing import Any, Literal, cast
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .compiled import KEY_ROWS, CompiledKernel, MeasureCode, kernel_choice, pack_constraints
+from .compiled import (
+    KEY_ROWS,
+    CompiledKernel,
+    KernelChoice,
+    MeasureCode,
+    kernel_choice,
+    pack_constraints,
+)
 from .continuous import (
     NEAR_ACTIVE,
     DenseCheck,
@@ -469,7 +476,7 @@ class TrajectoryProblem:
     samples_per_span: int = DEFAULT_SAMPLES_PER_SPAN
     constraint_points: tuple[float, ...] = ()
     path: PathLimits | None = None
-    kernel: str | None = None
+    kernel: KernelChoice | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "robot", as_robot_model(self.robot))
