@@ -153,7 +153,15 @@ def test_result_to_dict_json_and_robot(index, tmp_path):
     back = json.loads(text)
     assert back == data  # JSON-native values only
     assert back["format"] == "parapath-result/1"
-    assert set(back) == {"format", "problem", "result", "dense_check", "run", "versions"}
+    assert set(back) == {
+        "format",
+        "problem",
+        "result",
+        "trajectory_csv",
+        "dense_check",
+        "run",
+        "versions",
+    }
     # CaPaMan's groups, or the robot's own (and path, via) for the Delta example.
     assert set(back["result"]["violations"]) == set(problem.constraint_names)
     if problem.robot.kind == "capaman":

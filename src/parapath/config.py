@@ -7,10 +7,12 @@ the key names (deg, mm, s, N m) and converted to SI here::
     preset = "paper"                  # start from a named preset (default "paper")
 
     [task]                            # either crank angles ...
-    alpha_start_deg = [60, 50, 80]
-    alpha_end_deg = [90, 120, 100]
+    alpha_start_deg = [60, 50, 80]    # (<group>_start_deg for revolute, _mm for prismatic
+    alpha_end_deg = [90, 120, 100]    #  actuators: the robot's joint_group, e.g. theta)
     # position_start_mm = [x, y, z]   # ... or platform-centre positions (inverse kinematics)
     # position_end_mm = [x, y, z]
+    # orientation_start_deg = [yaw, pitch, roll]   # with positions, for a 6-DOF platform:
+    # orientation_end_deg = [yaw, pitch, roll]     # Z-Y-X angles of the platform
 
     [objective]
     weights = [0.8, 0.2]              # (w1, w2), normalised to sum to one
@@ -29,11 +31,14 @@ the key names (deg, mm, s, N m) and converted to SI here::
     guess_shape = 0.0
 
     [limits]                          # all optional
-    torque_max_nm = 1.0               # scalar or one per crank
+    torque_max_nm = 1.0               # scalar or one per actuated joint (revolute)
     torque_min_nm = -1.0
     velocity_max_deg_s = 200
     acceleration_max_deg_s2 = 2000
     jerk_max_deg_s3 = 50000
+    # force_max_n = 800               # prismatic actuators instead: forces in N and rates
+    # force_min_n = -800              # in mm/s^j (velocity_max_mm_s,
+    # velocity_max_mm_s = 300         # acceleration_max_mm_s2, jerk_max_mm_s3)
     min_singularity = 0.1
 
     [path]                            # optional Cartesian limits on the platform centre
@@ -43,7 +48,10 @@ the key names (deg, mm, s, N m) and converted to SI here::
     via_tolerance_mm = 2              # (default 1)
 
     [robot]                           # overrides of parapath/robots/capaman/data/capaman.toml, or
-    # file = "my_robot.toml"          # a robot file (relative to this config)
+    # file = "my_robot.toml"          # a robot file (relative to this config), or
+    # kind = "mjcf"                   # an MJCF model (docs/mjcf.md): file = "five_bar.xml"
+    # actuated = ["q1", "q2"]         # (relative to this config), the actuated joints and
+    # platform = "tip"                # the site whose pose the task gives
 
     [optimizer]
     method = "hybrid"
@@ -53,7 +61,9 @@ the key names (deg, mm, s, N m) and converted to SI here::
 from __future__ import annotations
 
 import copy
+import inspect
 import math
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -64,7 +74,7 @@ import numpy as np
 from .errors import ParapathInputError, read_toml
 from .path import PathLimits
 from .problem import EnergyMeasure, Limits, Task, TrajectoryProblem
-from .robots import load_robot_model, robot_model
+from .robots import JointKind, RobotModel, load_robot_model, robot_model
 from .robots.capaman.model import (
     PAPER_ALPHA_END,
     PAPER_ALPHA_START,
@@ -149,6 +159,8 @@ _SCHEMA: dict[str, dict[str, tuple[type, ...]]] = {
         "theta_end_deg": (list,),
         "position_start_mm": (list,),
         "position_end_mm": (list,),
+        "orientation_start_deg": (list,),
+        "orientation_end_deg": (list,),
     },
     "objective": {"weights": (list,), "energy_measure": (str,)},
     "time": {"guess_s": (int, float), "min_s": (int, float), "max_s": (int, float)},
@@ -165,6 +177,11 @@ _SCHEMA: dict[str, dict[str, tuple[type, ...]]] = {
         "velocity_max_deg_s": (int, float),
         "acceleration_max_deg_s2": (int, float),
         "jerk_max_deg_s3": (int, float),
+        "force_max_n": (int, float, list),
+        "force_min_n": (int, float, list),
+        "velocity_max_mm_s": (int, float),
+        "acceleration_max_mm_s2": (int, float),
+        "jerk_max_mm_s3": (int, float),
         "min_singularity": (int, float),
     },
     "path": {
@@ -194,6 +211,25 @@ class OptimizerConfig:
     generations: int | None = None
 
 
+#: Joint-coordinate task keys of any robot: ``<joint_group>_(start|end)_(deg|mm)``.
+_JOINT_KEY = re.compile(r"[a-z][a-z0-9]*_(start|end)_(deg|mm)")
+_ORIENTATION_KEYS = ("orientation_start_deg", "orientation_end_deg")
+#: Limit keys per actuator kind: (effort max, effort min, velocity, acceleration, jerk) and
+#: their SI factor (deg -> rad, mm -> m).
+_LIMIT_KEYS = {
+    JointKind.REVOLUTE: (
+        ("torque_max_nm", "torque_min_nm"),
+        ("velocity_max_deg_s", "acceleration_max_deg_s2", "jerk_max_deg_s3"),
+        math.pi / 180.0,
+    ),
+    JointKind.PRISMATIC: (
+        ("force_max_n", "force_min_n"),
+        ("velocity_max_mm_s", "acceleration_max_mm_s2", "jerk_max_mm_s3"),
+        1e-3,
+    ),
+}
+
+
 def _type_name(types: tuple[type, ...]) -> str:
     names = {int: "integer", float: "number", list: "list", str: "string", bool: "true/false"}
     return " or ".join(dict.fromkeys(names[t] for t in types))
@@ -211,6 +247,8 @@ def _check_types(data: Mapping[str, Any]) -> None:
         if not isinstance(sec, Mapping):
             raise ParapathInputError(f"config '{section}' must be a table, got {sec!r}")
         for key, value in sec.items():
+            if section == "task" and _JOINT_KEY.fullmatch(key):
+                keys = {**keys, key: (list,)}  # <group>_start_deg etc.: checked with the robot
             if key not in keys:
                 raise ParapathInputError(
                     f"unknown config key '{section}.{key}'; allowed: {', '.join(sorted(keys))}"
@@ -234,16 +272,18 @@ def _merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _numbers(where: str, value: Any, n: int | None = 3) -> np.ndarray:
+def _numbers(where: str, value: Any, n: int | None = 3, per: int = 3) -> np.ndarray:
+    """Finite numbers: exactly ``n``, or (``n = None``) one or ``per`` (one per joint)."""
     vals = value if isinstance(value, list) else [value]
-    if n is None and len(vals) not in (1, 3):
+    if n is None and len(vals) not in (1, per):
         raise ParapathInputError(
-            f"config '{where}' = {value!r} must be one number or a list of 3 (one per crank)"
+            f"config '{where}' = {value!r} must be one number or a list of {per} (one per "
+            "actuated joint)"
         )
     if (n is not None and len(vals) != n) or not all(
         isinstance(v, int | float) and not isinstance(v, bool) for v in vals
     ):
-        what = f"{n} numbers" if n else "one number or a list of 3 numbers"
+        what = f"{n} numbers" if n else f"one number or a list of {per} numbers"
         raise ParapathInputError(f"config '{where}' = {value!r} must be {what}")
     try:
         arr = np.array([float(v) for v in vals])
@@ -344,6 +384,181 @@ def _path_from_config(section: Mapping[str, Any]) -> PathLimits | None:
     return path if path.active else None
 
 
+def _mjcf_robot(rob: Mapping[str, Any], base_dir: Path | None) -> RobotModel:
+    """``[robot] kind = "mjcf"``: the MJCF file relative to the config, its actuated joints
+    and platform site (docs/mjcf.md)."""
+    over = {k: v for k, v in rob.items() if k != "kind"}
+    file = over.get("file")
+    if not isinstance(file, str):
+        raise ParapathInputError(
+            f"config 'robot.file' = {file!r}: a robot of kind 'mjcf' needs the path of its "
+            "MJCF file (a string, relative to the config)"
+        )
+    path = Path(file)
+    if base_dir is not None and not path.is_absolute():
+        path = base_dir / path
+    over["file"] = str(path)
+    return robot_model("mjcf", over)
+
+
+def _joint_kind(robot: RobotModel, what: str) -> JointKind:
+    """The one kind of the robot's actuated joints (configs give one unit per key)."""
+    kinds = {j.kind for j in robot.actuated}
+    if len(kinds) != 1:
+        raise ParapathInputError(
+            f"{robot.name} has revolute and prismatic actuated joints: {what} in a config "
+            "needs one kind; give the task by positions and the limits in Python (SI)"
+        )
+    return next(iter(kinds))
+
+
+def _task_from_config(
+    robot: RobotModel, task_in: Mapping[str, Any], user_task: Mapping[str, Any]
+) -> Task:
+    """The ``[task]`` section: joint coordinates (deg or mm) or platform poses (mm, deg)."""
+    grp = robot.joint_group
+    given = set(user_task)
+    joint_like = {k for k in given if _JOINT_KEY.fullmatch(k) or k.endswith(("_deg", "_mm"))}
+    joint_like -= {"position_start_mm", "position_end_mm", *_ORIENTATION_KEYS}
+    if joint_like:
+        unit = _joint_kind(robot, f"task.{sorted(joint_like)[0]}").display_unit
+    else:
+        kinds = {j.kind for j in robot.actuated}
+        unit = next(iter(kinds)).display_unit if len(kinds) == 1 else "deg"
+    joint_keys = (f"{grp}_start_{unit}", f"{grp}_end_{unit}")
+    others = sorted(joint_like - set(joint_keys))
+    if others:
+        raise ParapathInputError(
+            f"config 'task.{others[0]}' does not fit the {robot.name} robot: its joints are "
+            f"given as {joint_keys[0]} and {joint_keys[1]}"
+        )
+    if given & {"position_start_mm", "position_end_mm"} and given & set(joint_keys):
+        raise ParapathInputError(
+            f"config 'task' gives both joint coordinates ({grp}_*_{unit}) and positions "
+            "(position_*_mm): give one of the two"
+        )
+    orient = given & set(_ORIENTATION_KEYS)
+    if orient and len(orient) != 2:
+        raise ParapathInputError(
+            "config 'task' needs both orientation_start_deg and orientation_end_deg, or neither"
+        )
+    use_positions = "position_start_mm" in user_task or (
+        not given & set(joint_keys) and "position_start_mm" in task_in
+    )
+    if orient and not use_positions:
+        raise ParapathInputError(
+            "config 'task.orientation_*_deg' needs the positions too (position_start_mm and "
+            "position_end_mm): an orientation alone is not a pose"
+        )
+    if use_positions:
+        p_start = _numbers("task.position_start_mm", task_in["position_start_mm"]) * 1e-3
+        p_end = _numbers("task.position_end_mm", task_in["position_end_mm"]) * 1e-3
+        o_start = o_end = None
+        if orient:
+            _check_takes_orientation(robot)
+            o_start, o_end = (
+                np.radians(_numbers(f"task.{k}", task_in[k])) for k in _ORIENTATION_KEYS
+            )
+        q0 = _ik(robot, p_start, None, o_start, "start")
+        q1 = _ik(robot, p_end, q0, o_end, "end")
+        return Task(q0, q1)
+    missing = [k for k in joint_keys if k not in task_in]
+    if missing:
+        raise ParapathInputError(
+            f"config 'task' needs {joint_keys[0]} and {joint_keys[1]} (or "
+            "position_start_mm and position_end_mm)"
+        )
+    n = len(robot.actuated)
+    factor = 1e-3 if unit == "mm" else math.pi / 180.0
+    return Task(
+        _numbers(f"task.{joint_keys[0]}", task_in[joint_keys[0]], n) * factor,
+        _numbers(f"task.{joint_keys[1]}", task_in[joint_keys[1]], n) * factor,
+    )
+
+
+def _check_takes_orientation(robot: RobotModel) -> None:
+    """A robot whose inverse kinematics has no ``orientation`` keyword positions only."""
+    try:
+        params = inspect.signature(robot.inverse_kinematics).parameters
+    except (TypeError, ValueError):  # a builtin without a signature: let the call decide
+        return
+    if "orientation" not in params:
+        raise ParapathInputError(
+            f"config 'task.orientation_start_deg': the {robot.name} robot cannot take an "
+            "orientation (its inverse kinematics places the platform centre only); remove "
+            "task.orientation_start_deg and task.orientation_end_deg"
+        )
+
+
+def _ik(
+    robot: RobotModel,
+    position: np.ndarray,
+    reference: np.ndarray | None,
+    orientation: np.ndarray | None,
+    end: str,
+) -> np.ndarray:
+    where = f"task.position_{end}_mm" + (
+        f" / task.orientation_{end}_deg" if orientation is not None else ""
+    )
+    try:
+        if orientation is None:
+            return robot.inverse_kinematics(position, reference)
+        return robot.inverse_kinematics(position, reference, orientation=orientation)
+    except ParapathInputError as exc:
+        raise ParapathInputError(f"config '{where}': {exc}") from None
+
+
+def _limits_from_config(
+    robot: RobotModel, lim_in: Mapping[str, Any], t_min: float, t_max: float
+) -> Limits:
+    """The ``[limits]`` section in SI: torques (N m) and deg-based rates for revolute
+    actuators, forces (N) and mm-based rates for prismatic ones."""
+    given = [k for k in lim_in if k != "min_singularity"]
+    kind = _joint_kind(robot, f"limits.{given[0]}") if given else JointKind.REVOLUTE
+    for other, (efforts, rates, _) in _LIMIT_KEYS.items():
+        if other is kind:
+            continue
+        wrong = [k for k in given if k in (*efforts, *rates)]
+        if wrong:
+            right_e, right_r, _ = _LIMIT_KEYS[kind]
+            k = wrong[0]
+            right = dict(zip((*efforts, *rates), (*right_e, *right_r), strict=True))[k]
+            raise ParapathInputError(
+                f"config 'limits.{k}' is for {other.value} actuators, but the actuated joints "
+                f"of {robot.name} are {kind.value}: use limits.{right}"
+            )
+    (e_max, e_min), rate_keys, factor = _LIMIT_KEYS[kind]
+    for key in rate_keys:
+        if key in lim_in:
+            check_real(f"config 'limits.{key}'", lim_in[key])
+        if key in lim_in and not (math.isfinite(lim_in[key]) and lim_in[key] > 0):
+            raise ParapathInputError(
+                f"config 'limits.{key}' = {lim_in[key]!r} must be finite and > 0"
+            )
+    n = len(robot.actuated)
+
+    def effort(key: str) -> np.ndarray | None:
+        if key not in lim_in:
+            return None
+        return np.broadcast_to(_numbers(f"limits.{key}", lim_in[key], None, n), n)
+
+    def rate(key: str) -> float | None:
+        return None if key not in lim_in else float(lim_in[key]) * factor
+
+    return Limits(
+        time_min=t_min,
+        time_max=t_max,
+        torque_min=effort(e_min),
+        torque_max=effort(e_max),
+        velocity_max=rate(rate_keys[0]),
+        acceleration_max=rate(rate_keys[1]),
+        jerk_max=rate(rate_keys[2]),
+        min_singularity=check_real(
+            "config 'limits.min_singularity'", lim_in.get("min_singularity", 0.1)
+        ),
+    )
+
+
 def problem_from_config(
     config: Mapping[str, Any] | None = None, base_dir: Path | None = None
 ) -> tuple[TrajectoryProblem, OptimizerConfig]:
@@ -377,7 +592,9 @@ def problem_from_config(
             f"config 'robot' must be a table of robot overrides, got {data['robot']!r}"
         )
     rob = dict(data.get("robot", {}))
-    if "file" in rob:
+    if rob.get("kind") == "mjcf":
+        robot = _mjcf_robot(rob, base_dir)
+    elif "file" in rob:
         if not isinstance(rob["file"], str):
             raise ParapathInputError(
                 f"config 'robot.file' = {rob['file']!r} must be a path (a string)"
@@ -395,48 +612,7 @@ def problem_from_config(
     else:
         robot = robot_model(rob.pop("kind", "capaman"), rob)
 
-    grp = robot.joint_group
-    joint_keys = (f"{grp}_start_deg", f"{grp}_end_deg")
-    others = [
-        k for k in user_task if k.endswith(("_start_deg", "_end_deg")) and k not in joint_keys
-    ]
-    if others:
-        raise ParapathInputError(
-            f"config 'task.{others[0]}' does not fit the {robot.name} robot: its joints are "
-            f"given as {joint_keys[0]} and {joint_keys[1]}"
-        )
-    given = set(user_task)
-    if given & {"position_start_mm", "position_end_mm"} and given & set(joint_keys):
-        raise ParapathInputError(
-            f"config 'task' gives both joint angles ({grp}_*_deg) and positions "
-            "(position_*_mm): give one of the two"
-        )
-    use_positions = "position_start_mm" in user_task or (
-        not given & set(joint_keys) and "position_start_mm" in task_in
-    )
-    if use_positions:
-        p_start = _numbers("task.position_start_mm", task_in["position_start_mm"]) * 1e-3
-        p_end = _numbers("task.position_end_mm", task_in["position_end_mm"]) * 1e-3
-        try:
-            q0 = robot.inverse_kinematics(p_start)
-        except ParapathInputError as exc:
-            raise ParapathInputError(f"config 'task.position_start_mm': {exc}") from None
-        try:
-            q1 = robot.inverse_kinematics(p_end, q0)
-        except ParapathInputError as exc:
-            raise ParapathInputError(f"config 'task.position_end_mm': {exc}") from None
-        task = Task(q0, q1)
-    else:
-        missing = [k for k in joint_keys if k not in task_in]
-        if missing:
-            raise ParapathInputError(
-                f"config 'task' needs {joint_keys[0]} and {joint_keys[1]} (or "
-                "position_start_mm and position_end_mm)"
-            )
-        task = Task.from_degrees(
-            _numbers(f"task.{joint_keys[0]}", task_in[joint_keys[0]]),
-            _numbers(f"task.{joint_keys[1]}", task_in[joint_keys[1]]),
-        )
+    task = _task_from_config(robot, task_in, user_task)
 
     obj = data["objective"]
     weights = _numbers("objective.weights", obj["weights"], n=2)
@@ -451,43 +627,7 @@ def problem_from_config(
             f"config time bounds min_s = {t_min:g}, max_s = {t_max:g} are not allowed: need "
             "0 < min_s <= max_s"
         )
-    lim_in = data["limits"]
-    for key in ("velocity_max_deg_s", "acceleration_max_deg_s2", "jerk_max_deg_s3"):
-        if key in lim_in:
-            check_real(f"config 'limits.{key}'", lim_in[key])
-        if key in lim_in and not (math.isfinite(lim_in[key]) and lim_in[key] > 0):
-            raise ParapathInputError(
-                f"config 'limits.{key}' = {lim_in[key]!r} must be finite and > 0"
-            )
-    deg = math.pi / 180.0
-
-    def opt(key: str, factor: float = 1.0) -> float | None:
-        return None if key not in lim_in else float(lim_in[key]) * factor
-
-    limits = Limits(
-        time_min=t_min,
-        time_max=t_max,
-        torque_min=(
-            None
-            if "torque_min_nm" not in lim_in
-            else np.broadcast_to(
-                _numbers("limits.torque_min_nm", lim_in["torque_min_nm"], None), 3
-            )
-        ),
-        torque_max=(
-            None
-            if "torque_max_nm" not in lim_in
-            else np.broadcast_to(
-                _numbers("limits.torque_max_nm", lim_in["torque_max_nm"], None), 3
-            )
-        ),
-        velocity_max=opt("velocity_max_deg_s", deg),
-        acceleration_max=opt("acceleration_max_deg_s2", deg),
-        jerk_max=opt("jerk_max_deg_s3", deg),
-        min_singularity=check_real(
-            "config 'limits.min_singularity'", lim_in.get("min_singularity", 0.1)
-        ),
-    )
+    limits = _limits_from_config(robot, data["limits"], t_min, t_max)
     tr = data["trajectory"]
     path_limits = _path_from_config(data.get("path", {}))
     problem = TrajectoryProblem(

@@ -65,6 +65,7 @@ __all__ = [
     "Task",
     "TrajectoryProblem",
     "energy_from_power",
+    "energy_unit",
     "grid_size",
     "simpson_weights",
 ]
@@ -98,6 +99,24 @@ ENERGY_UNITS = {
     EnergyMeasure.TORQUE_SQUARED: "N^2 m^2 s",
     EnergyMeasure.NET: "J",
 }
+
+
+def energy_unit(measure: EnergyMeasure | str, robot: RobotModel | None = None) -> str:
+    """Unit of an energy measure for a robot's actuators.
+
+    Work and power measures are J or W whatever the actuators; ``torque_squared`` integrates
+    the squared efforts: N^2 m^2 s for torques (revolute), N^2 s for forces (prismatic), and
+    ``"SI^2 s"`` for a robot with both kinds. Without a robot: the revolute units
+    (:data:`ENERGY_UNITS`).
+    """
+    m = EnergyMeasure.parse(measure)
+    if m is not EnergyMeasure.TORQUE_SQUARED or robot is None:
+        return ENERGY_UNITS[m]
+    kinds = {j.kind for j in robot.actuated}
+    if kinds == {JointKind.PRISMATIC}:
+        return "N^2 s"
+    return ENERGY_UNITS[m] if kinds == {JointKind.REVOLUTE} else "SI^2 s"
+
 
 #: Samples per knot span of the default quadrature grid (101 samples at n_ctrl = 8).
 DEFAULT_SAMPLES_PER_SPAN = 25
@@ -266,8 +285,8 @@ class Limits:
             and np.any(self.torque_min >= self.torque_max)
         ):
             raise ParapathInputError(
-                f"torque bounds [{self.torque_min.tolist()}, {self.torque_max.tolist()}] N m "
-                "are inverted: need torque_min < torque_max for every crank"
+                f"effort bounds [{self.torque_min.tolist()}, {self.torque_max.tolist()}] (N m "
+                "or N) are inverted: need torque_min < torque_max for every actuated joint"
             )
         for name in ("velocity_max", "acceleration_max", "jerk_max"):
             v = getattr(self, name)
@@ -297,7 +316,8 @@ class Evaluation:
         N m for ``torque``, SI/s^j for the rates, s for ``time``.
     cv : ndarray (P,)
         Aggregate violation: sum over groups of violation / scale (dimensionless).
-    peak_torque : ndarray (P, 3), N m
+    peak_torque : ndarray (P, n)
+        Peak |effort| per actuated joint: N m (revolute), N (prismatic).
     g : ndarray (P, n_g) or None
         Per-sample constraints in g <= 0 form (see
         :meth:`TrajectoryProblem.sample_constraints`), when requested.
@@ -376,9 +396,9 @@ def energy_from_power(
 
     Parameters
     ----------
-    power : ndarray (P, N, 3)
-        tau_k alpha_dot_k per crank at N uniform samples over [0, T], W.
-    tau : ndarray (P, N, 3), N m
+    power : ndarray (P, N, n)
+        tau_k q_dot_k per actuated joint at N uniform samples over [0, T], W.
+    tau : ndarray (P, N, n), N m (revolute) or N (prismatic)
     duration : ndarray (P,), s
     measure : EnergyMeasure
     smoothing : float, W
@@ -560,7 +580,7 @@ class TrajectoryProblem:
         if not (np.isfinite(e0) and e0 > 0.0):
             raise ParapathInputError(
                 f"the guess trajectory has energy E0 = {e0:.6g} "
-                f"{ENERGY_UNITS[self.energy_measure]} with measure "
+                f"{energy_unit(self.energy_measure, self.robot)} with measure "
                 f"'{self.energy_measure.value}': E/E0 is undefined; choose another energy "
                 "measure or task"
             )
@@ -741,8 +761,9 @@ class TrajectoryProblem:
 
     @property
     def energy_unit(self) -> str:
-        """Unit of E for this problem's energy measure."""
-        return ENERGY_UNITS[self.energy_measure]
+        """Unit of E for this problem's energy measure and robot (``torque_squared``:
+        N^2 m^2 s for revolute actuators, N^2 s for prismatic ones)."""
+        return energy_unit(self.energy_measure, self.robot)
 
     def check_x(self, x: np.ndarray) -> np.ndarray:
         """Validate a design array of shape (n_var,) or (P, n_var); returns (P, n_var).

@@ -26,15 +26,50 @@ __all__ = [
     "sample_count",
     "trajectory_columns",
     "trajectory_table",
+    "trajectory_units",
     "write_json",
     "write_trajectory_csv",
 ]
 
 
+_POSE_COLUMNS = ("x", "y", "z", "yaw", "pitch", "roll")
+
+
+def _passive_names(robot: RobotModel) -> list[str]:
+    """Passive-joint column names; a name that another column already has (an MJCF joint
+    called ``x``, say) is prefixed with the passive group, ``<group>_<name>``."""
+    taken = {"t", *_POSE_COLUMNS}
+    for j in robot.actuated:
+        taken |= {j.name, *(f"{j.name}_{d}" for d in ("dot", "ddot", "dddot"))}
+    taken |= {f"tau{k}" for k in range(1, len(robot.actuated) + 1)}
+    return [
+        j.name if j.name not in taken else f"{robot.passive_group}_{j.name}" for j in robot.passive
+    ]
+
+
 def trajectory_columns(robot: RobotModel) -> tuple[str, ...]:
     """Columns of a robot's trajectory.csv: t, the actuated joints and their three
     derivatives, the efforts, the passive joints, the platform centre and its angles."""
-    return _columns([j.name for j in robot.actuated], [j.name for j in robot.passive])
+    return _columns([j.name for j in robot.actuated], _passive_names(robot))
+
+
+def _effort_unit(kind: JointKind) -> str:
+    return "N m" if kind is JointKind.REVOLUTE else "N"
+
+
+def trajectory_units(robot: RobotModel) -> dict[str, str]:
+    """SI unit of every trajectory.csv column (same order as :func:`trajectory_columns`):
+    rad, rad/s, ... and N m for revolute actuators, m, m/s, ... and N for prismatic ones."""
+    act = robot.actuated
+    units = [("s",)]
+    units.append(tuple(j.unit for j in act))
+    for suffix in ("/s", "/s^2", "/s^3"):
+        units.append(tuple(j.unit + suffix for j in act))
+    units.append(tuple(_effort_unit(j.kind) for j in act))
+    units.append(tuple(j.unit for j in robot.passive))
+    units.append(("m", "m", "m", "rad", "rad", "rad"))
+    flat = [u for group in units for u in group]
+    return dict(zip(trajectory_columns(robot), flat, strict=True))
 
 
 def _columns(names: list[str], passive: list[str]) -> tuple[str, ...]:
@@ -127,15 +162,19 @@ def problem_to_dict(problem: TrajectoryProblem) -> dict[str, Any]:
     robot = problem.robot
     grp = robot.joint_group
     act = robot.actuated
-    revolute = all(j.kind is JointKind.REVOLUTE for j in act)
-    si = "rad" if revolute else "si"
+    kinds = {j.kind for j in act}
+    # One kind of actuator: SI and display units in the key names (rad and deg, m and mm);
+    # a robot with both kinds: SI per joint ("si"), units in bounds.joint_units.
+    kind = next(iter(kinds)) if len(kinds) == 1 else None
+    si = kind.unit if kind is not None else "si"
     task: dict[str, Any] = {
         f"{grp}_start_{si}": problem.task.start,
         f"{grp}_end_{si}": problem.task.end,
     }
-    if revolute:
-        task[f"{grp}_start_deg"] = np.degrees(problem.task.start)
-        task[f"{grp}_end_deg"] = np.degrees(problem.task.end)
+    if kind is not None:
+        f, unit = kind.display_factor, kind.display_unit
+        task[f"{grp}_start_{unit}"] = problem.task.start * f
+        task[f"{grp}_end_{unit}"] = problem.task.end * f
     bounds: dict[str, Any] = {
         "time_s": [lim.time_min, lim.time_max],
         f"{grp}_{si}": [[j.lower, j.upper] for j in act]
@@ -149,6 +188,15 @@ def problem_to_dict(problem: TrajectoryProblem) -> dict[str, Any]:
             if len({(j.lower, j.upper) for j in pas}) > 1
             else [pas[0].lower, pas[0].upper]
         )
+    # Effort and rate keys name their units: N m and rad/s^j for revolute actuators (the
+    # keys of every record so far), N and m/s^j for prismatic ones, "si" for a mix.
+    effort = {JointKind.REVOLUTE: "torque_{}_nm", JointKind.PRISMATIC: "force_{}_n"}.get(
+        kind,
+        "effort_{}_si",  # type: ignore[arg-type]
+    )
+    rate = {"rad": "rad", "m": "m"}.get(si, "si")
+    if kind is None:
+        bounds["joint_units"] = [j.unit for j in act]
     out: dict[str, Any] = {
         "robot_kind": robot.kind,
         "task": {
@@ -166,11 +214,11 @@ def problem_to_dict(problem: TrajectoryProblem) -> dict[str, Any]:
         },
         "bounds": {
             **bounds,
-            "torque_min_nm": lim.torque_min,
-            "torque_max_nm": lim.torque_max,
-            "velocity_max_rad_s": lim.velocity_max,
-            "acceleration_max_rad_s2": lim.acceleration_max,
-            "jerk_max_rad_s3": lim.jerk_max,
+            effort.format("min"): lim.torque_min,
+            effort.format("max"): lim.torque_max,
+            f"velocity_max_{rate}_s": lim.velocity_max,
+            f"acceleration_max_{rate}_s2": lim.acceleration_max,
+            f"jerk_max_{rate}_s3": lim.jerk_max,
             "min_singularity": lim.min_singularity,
         },
         "spline": {
@@ -194,6 +242,8 @@ def result_to_dict(result: Result) -> dict[str, Any]:
     """A JSON-ready record of a result: enough to reproduce and check it."""
     problem: TrajectoryProblem = result.problem
     traj = problem.trajectory(result.x)[0]
+    kinds = {j.kind for j in problem.robot.actuated}
+    cp_unit = next(iter(kinds)).unit if len(kinds) == 1 else "si"
     out = {
         "format": "parapath-result/1",
         "problem": problem_to_dict(problem),
@@ -206,10 +256,11 @@ def result_to_dict(result: Result) -> dict[str, Any]:
             "constraint_violation": result.cv,
             "violations": {n: result.violations.get(n, 0.0) for n in problem.constraint_names},
             "design_vector": result.x,
-            "control_points_rad": traj.control_points,
+            f"control_points_{cp_unit}": traj.control_points,
             "knots_s": traj.knots,
             "first_order_optimality": result.first_order_optimality,
         },
+        "trajectory_csv": {"units": trajectory_units(problem.robot)},
         "dense_check": None if result.dense_check is None else result.dense_check.to_dict(),
         "run": {
             "method": result.method,
