@@ -208,29 +208,55 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     return 0
 
 
+def _effort_unit(joint: Any) -> str:
+    """N m for a revolute actuator, N for a prismatic one."""
+    return "N m" if joint.kind.value == "revolute" else "N"
+
+
+def _peak_table(act: Sequence[Any], peak: Any) -> tuple[tuple[str, ...], list[tuple[str, ...]]]:
+    """Columns and rows of peak efforts: the unit in the header (``peak |tau| [N m]``,
+    ``peak |force| [N]``) for one kind of actuator, in a column for a mix."""
+    units = [_effort_unit(j) for j in act]
+    if len(set(units)) == 1:
+        head = "peak |tau| [N m]" if units[0] == "N m" else "peak |force| [N]"
+        return ("actuator", head), [(j.label, f"{p:.5f}") for j, p in zip(act, peak, strict=True)]
+    rows = [(j.label, f"{p:.5f}", u) for j, p, u in zip(act, peak, units, strict=True)]
+    return ("actuator", "peak |effort|", "unit"), rows
+
+
 def _cmd_torques(args: argparse.Namespace) -> int:
     import numpy as np
 
     from .problem import (
-        ENERGY_UNITS,
         EnergyMeasure,
         Limits,
         Task,
         TrajectoryProblem,
         energy_from_power,
+        energy_unit,
     )
     from .robots import load_robot_model
 
     robot = load_robot_model(args.robot)
-    move = [np.degrees(q) for q in robot.check_move]
+    act = robot.actuated
+    factors = np.array([j.kind.display_factor for j in act])
+    move = [q * factors for q in robot.check_move]
     args.start = move[0].tolist() if args.start is None else args.start
     args.end = move[1].tolist() if args.end is None else args.end
     for name, values in (("start", args.start), ("end", args.end)):
-        for joint, v in zip(robot.actuated, values, strict=True):
-            lo, hi = np.degrees(joint.lower), np.degrees(joint.upper)
+        if len(values) != len(act):
+            raise ParapathInputError(
+                f"--{name} takes {len(act)} values for {robot.name} "
+                f"({', '.join(f'{j.name} [{j.kind.display_unit}]' for j in act)}), got "
+                f"{len(values)}"
+            )
+        for joint, v in zip(act, values, strict=True):
+            f, unit = joint.kind.display_factor, joint.kind.display_unit
+            lo, hi = joint.lower * f, joint.upper * f
             if not (lo <= v <= hi):
                 raise ParapathInputError(
-                    f"{name} {joint.name} = {v:g} deg is outside its range [{lo:g}, {hi:g}] deg"
+                    f"{name} {joint.name} = {v:g} {unit} is outside its range [{lo:g}, {hi:g}] "
+                    f"{unit}"
                 )
     from .validation import check_travel_time
 
@@ -243,7 +269,7 @@ def _cmd_torques(args: argparse.Namespace) -> int:
     # constraint check; every measure is then integrated from the same samples.
     p = TrajectoryProblem(
         robot=robot,
-        task=Task.from_degrees(args.start, args.end),
+        task=Task(np.asarray(args.start) / factors, np.asarray(args.end) / factors),
         energy_measure=EnergyMeasure.ABSOLUTE,
         limits=Limits(time_min=args.time, time_max=args.time),
         time_guess=args.time,
@@ -255,18 +281,16 @@ def _cmd_torques(args: argparse.Namespace) -> int:
         raise ParapathInputError(f"the move violates constraints: {bad}")
     st = p.states(p.x_guess, p.n_grid)
     power = (st["tau"] * st["q_dot"])[None]
-    labels = [j.label for j in robot.actuated]
     rows = []
     for m in EnergyMeasure:
         e = energy_from_power(power, st["tau"][None], np.array([args.time]), m)[0]
-        rows.append((m.value, f"{e:.6g}", ENERGY_UNITS[m]))
+        rows.append((m.value, f"{e:.6g}", energy_unit(m, robot)))
     peak = ev.peak_torque[0]
     con = _console()
     con.print(
         _table(
             f"rest-to-rest move in {args.time:g} s (guess polynomial 3u^2 - 2u^3)",
-            ("actuator", "peak |tau| [N m]"),
-            [(labels[k], f"{peak[k]:.5f}") for k in range(len(labels))],
+            *_peak_table(act, peak),
         )
     )
     con.print(_table("energies", ("measure", "value", "unit"), rows))
@@ -395,6 +419,11 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     ]
     if res.first_order_optimality is not None:
         rows.append(("first-order optimality", f"{res.first_order_optimality:.1e}"))
+    peaks = problem.evaluate(res.x).peak_torque[0]
+    rows += [
+        (f"peak |effort| {j.label}", f"{p:.4g} {_effort_unit(j)}")
+        for j, p in zip(problem.robot.actuated, peaks, strict=True)
+    ]
     if dense is not None:
         rows.append(
             (
@@ -565,9 +594,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("torques", help="peak torques and energies of a rest-to-rest move")
     sp.add_argument(
-        "--start", nargs=3, type=_number, metavar="DEG", help="default: the robot's test move"
+        "--start",
+        nargs="+",
+        type=_number,
+        metavar="Q",
+        help="one value per actuated joint, deg (revolute) or mm (prismatic); default: the "
+        "robot's test move",
     )
-    sp.add_argument("--end", nargs=3, type=_number, metavar="DEG")
+    sp.add_argument("--end", nargs="+", type=_number, metavar="Q")
     sp.add_argument("--time", type=_number, default=2.0, metavar="S", help="travel time, s")
     sp.add_argument(
         "--robot", metavar="KIND|FILE", help="capaman (default), delta, or a robot TOML"

@@ -12,8 +12,9 @@ garbage collected.
 Figures
 -------
 * :func:`platform_path_figure` - 3D path of the platform centre, guess vs optimum (Fig. 5).
-* :func:`time_series_figure` - crank angles, velocities, accelerations, jerks or actuator
-  torques against time, guess vs optimum (Figs. 6-10).
+* :func:`time_series_figure` - joint positions, velocities, accelerations, jerks or actuator
+  efforts against time, guess vs optimum (Figs. 6-10), for any number and kind of joints
+  (revolute in deg and N m, prismatic in mm and N).
 * :func:`pareto_figure` - energy / travel-time Pareto front with weighted optima.
 * :func:`convergence_figure` - best objective against number of evaluations.
 * :func:`save_figure` - write a figure as PNG, atomically.
@@ -33,6 +34,7 @@ from matplotlib.figure import Figure
 from numpy.typing import ArrayLike, NDArray
 
 from parapath.reporting.html import atomic_write_bytes
+from parapath.robots.base import Joint, JointKind
 
 __all__ = [
     "QUANTITY_LABELS",
@@ -40,6 +42,7 @@ __all__ = [
     "convergence_figure",
     "pareto_figure",
     "platform_path_figure",
+    "quantity_label",
     "save_figure",
     "time_series_figure",
 ]
@@ -55,10 +58,18 @@ QUANTITY_LABELS: dict[str, tuple[float, str]] = {
     "torque": (1.0, "actuator torque [N m]"),
 }
 
+#: The same for prismatic joints (m -> mm, N).
+_PRISMATIC_LABELS: dict[str, tuple[float, str]] = {
+    "angle": (1e3, "joint position [mm]"),
+    "velocity": (1e3, "joint velocity [mm/s]"),
+    "acceleration": (1e3, "joint acceleration [mm/s^2]"),
+    "jerk": (1e3, "joint jerk [mm/s^3]"),
+    "torque": (1.0, "actuator force [N]"),
+}
+
 _M_TO_MM = 1000.0
 _GUESS_STYLE: dict[str, Any] = {"linestyle": "--", "linewidth": 1.3, "alpha": 0.85}
 _OPT_STYLE: dict[str, Any] = {"linestyle": "-", "linewidth": 1.8}
-_CRANK_COLOURS = ("C0", "C1", "C2")
 
 
 def _new_figure(figsize: tuple[float, float]) -> Figure:
@@ -134,6 +145,19 @@ def platform_path_figure(guess_xyz: ArrayLike, optimum_xyz: ArrayLike, *, title:
     return fig
 
 
+def quantity_label(quantity: Quantity, kind: JointKind | str = "revolute") -> tuple[float, str]:
+    """Display factor and y label of a joint quantity for a joint kind.
+
+    Revolute joints: :data:`QUANTITY_LABELS` (deg, deg/s^j, N m); prismatic joints: mm,
+    mm/s^j and N (``"actuator force [N]"``).
+    """
+    if quantity not in QUANTITY_LABELS:
+        raise ValueError(f"quantity must be one of {sorted(QUANTITY_LABELS)}, got {quantity!r}")
+    if JointKind(kind) is JointKind.REVOLUTE:
+        return QUANTITY_LABELS[quantity]
+    return _PRISMATIC_LABELS[quantity]
+
+
 def time_series_figure(
     t_guess: ArrayLike,
     y_guess: ArrayLike,
@@ -142,50 +166,73 @@ def time_series_figure(
     *,
     quantity: Quantity,
     title: str,
+    joints: Sequence[Joint] | None = None,
 ) -> Figure:
-    """Crank quantity against time for the three cranks, guess vs optimum (paper Figs. 6-10).
+    """A joint quantity against time, one curve per actuated joint, guess vs optimum (paper
+    Figs. 6-10 for CaPaMan's three cranks).
 
     Parameters
     ----------
     t_guess : array_like, shape (N,)
         Sample times of the guess trajectory, in s.
-    y_guess : array_like, shape (N, 3)
-        Guess values per crank in SI units (rad, rad/s, rad/s^2, rad/s^3 or N m).
+    y_guess : array_like, shape (N, n)
+        Guess values per joint in SI units (rad, rad/s, ..., N m; m, m/s, ..., N).
     t_opt : array_like, shape (M,)
         Sample times of the optimum trajectory, in s.
-    y_opt : array_like, shape (M, 3)
-        Optimum values per crank in SI units.
+    y_opt : array_like, shape (M, n)
+        Optimum values per joint in SI units.
     quantity : {"angle", "velocity", "acceleration", "jerk", "torque"}
-        Selects the display conversion and y label: angles and their derivatives are shown in
-        deg, deg/s, deg/s^2, deg/s^3; torques in N m (unconverted).
+        Selects the display conversion and y label (:func:`quantity_label`): revolute joints
+        in deg, deg/s, deg/s^2, deg/s^3 and N m; prismatic joints in mm, mm/s, mm/s^2,
+        mm/s^3 and N.
     title : str
         Figure title.
+    joints : sequence of Joint, optional
+        The n actuated joints (labels and kinds). Default: CaPaMan's three revolute cranks,
+        labelled ``crank k``. Joints of both kinds get one axes each (revolute, prismatic).
 
     Returns
     -------
     matplotlib.figure.Figure
-        One axes, x label ``time [s]``; one colour per crank, guess dashed, optimum solid, legend
-        entries ``crank k guess`` / ``crank k optimum``.
+        x label ``time [s]``; one colour per joint, guess dashed, optimum solid, legend
+        entries ``<label> guess`` / ``<label> optimum``.
     """
     if quantity not in QUANTITY_LABELS:
         raise ValueError(f"quantity must be one of {sorted(QUANTITY_LABELS)}, got {quantity!r}")
-    scale, ylabel = QUANTITY_LABELS[quantity]
+    if joints is None:
+        joints = tuple(
+            Joint(f"alpha{k}", JointKind.REVOLUTE, 0.0, np.pi, f"crank {k}") for k in (1, 2, 3)
+        )
+    n = len(joints)
+    if n == 0:
+        raise ValueError("joints must name at least one joint")
     tg = _vector(t_guess, "t_guess")
     to = _vector(t_opt, "t_opt")
-    yg = _matrix(y_guess, "y_guess", tg.size, 3) * scale
-    yo = _matrix(y_opt, "y_opt", to.size, 3) * scale
-    fig = _new_figure((7.5, 4.5))
-    ax = fig.add_subplot()
-    for k, colour in enumerate(_CRANK_COLOURS):
-        ax.plot(tg, yg[:, k], color=colour, label=f"crank {k + 1} guess", **_GUESS_STYLE)
-        ax.plot(to, yo[:, k], color=colour, label=f"crank {k + 1} optimum", **_OPT_STYLE)
-    if quantity != "angle":  # a zero line only where the quantity changes sign
-        ax.axhline(0.0, color="0.6", linewidth=0.6, zorder=0)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
-    ax.grid(True, alpha=0.3)
-    ax.legend(ncols=3, fontsize="small")
+    yg = _matrix(y_guess, "y_guess", tg.size, n)
+    yo = _matrix(y_opt, "y_opt", to.size, n)
+    kinds = [k for k in JointKind if any(j.kind is k for j in joints)]
+    fig = _new_figure((7.5, 4.5 if len(kinds) == 1 else 7.5))
+    for row, kind in enumerate(kinds):
+        scale, ylabel = quantity_label(quantity, kind)
+        ax = fig.add_subplot(len(kinds), 1, row + 1)
+        for k, joint in enumerate(joints):
+            if joint.kind is not kind:
+                continue
+            colour = f"C{k % 10}"
+            ax.plot(
+                tg, yg[:, k] * scale, color=colour, label=f"{joint.label} guess", **_GUESS_STYLE
+            )
+            ax.plot(
+                to, yo[:, k] * scale, color=colour, label=f"{joint.label} optimum", **_OPT_STYLE
+            )
+        if quantity != "angle":  # a zero line only where the quantity changes sign
+            ax.axhline(0.0, color="0.6", linewidth=0.6, zorder=0)
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel(ylabel)
+        if row == 0:
+            ax.set_title(title)
+        ax.grid(True, alpha=0.3)
+        ax.legend(ncols=3 if n <= 3 else 4, fontsize="small" if n <= 3 else "x-small")
     return fig
 
 

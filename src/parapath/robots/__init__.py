@@ -89,4 +89,8 @@ def load_robot_model(spec: str | Path | None = None) -> RobotModel:
         raise ParapathInputError(f"robot file {spec}: 'robot' must be a table")
     data = dict(section)
     kind = data.pop("kind", "capaman")
+    if kind == "mjcf" and isinstance(data.get("file"), str):
+        # An MJCF model's file is relative to the TOML that names it (a config's [robot]).
+        path = Path(data["file"])
+        data["file"] = str(path if path.is_absolute() else Path(spec).parent / path)
     return robot_model(_check_kind(kind), data)
