@@ -79,7 +79,7 @@ class TwoLinkArm:
 
     def _tau(self, q, qd, qdd):
         l1, l2 = self.lengths
-        p, _, pdd = self._points(q, qd, qdd)
+        _, _, pdd = self._points(q, qd, qdd)
         m = np.array(self.masses)[:, None, None]
         f = m * (pdd + np.array([0.0, G])[None, :, None])  # (2 points, 2, M), N
         th = np.stack([q[0], q[0] + q[1]])
@@ -180,7 +180,9 @@ class SixSliders:
 
     @property
     def actuated(self) -> tuple[Joint, ...]:
-        return tuple(Joint(f"s{k}", JointKind.PRISMATIC, 0.35, 0.55, f"leg {k}") for k in range(1, 7))
+        return tuple(
+            Joint(f"s{k}", JointKind.PRISMATIC, 0.35, 0.55, f"leg {k}") for k in range(1, 7)
+        )
 
     @property
     def passive(self) -> tuple[Joint, ...]:

@@ -220,7 +220,9 @@ def _peak_table(act: Sequence[Any], peak: Any) -> tuple[tuple[str, ...], list[tu
     if len(set(units)) == 1:
         head = "peak |tau| [N m]" if units[0] == "N m" else "peak |force| [N]"
         return ("actuator", head), [(j.label, f"{p:.5f}") for j, p in zip(act, peak, strict=True)]
-    rows = [(j.label, f"{p:.5f}", u) for j, p, u in zip(act, peak, units, strict=True)]
+    rows: list[tuple[str, ...]] = [
+        (j.label, f"{p:.5f}", u) for j, p, u in zip(act, peak, units, strict=True)
+    ]
     return ("actuator", "peak |effort|", "unit"), rows
 
 
@@ -421,7 +423,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         rows.append(("first-order optimality", f"{res.first_order_optimality:.1e}"))
     peaks = problem.evaluate(res.x).peak_torque[0]
     rows += [
-        (f"peak |effort| {j.label}", f"{p:.4g} {_effort_unit(j)}")
+        (f"peak effort, {j.label}", f"{p:.4g} {_effort_unit(j)}")
         for j, p in zip(problem.robot.actuated, peaks, strict=True)
     ]
     if dense is not None:

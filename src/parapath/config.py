@@ -67,7 +67,7 @@ import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -421,12 +421,13 @@ def _task_from_config(
     joint_like = {k for k in given if _JOINT_KEY.fullmatch(k) or k.endswith(("_deg", "_mm"))}
     joint_like -= {"position_start_mm", "position_end_mm", *_ORIENTATION_KEYS}
     if joint_like:
-        unit = _joint_kind(robot, f"task.{sorted(joint_like)[0]}").display_unit
+        first = next(k for k in user_task if k in joint_like)
+        unit = _joint_kind(robot, f"task.{first}").display_unit
     else:
         kinds = {j.kind for j in robot.actuated}
         unit = next(iter(kinds)).display_unit if len(kinds) == 1 else "deg"
     joint_keys = (f"{grp}_start_{unit}", f"{grp}_end_{unit}")
-    others = sorted(joint_like - set(joint_keys))
+    others = [k for k in user_task if k in joint_like and k not in joint_keys]
     if others:
         raise ParapathInputError(
             f"config 'task.{others[0]}' does not fit the {robot.name} robot: its joints are "
@@ -503,7 +504,9 @@ def _ik(
     try:
         if orientation is None:
             return robot.inverse_kinematics(position, reference)
-        return robot.inverse_kinematics(position, reference, orientation=orientation)
+        # The orientation keyword is optional in the protocol (6-DOF platforms take it).
+        ik = cast(Any, robot).inverse_kinematics
+        return ik(position, reference, orientation=orientation)
     except ParapathInputError as exc:
         raise ParapathInputError(f"config '{where}': {exc}") from None
 

@@ -632,7 +632,8 @@ class TrajectoryProblem:
                 )
             hold = rest.tau[:, j]
             for k, joint in enumerate(robot.actuated):
-                unit = "N m" if joint.kind is JointKind.REVOLUTE else "N"
+                rev = joint.kind is JointKind.REVOLUTE
+                unit, effort = ("N m", "torque") if rev else ("N", "force")
                 label = joint.label
                 hi = (
                     None
@@ -647,14 +648,14 @@ class TrajectoryProblem:
                 if hi is not None and hold[k] > hi:
                     raise ParapathInputError(
                         f"{label} needs {hold[k]:.6g} {unit} to hold the pose at the {name}, "
-                        f"above its torque_max = {hi:.6g} {unit}: no trajectory can start or "
-                        "end there; raise the limit to at least the holding torque"
+                        f"above its {effort}_max = {hi:.6g} {unit}: no trajectory can start "
+                        f"or end there; raise the limit to at least the holding {effort}"
                     )
                 if lo is not None and hold[k] < lo:
                     raise ParapathInputError(
                         f"{label} needs {hold[k]:.6g} {unit} to hold the pose at the {name}, "
-                        f"below its torque_min = {lo:.6g} {unit}: no trajectory can start or "
-                        "end there; lower the limit to at most the holding torque"
+                        f"below its {effort}_min = {lo:.6g} {unit}: no trajectory can start "
+                        f"or end there; lower the limit to at most the holding {effort}"
                     )
 
     def _check_path(self) -> None:

@@ -61,7 +61,7 @@ def trajectory_units(robot: RobotModel) -> dict[str, str]:
     """SI unit of every trajectory.csv column (same order as :func:`trajectory_columns`):
     rad, rad/s, ... and N m for revolute actuators, m, m/s, ... and N for prismatic ones."""
     act = robot.actuated
-    units = [("s",)]
+    units: list[tuple[str, ...]] = [("s",)]
     units.append(tuple(j.unit for j in act))
     for suffix in ("/s", "/s^2", "/s^3"):
         units.append(tuple(j.unit + suffix for j in act))
@@ -190,10 +190,11 @@ def problem_to_dict(problem: TrajectoryProblem) -> dict[str, Any]:
         )
     # Effort and rate keys name their units: N m and rad/s^j for revolute actuators (the
     # keys of every record so far), N and m/s^j for prismatic ones, "si" for a mix.
-    effort = {JointKind.REVOLUTE: "torque_{}_nm", JointKind.PRISMATIC: "force_{}_n"}.get(
-        kind,
-        "effort_{}_si",  # type: ignore[arg-type]
-    )
+    effort = {
+        JointKind.REVOLUTE: "torque_{}_nm",
+        JointKind.PRISMATIC: "force_{}_n",
+        None: "effort_{}_si",
+    }[kind]
     rate = {"rad": "rad", "m": "m"}.get(si, "si")
     if kind is None:
         bounds["joint_units"] = [j.unit for j in act]
