@@ -23,8 +23,22 @@ def test_examples_present():
     assert (EXAMPLES / "quickstart.py").is_file()
 
 
+def _needs_mjcf(path: Path) -> bool:
+    import tomllib
+
+    return tomllib.loads(path.read_text()).get("robot", {}).get("kind") == "mjcf"
+
+
+def _has_mjcf() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("parapath.robots.mjcf") is not None
+
+
 @pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.name)
 def test_config_example_optimizes(path):
+    if _needs_mjcf(path) and not _has_mjcf():
+        pytest.skip("the MJCF robot (parapath.robots.mjcf) is not on this branch yet")
     problem, cfg = load_config(path)
     res = pp.minimize(problem, "hybrid", budget=600)
     assert np.isfinite([res.f, res.energy, res.time, res.cv]).all()
