@@ -103,22 +103,23 @@ def test_registry_and_from_file_agree():
 
 
 @pytest.mark.parametrize(
-    ("path", "names", "q"),
+    ("path", "names", "site", "q"),
     [
-        (FIVE_BAR_XML, ["q1", "q2"], five_bar_ik([-0.060, 0.340])),
+        (FIVE_BAR_XML, ["q1", "q2"], "tip", five_bar_ik([-0.060, 0.340])),
         (
             STEWART_XML,
             LEGS,
+            "platform",
             stewart_leg_lengths(np.array([0.03, -0.02, 0.43]), np.radians([10, 5, -5])),
         ),
     ],
     ids=("five_bar", "stewart"),
 )
-def test_holding_efforts_are_the_potential_gradient(path, names, q):
+def test_holding_efforts_are_the_potential_gradient(path, names, site, q):
     """At rest tau = dV/dq on the closed loop (virtual work): parapath's inverse dynamics
     against central differences of MuJoCo's potential energy (h = 1e-6: error ~1e-9 of
     the effort; tolerance 1e-6 relative to the largest effort)."""
-    robot = MjcfModel.from_file(path, names)
+    robot = MjcfModel.from_file(path, names, platform=site)
     zero = np.zeros((len(names), 1))
     tau = robot.motion(np.asarray(q)[:, None], zero, zero).tau[:, 0]
     ref = _potential_gradient(path, names, q)
