@@ -31,7 +31,7 @@ mujoco = pytest.importorskip("mujoco")
 FIVE_BAR_TASK = (np.array([-0.060, 0.340]), np.array([0.060, 0.390]))  # tip (x, z), m
 STEWART_TASK = (
     (np.array([0.0, 0.0, 0.400]), np.radians([0.0, 0.0, 0.0])),
-    (np.array([0.030, -0.020, 0.430]), np.radians([10.0, 5.0, -5.0])),
+    (np.array([0.030, -0.020, 0.410]), np.radians([10.0, 5.0, -5.0])),
 )
 
 

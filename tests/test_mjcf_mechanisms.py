@@ -84,11 +84,11 @@ def test_stewart_config_and_pose_ik():
     np.testing.assert_allclose([(j.lower, j.upper) for j in robot.actuated], [[0.36, 0.51]] * 6)
     # Leg lengths |p + R b_i - a_i| of the start and end poses, 1e-9 m.
     start = stewart_leg_lengths(np.array([0.0, 0.0, 0.4]), np.zeros(3))
-    end = stewart_leg_lengths(np.array([0.03, -0.02, 0.43]), np.radians([10.0, 5.0, -5.0]))
+    end = stewart_leg_lengths(np.array([0.03, -0.02, 0.41]), np.radians([10.0, 5.0, -5.0]))
     np.testing.assert_allclose(problem.task.start, start, rtol=0, atol=1e-9)
     np.testing.assert_allclose(problem.task.end, end, rtol=0, atol=1e-9)
     pos, ang = robot.platform_pose(problem.task.end)
-    np.testing.assert_allclose(pos, [0.03, -0.02, 0.43], atol=1e-9)
+    np.testing.assert_allclose(pos, [0.03, -0.02, 0.41], atol=1e-9)
     np.testing.assert_allclose(ang, np.radians([10.0, 5.0, -5.0]), atol=1e-9)
     # Forces in N from force_max_n, leg speed mm/s -> m/s.
     np.testing.assert_allclose(problem.limits.torque_max, np.full(6, 500.0))
@@ -110,7 +110,7 @@ def test_registry_and_from_file_agree():
             STEWART_XML,
             LEGS,
             "platform",
-            stewart_leg_lengths(np.array([0.03, -0.02, 0.43]), np.radians([10, 5, -5])),
+            stewart_leg_lengths(np.array([0.03, -0.02, 0.41]), np.radians([10, 5, -5])),
         ),
     ],
     ids=("five_bar", "stewart"),
