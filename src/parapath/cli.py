@@ -273,7 +273,9 @@ def _cmd_torques(args: argparse.Namespace) -> int:
         robot=robot,
         task=Task(np.asarray(args.start) / factors, np.asarray(args.end) / factors),
         energy_measure=EnergyMeasure.ABSOLUTE,
-        limits=Limits(time_min=args.time, time_max=args.time),
+        limits=Limits(
+            time_min=args.time, time_max=args.time, min_singularity=args.min_singularity
+        ),
         time_guess=args.time,
         n_samples=1001,
     )
@@ -605,6 +607,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sp.add_argument("--end", nargs="+", type=_number, metavar="Q")
     sp.add_argument("--time", type=_number, default=2.0, metavar="S", help="travel time, s")
+    sp.add_argument(
+        "--min-singularity",
+        type=_number,
+        default=0.1,
+        metavar="R",
+        help="smallest singularity measure allowed along the move, in [0, 1) (default 0.1; "
+        "an MJCF robot's measure is scaled differently: 0 turns the check off)",
+    )
     sp.add_argument(
         "--robot", metavar="KIND|FILE", help="capaman (default), delta, or a robot TOML"
     )
