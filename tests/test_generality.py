@@ -341,3 +341,24 @@ def test_problem_and_result_for_two_joints():
     assert data["problem"]["task"]["q_start_deg"] == pytest.approx([30.0, 60.0], rel=1e-14)
     assert trajectory_units(robot)["tau1"] == "N m"
     assert problem.evaluate(res.x).peak_torque.shape == (1, 2)
+
+
+def test_optimize_report_for_prismatic(fakes, tmp_path, capsys):
+    """`--report`: report.html and its figures, in mm, mm/s and N for the six sliders."""
+    path = tmp_path / "task.toml"
+    path.write_text(_toml(SIX), encoding="utf-8")
+    out = tmp_path / "out"
+    code, text, err = run_cli(
+        ["optimize", path, "--out", out, "--budget", "60", "--report"], capsys
+    )
+    assert code == 0, text + err
+    names = {p.name for p in out.iterdir()}
+    assert {"report.html", "joints.png", "velocities.png", "efforts.png"} <= names
+    for png in ("joints.png", "velocities.png", "efforts.png"):
+        assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    html = (out / "report.html").read_text()
+    # Leg 1's start in mm (inverse kinematics of the start pose) and forces in N.
+    start_mm = SixSliders().inverse_kinematics(np.array([0.0, 0.0, 0.4]))[0] * 1e3
+    assert f"{start_mm:.4g} mm" in html and " mm/s<" in html
+    assert "six sliders" in html and " N<" in html and "N m" not in html
+    assert "report.html" in text

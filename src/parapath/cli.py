@@ -368,7 +368,12 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     problem, cfg = load_config(args.config)
     dest = args.out or Path("results") / Path(args.config).stem
     keep = (args.config,)
-    out = check_output_dir(dest, force=args.force, keep=keep, writes=_OPTIMIZE_FILES)
+    writes: tuple[str, ...] = _OPTIMIZE_FILES
+    if args.report:
+        from .reporting.result_report import REPORT_FILES
+
+        writes = (*writes, *REPORT_FILES)
+    out = check_output_dir(dest, force=args.force, keep=keep, writes=writes)
     method = args.method or cfg.method
     if method not in METHODS:
         raise ParapathInputError(
@@ -405,6 +410,10 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     with staged_output_dir(out, force=args.force, keep=keep) as tmp:
         write_trajectory_csv(tmp / "trajectory.csv", problem, res.x)
         write_json(tmp / "result.json", result_to_dict(res))
+        if args.report:
+            from .reporting.result_report import write_result_report
+
+            write_result_report(tmp, problem, res, title=f"{method} on {args.config}")
     con = _console()
     dense = res.dense_check
     if res.feasible:
@@ -440,7 +449,10 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     con.print(_table(f"{method} on {args.config}", ("quantity", "value"), rows))
     if res.stopped_early:
         con.print(f"stopped early ({res.message}): saved the best design found so far")
-    con.print(f"wrote {out}/trajectory.csv and {out}/result.json")
+    con.print(
+        f"wrote {out}/trajectory.csv and {out}/result.json"
+        + (f" and {out}/report.html" if args.report else "")
+    )
     if not res.feasible:
         bad = ", ".join(f"{k} {v:.3g}" for k, v in res.violations.items() if v > 0)
         if dense is not None and not bad:
@@ -636,6 +648,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("optimize", help="optimise a task given by a TOML config")
     sp.add_argument("config", metavar="CONFIG.toml")
+    sp.add_argument(
+        "--report",
+        action="store_true",
+        help="also write report.html with joint and effort figures (deg/mm, N m/N)",
+    )
     sp.add_argument("--out", metavar="DIR")
     sp.add_argument("--method", metavar="METHOD", help=methods)
     sp.add_argument("--seed", type=_count)
