@@ -138,13 +138,27 @@ def test_write_trajectory_csv_round_trips(solved, tmp_path):
 # ---------------------------------------------------------------------------- result.json
 
 
+def _example_configs():
+    """The example configs this branch can build (kind = "mjcf" needs parapath.robots.mjcf)."""
+    import importlib.util
+    import tomllib
+
+    has_mjcf = importlib.util.find_spec("parapath.robots.mjcf") is not None
+    paths = sorted((ROOT / "examples").glob("*.toml"))
+    return [
+        p
+        for p in paths
+        if has_mjcf or tomllib.loads(p.read_text()).get("robot", {}).get("kind") != "mjcf"
+    ]
+
+
 def _example_results():
     out = [paper_problem((0.8, 0.2), "mean_absolute_power")]
-    out += [load_config(p)[0] for p in sorted((ROOT / "examples").glob("*.toml"))]
+    out += [load_config(p)[0] for p in _example_configs()]
     return out
 
 
-@pytest.mark.parametrize("index", range(1 + len(list((ROOT / "examples").glob("*.toml")))))
+@pytest.mark.parametrize("index", range(1 + len(_example_configs())))
 def test_result_to_dict_json_and_robot(index, tmp_path):
     problem = _example_results()[index]
     res = pp.minimize(problem, "slsqp", budget=30)
