@@ -138,13 +138,18 @@ def test_write_trajectory_csv_round_trips(solved, tmp_path):
 # ---------------------------------------------------------------------------- result.json
 
 
+def _example_configs():
+    """Every example config."""
+    return sorted((ROOT / "examples").glob("*.toml"))
+
+
 def _example_results():
     out = [paper_problem((0.8, 0.2), "mean_absolute_power")]
-    out += [load_config(p)[0] for p in sorted((ROOT / "examples").glob("*.toml"))]
+    out += [load_config(p)[0] for p in _example_configs()]
     return out
 
 
-@pytest.mark.parametrize("index", range(1 + len(list((ROOT / "examples").glob("*.toml")))))
+@pytest.mark.parametrize("index", range(1 + len(_example_configs())))
 def test_result_to_dict_json_and_robot(index, tmp_path):
     problem = _example_results()[index]
     res = pp.minimize(problem, "slsqp", budget=30)
@@ -153,7 +158,15 @@ def test_result_to_dict_json_and_robot(index, tmp_path):
     back = json.loads(text)
     assert back == data  # JSON-native values only
     assert back["format"] == "parapath-result/1"
-    assert set(back) == {"format", "problem", "result", "dense_check", "run", "versions"}
+    assert set(back) == {
+        "format",
+        "problem",
+        "result",
+        "trajectory_csv",
+        "dense_check",
+        "run",
+        "versions",
+    }
     # CaPaMan's groups, or the robot's own (and path, via) for the Delta example.
     assert set(back["result"]["violations"]) == set(problem.constraint_names)
     if problem.robot.kind == "capaman":
