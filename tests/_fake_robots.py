@@ -22,6 +22,7 @@ import numpy as np
 
 from parapath.errors import ParapathInputError
 from parapath.robots.base import Joint, JointKind, RobotMotion
+from parapath.robots.skeleton import Link, Skeleton
 
 G = 9.81
 
@@ -96,6 +97,17 @@ class TwoLinkArm:
         tau = self._tau(q, qd, qdd)
         sing = np.abs(np.sin(q[1])) if singularity else None
         return RobotMotion(tau, np.isfinite(tau).all(0), np.zeros((0, q.shape[1])), sing)
+
+    def skeleton(self, q) -> Skeleton:
+        """Base, elbow and tip; two rigid links of the modelled lengths."""
+        q = np.asarray(q, dtype=float)
+        pts, _, _ = self._points(q, np.zeros_like(q), np.zeros_like(q))  # (2, 2, M)
+        m = q.shape[1]
+        xyz = lambda p: np.stack([p[0], np.zeros(m), p[1]], axis=-1)  # noqa: E731
+        points = {"base": np.zeros((m, 3)), "elbow": xyz(pts[0]), "tip": xyz(pts[1])}
+        l1, l2 = self.lengths
+        links = (Link("upper", "base", "elbow", l1, "arm"), Link("fore", "elbow", "tip", l2))
+        return Skeleton(points, links, ("base",), ("tip",), "tip")
 
     def platform_pose(self, q):
         q = np.asarray(q, dtype=float)
@@ -206,6 +218,21 @@ class SixSliders:
         passive = self._pose(q.T).T[3:]
         sing = np.ones(q.shape[1]) if singularity else None
         return RobotMotion(tau, np.isfinite(tau).all(0), passive, sing)
+
+    def skeleton(self, q) -> Skeleton:
+        """Six slides from base anchors on a 0.3 m circle; their lengths are the joints."""
+        q = np.asarray(q, dtype=float)
+        ang = np.linspace(0.0, 2.0 * np.pi, 6, endpoint=False)
+        anchors = 0.3 * np.stack([np.cos(ang), np.sin(ang), np.zeros(6)], axis=-1)
+        points: dict[str, np.ndarray] = {"centre": self.platform_pose(q.T)[0]}
+        links, lengths = [], {}
+        for k in range(6):
+            points[f"a{k + 1}"] = np.broadcast_to(anchors[k], (q.shape[1], 3))
+            points[f"b{k + 1}"] = anchors[k] + q[k][:, None] * self.directions[k]
+            links.append(Link(f"s{k + 1}", f"a{k + 1}", f"b{k + 1}", None, "slide"))
+            lengths[f"s{k + 1}"] = q[k]
+        names = tuple(f"a{k + 1}" for k in range(6)), tuple(f"b{k + 1}" for k in range(6))
+        return Skeleton(points, tuple(links), names[0], names[1], "centre", lengths)
 
     def platform_pose(self, q):
         pose = self._pose(q)
