@@ -45,6 +45,7 @@ _LAZY = {
     "RestToRest": "trajectory",
     "SplineTrajectory": "trajectory",
     "polynomial_guess": "trajectory",
+    "sweep": "sweep",
 }
 
 
@@ -95,4 +96,5 @@ __all__ = [
     "pareto",
     "polynomial_guess",
     "problem_from_config",
+    "sweep",
 ]

@@ -1,0 +1,508 @@
+"""Running a sweep: one optimisation per run, on Dask or in this process.
+
+The output folder of a sweep (``docs/sweeps.md``)::
+
+    OUT/
+      table/results.csv, results.parquet   one row per run (parapath.sweep.table)
+      runs/<key16>/                        one run: what `parapath optimize` writes
+        trajectory.csv, result.json          (the same writers), plus
+        config.json                          the run's full resolved config
+        row.json                             its row of the table (for resume)
+      figures/*.png                        the sweep file's [[figure]]s (studies.py)
+
+Every folder is written staged and owns a manifest (:mod:`parapath.reporting.folders`), so
+the rules of ``parapath optimize`` hold: a sweep never deletes or replaces a file it did
+not write, and with ``force`` keeps foreign files and replaces only its own.
+
+A task computes on its worker and returns its files' contents; this process writes them.
+So the workers need no access to the output folder, a run's files are complete or absent,
+and the result of a run does not depend on where it ran (its seed is in its config).
+Resume: a run whose folder holds a complete, unchanged ``row.json`` with its key is done
+and is not run again; failed runs are tried again.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import socket
+import tempfile
+import time
+import warnings
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..errors import ParapathInputError
+from .spec import RunSpec, SweepSpec, load_sweep, parse_sweep, resolve_runs
+from .table import METRIC_COLUMNS, TABLE_FILES, table_columns, write_table
+
+__all__ = ["RUN_FILES", "SweepResult", "run_task", "sweep"]
+
+#: The files of every run folder.
+RUN_FILES = ("trajectory.csv", "result.json", "config.json", "row.json")
+#: The entries a sweep writes in its output folder.
+_OWN_ENTRIES = ("table", "runs", "figures")
+#: Least time between two rewrites of the table while runs finish, s (the run folders are
+#: written at once; the table is rebuilt from them on resume).
+_TABLE_INTERVAL_S = 1.0
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """What :func:`sweep` did.
+
+    Attributes
+    ----------
+    out : Path
+        The output folder.
+    rows : list of dict
+        The table, one row per run in sweep order (column -> value).
+    columns : tuple of str
+    n_run, n_skipped, n_failed : int
+        Runs started here, runs found done by an earlier call, failed runs.
+    figures : list of Path
+    dashboard : str or None
+        The Dask dashboard address, when there was one.
+    wall_time : float, s
+    """
+
+    out: Path
+    rows: list[dict[str, Any]]
+    columns: tuple[str, ...]
+    n_run: int
+    n_skipped: int
+    n_failed: int
+    figures: list[Path] = field(default_factory=list)
+    dashboard: str | None = None
+    wall_time: float = 0.0
+
+    @property
+    def table(self) -> Path:
+        """``results.csv``."""
+        return self.out / "table" / "results.csv"
+
+
+# ------------------------------------------------------------------------------- a task
+
+
+def _one_line(exc: BaseException) -> str:
+    msg = " ".join(str(exc).split())[:300]
+    if isinstance(exc, ParapathInputError):
+        return msg
+    return f"{type(exc).__name__}: {msg}"
+
+
+def run_task(config: Mapping[str, Any]) -> dict[str, Any]:
+    """One optimisation of a resolved config: what ``parapath optimize`` computes.
+
+    Runs on a Dask worker (or in this process); never raises for a bad run.
+
+    Parameters
+    ----------
+    config : mapping
+        A run's resolved config (:attr:`RunSpec.config`).
+
+    Returns
+    -------
+    dict
+        ``row``: the metric columns (``status`` "done" or "failed" with ``error``);
+        ``files``: file name -> bytes of ``trajectory.csv`` and ``result.json`` (done only).
+    """
+    from ..config import problem_from_config
+    from ..optimizers import minimize
+    from ..reporting.outputs import result_to_dict, write_json, write_trajectory_csv
+
+    from threadpoolctl import threadpool_limits
+
+    worker = f"{socket.gethostname()}:{os.getpid()}"
+    row: dict[str, Any] = {"worker": worker}
+    try:
+        # One BLAS thread: a multi-threaded BLAS sums in another order (results differing
+        # in the 8th digit, and then optimiser paths that part), so without this the result
+        # would depend on the machine and on the worker's thread settings.
+        with warnings.catch_warnings(), threadpool_limits(limits=1):
+            warnings.simplefilter("ignore", RuntimeWarning)  # as the CLI: results are checked
+            problem, cfg = problem_from_config(config)
+            row.update(seed=cfg.seed, method=cfg.method)
+            options = {
+                k: v
+                for k, v in (("pop_size", cfg.pop_size), ("generations", cfg.generations))
+                if v is not None
+            }
+            res = minimize(
+                problem,
+                cfg.method,  # type: ignore[arg-type]
+                seed=cfg.seed,
+                budget=cfg.budget,
+                options=options or None,
+            )
+            if res.interrupted:
+                raise KeyboardInterrupt
+            with tempfile.TemporaryDirectory(prefix="parapath-run-") as tmp:
+                write_trajectory_csv(Path(tmp) / "trajectory.csv", problem, res.x)
+                write_json(Path(tmp) / "result.json", result_to_dict(res))
+                files = {
+                    n: (Path(tmp) / n).read_bytes() for n in ("trajectory.csv", "result.json")
+                }
+    except (Exception, MemoryError) as exc:
+        row.update(status="failed", error=_one_line(exc))
+        return {"row": row, "files": {}}
+    dense = res.dense_check
+    row.update(
+        status="done",
+        f=float(res.f),
+        energy=float(res.energy),
+        energy_unit=problem.energy_unit,
+        time_s=float(res.time),
+        feasible=bool(res.feasible),
+        dense_worst_ratio=None if dense is None else float(dense.worst_ratio),
+        n_evaluations=int(res.n_evaluations),
+        wall_time_s=float(res.wall_time),
+        error=None,
+    )
+    return {"row": row, "files": files}
+
+
+# ----------------------------------------------------------------------- output folders
+
+
+def _check_out(out: Path, force: bool) -> None:
+    """The sweep's folder: refuse foreign entries where it writes (without ``force``)."""
+    from ..reporting.folders import check_output_dir
+
+    check_output_dir(out, force=True)  # the current folder, a file, ...
+    if not out.is_dir():
+        return
+    foreign = []
+    for e in sorted(out.iterdir()):
+        name = e.name
+        staging = name.startswith(tuple(f".{n}." for n in _OWN_ENTRIES))
+        if name in _OWN_ENTRIES and e.is_dir() and not e.is_symlink():
+            continue
+        if not staging:
+            foreign.append(name)
+    if foreign and not force:
+        shown = ", ".join(foreign[:5]) + (
+            f" and {len(foreign) - 5} more" if len(foreign) > 5 else ""
+        )
+        raise ParapathInputError(
+            f"output folder '{out}' holds files a sweep did not write: {shown}; give a new "
+            "folder with --out, or --force to keep them"
+        )
+    for name in _OWN_ENTRIES:
+        if (out / name).exists() and (not (out / name).is_dir() or (out / name).is_symlink()):
+            raise ParapathInputError(
+                f"output folder '{out}' holds '{name}', which is not a sweep's folder: give a "
+                "new folder with --out"
+            )
+    check_output_dir(out / "table", force=force, writes=TABLE_FILES)
+
+
+def _finished(run_dir: Path, key: str, force: bool) -> dict[str, Any] | None:
+    """The row of a run folder that a sweep completed, or None (not there, or incomplete)."""
+    from ..reporting.folders import check_output_dir, scan_output_dir
+
+    if not run_dir.is_dir():
+        return None
+    check_output_dir(run_dir, force=force, writes=RUN_FILES)
+    scan = scan_output_dir(run_dir)
+    if not all(n in scan.ours for n in RUN_FILES):
+        return None
+    try:
+        data = json.loads((run_dir / "row.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(data, dict) or data.get("key") != key or data.get("status") != "done":
+        return None
+    return {k: data.get(k) for k in METRIC_COLUMNS if k != "run_dir"}
+
+
+def _write_run(run_dir: Path, run: RunSpec, result: Mapping[str, Any], force: bool) -> None:
+    from ..reporting.folders import staged_output_dir
+    from ..reporting.outputs import write_json
+
+    row = dict(result["row"])
+    with staged_output_dir(run_dir, force=force) as tmp:
+        for name, data in result["files"].items():
+            (tmp / name).write_bytes(data)
+        write_json(tmp / "config.json", run.config)
+        write_json(tmp / "row.json", {"key": run.key, **row})
+
+
+# --------------------------------------------------------------------------- schedulers
+
+
+def _has_dashboard() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("bokeh") is not None
+
+
+@contextlib.contextmanager
+def _client(scheduler: str | None, workers: int | None) -> Iterator[Any]:
+    """A dask.distributed Client: a LocalCluster (processes, one thread each) or a
+    scheduler's address."""
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    if scheduler is not None:
+        try:
+            client = Client(scheduler, timeout="20s")
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ParapathInputError(
+                f"--scheduler {scheduler}: no Dask scheduler answers there ({_one_line(exc)}); "
+                "start one (`dask scheduler`) or give its address as tcp://HOST:PORT"
+            ) from None
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    n = workers if workers is not None else (os.cpu_count() or 1)
+    cluster = LocalCluster(
+        n_workers=n,
+        threads_per_worker=1,
+        processes=True,
+        dashboard_address=":0",  # a free port: never clashes with another cluster
+        silence_logs=logging.ERROR,
+    )
+    try:
+        client = Client(cluster)
+        try:
+            yield client
+        finally:
+            client.close()
+    finally:
+        cluster.close()
+
+
+def _dashboard(client: Any) -> str | None:
+    try:
+        link = client.dashboard_link
+    except (KeyError, AttributeError, ValueError):
+        return None
+    return str(link) if link and _has_dashboard() else None
+
+
+@contextlib.contextmanager
+def _progress_bar(enabled: bool, total: int, description: str) -> Iterator[Callable[..., None]]:
+    """A rich progress bar (done, failed, ETA), or nothing."""
+    if not enabled:
+        yield lambda **kw: None
+        return
+    from rich.console import Console
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    columns = (
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("failed {task.fields[failed]}"),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+        TimeElapsedColumn(),
+    )
+    with Progress(*columns, console=Console(stderr=True)) as bar:
+        task = bar.add_task(description, total=total, failed=0)
+
+        def update(**kw: Any) -> None:
+            bar.update(task, **kw)
+
+        yield update
+
+
+# -------------------------------------------------------------------------------- sweep
+
+
+def sweep(
+    spec: str | os.PathLike[str] | SweepSpec | Mapping[str, Any],
+    out: str | os.PathLike[str] | None = None,
+    *,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    force: bool = False,
+    figures: bool = True,
+    progress: bool = False,
+    log: Callable[[str], None] | None = None,
+) -> SweepResult:
+    """Run every optimisation of a sweep; resume one that was interrupted.
+
+    Parameters
+    ----------
+    spec : path, SweepSpec or mapping
+        A sweep file (``docs/sweeps.md``), a parsed one, or its tables as a mapping (paths
+        then relative to the current folder).
+    out : path, optional
+        The output folder; default ``results/<sweep file stem>`` (``results/sweep`` for a
+        mapping).
+    scheduler : str, optional
+        None: a local Dask cluster (processes, ``workers`` of them, one thread each);
+        ``"sequential"``: every run in this process, one after another (debugging, the
+        reference); else the address of a Dask scheduler (``tcp://host:8786``).
+    workers : int, optional
+        Workers of the local cluster (default: one per core).
+    force : bool
+        Write into folders holding foreign files (kept; only parapath's replaced).
+    figures : bool
+        Draw the sweep file's ``[[figure]]``s into ``OUT/figures`` at the end.
+    progress : bool
+        Show a progress bar (rich, on stderr).
+    log : callable, optional
+        Called with one-line messages (dashboard address, summary).
+
+    Returns
+    -------
+    SweepResult
+
+    Raises
+    ------
+    ParapathInputError
+        A bad sweep file (before anything runs), an output folder with foreign files, no
+        scheduler at ``scheduler``.
+    KeyboardInterrupt
+        On Ctrl-C / SIGTERM, after the table of the finished runs was written.
+    """
+    t0 = time.perf_counter()
+    say = log or (lambda msg: None)
+    if isinstance(spec, SweepSpec):
+        sp = spec
+    elif isinstance(spec, Mapping):
+        sp = parse_sweep(spec)
+    else:
+        sp = load_sweep(spec)
+    if workers is not None and (isinstance(workers, bool) or not 1 <= workers <= 1024):
+        raise ParapathInputError(f"workers = {workers!r} must be an integer in [1, 1024]")
+    if workers is not None and scheduler is not None:
+        raise ParapathInputError(
+            "--workers sets the size of the local cluster: leave it out with --scheduler "
+            "(the scheduler's workers run the sweep)"
+        )
+    stem = sp.path.stem if sp.path is not None else "sweep"
+    out_dir = Path(out) if out is not None else Path("results") / stem
+    out_dir = out_dir.resolve()
+    _check_out(out_dir, force)
+    runs = resolve_runs(sp)
+    columns = table_columns(sp.swept_columns)
+
+    rows: dict[int, dict[str, Any]] = {}
+    by_key: dict[str, list[RunSpec]] = {}
+    for r in runs:
+        by_key.setdefault(r.key, []).append(r)
+
+    def record(run_key: str, metrics: Mapping[str, Any]) -> None:
+        for r in by_key[run_key]:
+            rows[r.index] = {
+                "run": r.index,
+                "key": r.folder_name,
+                **r.swept,
+                **{c: metrics.get(c) for c in METRIC_COLUMNS},
+                "run_dir": f"runs/{r.folder_name}" if metrics.get("status") == "done" else None,
+            }
+
+    todo: list[RunSpec] = []
+    n_skipped = 0
+    for key, group in by_key.items():
+        first = group[0]
+        if first.error is not None:
+            record(key, {"status": "failed", "error": first.error})
+            continue
+        done = _finished(out_dir / "runs" / first.folder_name, key, force)
+        if done is not None:
+            record(key, done)
+            n_skipped += len(group)
+        else:
+            todo.append(first)
+    n_refused = sum(1 for r in runs if r.error is not None)
+    say(
+        f"sweep: {len(runs)} runs, {n_skipped} done before, {n_refused} refused, "
+        f"{sum(len(by_key[r.key]) for r in todo)} to run"
+    )
+
+    last_write = [0.0]
+
+    def flush(now: bool = False) -> None:
+        if not now and time.monotonic() - last_write[0] < _TABLE_INTERVAL_S:
+            return
+        write_table(out_dir / "table", list(rows.values()), columns, force=force)
+        last_write[0] = time.monotonic()
+
+    n_failed_run = [0]
+
+    def finish(run: RunSpec, result: Mapping[str, Any]) -> None:
+        if result["row"].get("status") == "done":
+            _write_run(out_dir / "runs" / run.folder_name, run, result, force)
+        else:
+            n_failed_run[0] += 1
+        record(run.key, result["row"])
+        flush()
+
+    dashboard = None
+    (out_dir / "runs").mkdir(parents=True, exist_ok=True)
+    flush(now=True)
+    try:
+        with _progress_bar(progress, len(todo), stem) as bar:
+            if scheduler == "sequential":
+                for run in todo:
+                    finish(run, run_task(run.config))
+                    bar(advance=1, failed=n_failed_run[0])
+            elif todo:
+                from distributed import as_completed
+
+                with _client(scheduler, workers) as client:
+                    dashboard = _dashboard(client)
+                    if dashboard:
+                        say(f"dask dashboard: {dashboard}")
+                    futures = {
+                        client.submit(run_task, run.config, key=f"parapath-run-{run.key}"): run
+                        for run in todo
+                    }
+                    try:
+                        for fut in as_completed(futures):
+                            run = futures[fut]
+                            try:
+                                result = fut.result()
+                            except Exception as exc:  # the worker died, ...
+                                result = {
+                                    "row": {"status": "failed", "error": _one_line(exc)},
+                                    "files": {},
+                                }
+                            finish(run, result)
+                            bar(advance=1, failed=n_failed_run[0])
+                    finally:
+                        client.cancel(list(futures))
+    finally:
+        flush(now=True)
+    table = [rows[i] for i in sorted(rows)]
+    n_failed = sum(1 for r in table if r["status"] != "done")
+    figs: list[Path] = []
+    if figures and sp.figures:
+        from .studies import write_figures
+
+        figs = write_figures(sp, table, out_dir / "figures", force=force)
+    res = SweepResult(
+        out=out_dir,
+        rows=table,
+        columns=columns,
+        n_run=len(todo),
+        n_skipped=n_skipped,
+        n_failed=n_failed,
+        figures=figs,
+        dashboard=dashboard,
+        wall_time=time.perf_counter() - t0,
+    )
+    say(
+        f"sweep: {len(table) - n_failed} done ({n_skipped} from before), {n_failed} failed, "
+        f"in {res.wall_time:.1f} s; table: {res.table}"
+    )
+    return res
