@@ -1,5 +1,5 @@
 """Command-line interface: ``parapath fk | ik | torques | verify | optimize | pareto | paper |
-delta``.
+delta | sweep``.
 
 Angles and lengths are in degrees and millimetres here; bad input gives a one-line error
 (exit code 2) naming the value and the allowed range, never a traceback. Exit codes
@@ -527,6 +527,30 @@ def _cmd_delta(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep import sweep
+
+    con = _console()
+    log = None if args.quiet else (lambda msg: con.print(msg, soft_wrap=True, markup=False))
+    res = sweep(
+        args.sweep,
+        args.out,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        force=args.force,
+        progress=_interactive(args),
+        log=log,
+    )
+    for fig in res.figures:
+        con.print(f"figure: {fig}", markup=False)
+    if res.n_failed:
+        con.print(
+            f"{res.n_failed} run(s) failed: their errors are in the 'error' column of {res.table}",
+            markup=False,
+        )
+    return 0
+
+
 # ------------------------------------------------------------------------------ parser
 
 
@@ -631,6 +655,24 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--quiet", action="store_true")
     force_opt(sp)
     sp.set_defaults(func=_cmd_delta)
+
+    sp = sub.add_parser(
+        "sweep", help="many optimisations over axes of config values, on Dask (resumable)"
+    )
+    sp.add_argument("sweep", metavar="SWEEP.toml")
+    sp.add_argument("--out", metavar="DIR", help="default: results/<SWEEP stem>")
+    sp.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="a Dask scheduler (tcp://HOST:PORT), or 'sequential' (in this process); "
+        "default: a local cluster",
+    )
+    sp.add_argument(
+        "--workers", type=_count, metavar="N", help="local cluster size (default: one per core)"
+    )
+    sp.add_argument("--quiet", action="store_true")
+    force_opt(sp)
+    sp.set_defaults(func=_cmd_sweep)
     return p
 
 

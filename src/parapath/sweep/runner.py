@@ -111,11 +111,11 @@ def run_task(config: Mapping[str, Any]) -> dict[str, Any]:
         ``row``: the metric columns (``status`` "done" or "failed" with ``error``);
         ``files``: file name -> bytes of ``trajectory.csv`` and ``result.json`` (done only).
     """
+    from threadpoolctl import threadpool_limits
+
     from ..config import problem_from_config
     from ..optimizers import minimize
     from ..reporting.outputs import result_to_dict, write_json, write_trajectory_csv
-
-    from threadpoolctl import threadpool_limits
 
     worker = f"{socket.gethostname()}:{os.getpid()}"
     row: dict[str, Any] = {"worker": worker}

@@ -40,6 +40,7 @@ import hashlib
 import itertools
 import json
 import math
+import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -530,7 +531,7 @@ def parse_sweep(data: Mapping[str, Any], base_dir: str | Path = ".") -> SweepSpe
     return spec
 
 
-def load_sweep(path: str | Path) -> SweepSpec:
+def load_sweep(path: str | os.PathLike[str]) -> SweepSpec:
     """Read and check a sweep file (TOML); see the module docstring for the layout."""
     p = Path(path)
     data = read_toml(p, "sweep file")

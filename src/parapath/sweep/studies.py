@@ -67,10 +67,10 @@ def heatmap_figure(fig_spec: FigureSpec, rows: Sequence[Mapping[str, Any]]):
             i = np.searchsorted(ys, _number(r.get(fig_spec.y)))
             j = np.searchsorted(xs, _number(r.get(fig_spec.x)))
             v = _number(r.get(col))
-            if i < len(ys) and j < len(xs) and math.isfinite(v):
-                if not (grid[i, j] <= v):  # NaN or larger: keep the minimum
-                    grid[i, j] = v
-                    bad[i, j] = not r.get("feasible", True)
+            # NaN or larger: keep the minimum
+            if i < len(ys) and j < len(xs) and math.isfinite(v) and not (grid[i, j] <= v):
+                grid[i, j] = v
+                bad[i, j] = not r.get("feasible", True)
         mesh = ax.pcolormesh(xs, ys, np.ma.masked_invalid(grid), shading="nearest")
         fig.colorbar(mesh, ax=ax, label=_label(col, done))
         jj, ii = np.nonzero(bad.T)
