@@ -276,7 +276,16 @@ def test_scheduler_with_separately_started_workers(tmp_path):
         )
         for k in range(2):
             start(
-                ["worker", address, "--nworkers", "1", "--nthreads", "1", "--no-dashboard"],
+                [
+                    "worker",
+                    address,
+                    "--nworkers",
+                    "1",
+                    "--nthreads",
+                    "1",
+                    "--no-dashboard",
+                    "--no-nanny",
+                ],
                 f"w{k}",
             )
         _wait_for(lambda: _answers(port), 30)
