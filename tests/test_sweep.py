@@ -285,6 +285,8 @@ def test_scheduler_with_separately_started_workers(tmp_path):
                     "1",
                     "--no-dashboard",
                     "--no-nanny",
+                    "--death-timeout",
+                    "30",
                 ],
                 f"w{k}",
             )
@@ -296,13 +298,14 @@ def test_scheduler_with_separately_started_workers(tmp_path):
         code = main(["sweep", str(path), "--out", str(out), "--scheduler", address, "--quiet"])
         assert code == 0
     finally:
-        for p in procs:
+        # the workers first (a worker whose scheduler is gone first waits to reconnect)
+        for p in procs[:0:-1] + procs[:1]:
             p.terminate()
-        for p in procs:
             try:
-                p.wait(15)
+                p.wait(10)
             except subprocess.TimeoutExpired:
                 p.kill()
+                p.wait(10)
     rows = read_table_csv(out / "table" / "results.csv")
     assert [r["status"] for r in rows] == ["done"] * 5
     assert len({r["worker"] for r in rows}) == 2  # both workers ran runs
