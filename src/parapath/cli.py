@@ -532,15 +532,25 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
     con = _console()
     log = None if args.quiet else (lambda msg: con.print(msg, soft_wrap=True, markup=False))
-    res = sweep(
-        args.sweep,
-        args.out,
-        scheduler=args.scheduler,
-        workers=args.workers,
-        force=args.force,
-        progress=_interactive(args),
-        log=log,
-    )
+    try:
+        res = sweep(
+            args.sweep,
+            args.out,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            force=args.force,
+            progress=_interactive(args),
+            log=log,
+        )
+    except KeyboardInterrupt as exc:
+        name = _signal_name(exc)
+        out = args.out or Path("results") / Path(args.sweep).stem
+        print(
+            f"parapath: interrupted ({name}): the finished runs and their table are kept in "
+            f"'{out}'; run the same command again to resume",
+            file=sys.stderr,
+        )
+        return EXIT_TERMINATED if name == "SIGTERM" else EXIT_INTERRUPTED
     for fig in res.figures:
         con.print(f"figure: {fig}", markup=False)
     if res.n_failed:

@@ -322,6 +322,23 @@ def _progress_bar(enabled: bool, total: int, description: str) -> Iterator[Calla
         yield update
 
 
+def _final_flush(flush: Callable[..., None]) -> None:
+    """Write the table of the finished runs, also after Ctrl-C / SIGTERM.
+
+    After a signal, :func:`~parapath.reporting.folders.staged_output_dir` refuses to swap
+    (an interrupted optimisation must not replace an output); the table lists only runs
+    that finished, so it is written all the same (the swap itself defers signals).
+    """
+    from ..reporting import folders
+
+    received = folders._STATE.received
+    folders._STATE.received = None
+    try:
+        flush(now=True)
+    finally:
+        folders._STATE.received = received
+
+
 # -------------------------------------------------------------------------------- sweep
 
 
@@ -482,7 +499,7 @@ def sweep(
                     finally:
                         client.cancel(list(futures))
     finally:
-        flush(now=True)
+        _final_flush(flush)
     table = [rows[i] for i in sorted(rows)]
     n_failed = sum(1 for r in table if r["status"] != "done")
     figs: list[Path] = []
