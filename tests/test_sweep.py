@@ -173,6 +173,42 @@ def test_example_sweeps_parse():
         assert spec.n_runs == n  # 9 x 9 grid; 9 crank lengths x 3 moves
 
 
+def _small_study(name: str, axis_edit) -> parapath.sweep.SweepSpec:
+    """An example study at a test's size: fewer axis values, budget 100."""
+    import tomllib
+
+    folder = ROOT / "examples" / "sweeps"
+    data = tomllib.loads((folder / f"{name}.toml").read_text())
+    axis_edit(data["axis"])
+    data["set"]["optimizer.budget"] = 100
+    return parse_sweep(data, base_dir=folder)
+
+
+def test_example_studies_write_tables_and_figures(tmp_path):
+    def grid3(axes):
+        axes[0]["grid"] = [[-10.0, 10.0, 3], [-10.0, 10.0, 3], 170.0]
+
+    em = parapath.sweep(_small_study("energy_map", grid3), tmp_path / "em", scheduler="sequential")
+    assert len(em.rows) == 9
+    # the centre of the grid is the start: no move, refused; the 8 neighbours are reachable
+    assert [r["status"] for r in em.rows].count("done") == 8
+    assert "no move" in em.rows[4]["error"]
+
+    def two_lengths(axes):
+        for a in axes[:2]:
+            a["linspace"] = [70.0, 90.0, 2]
+
+    ds = parapath.sweep(
+        _small_study("design_study", two_lengths), tmp_path / "ds", scheduler="sequential"
+    )
+    assert [r["move"] for r in ds.rows] == ["paper", "lift", "twist"] * 2
+    assert all(r["status"] == "done" for r in ds.rows)
+    for res, name in ((em, "energy_map.png"), (ds, "design_study.png")):
+        assert res.figures == [res.out / "figures" / name]
+        assert res.figures[0].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert scan_output_dir(res.out / "figures").foreign == []
+
+
 # ------------------------------------------------------------------------------ running
 
 
