@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import copy
 import csv
+import dataclasses
 import hashlib
 import itertools
 import json
@@ -535,8 +536,7 @@ def load_sweep(path: str | os.PathLike[str]) -> SweepSpec:
     """Read and check a sweep file (TOML); see the module docstring for the layout."""
     p = Path(path)
     data = read_toml(p, "sweep file")
-    spec = parse_sweep(data, base_dir=p.parent)
-    return SweepSpec(**{**spec.__dict__, "path": p})
+    return dataclasses.replace(parse_sweep(data, base_dir=p.parent), path=p)
 
 
 # ---------------------------------------------------------------------------- expansion
