@@ -22,6 +22,7 @@ the two cores this project's machines have (other processes share them: see the 
 
 from __future__ import annotations
 
+import logging
 import tempfile
 import time
 from pathlib import Path
@@ -98,7 +99,11 @@ def main() -> None:
         for w in (1, 2):
             with (
                 LocalCluster(
-                    n_workers=w, threads_per_worker=1, processes=True, dashboard_address=":0"
+                    n_workers=w,
+                    threads_per_worker=1,
+                    processes=True,
+                    dashboard_address=":0",
+                    silence_logs=logging.CRITICAL,  # heartbeats cut at shutdown
                 ) as cluster,
                 Client(cluster) as client,
             ):
