@@ -284,6 +284,36 @@ def test_resume_after_a_killed_sweep(tmp_path):
     assert _metrics(again.rows) == _metrics(res.rows)
 
 
+def test_interrupt_keeps_the_table_of_the_finished_runs(tmp_path):
+    # SIGTERM: the same path as Ctrl-C (SIGINT), which a non-interactive shell may ignore
+    # in background jobs (and so in their children)
+    path = _sweep_file(tmp_path, goals=FOUR_GOALS, methods=("hybrid", "de"))
+    out = tmp_path / "out"
+    cmd = [str(BIN / "parapath"), "sweep", str(path), "--out", str(out), "--quiet"]
+    proc = subprocess.Popen([*cmd, "--scheduler", "sequential"], stderr=subprocess.PIPE, text=True)
+    runs = out / "runs"
+
+    def n_finished() -> int:
+        return len(list(runs.glob("[!.]*/row.json"))) if runs.is_dir() else 0
+
+    try:
+        _wait_for(lambda: n_finished() >= 2, 60, proc)
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 143
+    assert (
+        err.startswith("parapath: interrupted (SIGTERM): the finished runs")
+        and err.count("\n") == 1
+    )
+    rows = read_table_csv(out / "table" / "results.csv")
+    assert 2 <= len(rows) == n_finished() < 8  # every finished run, and only those
+    assert all(r["status"] == "done" for r in rows)
+    assert not list(out.glob(".*")) and not list(runs.glob(".*"))  # no staging left
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
