@@ -322,6 +322,32 @@ def _progress_bar(enabled: bool, total: int, description: str) -> Iterator[Calla
         yield update
 
 
+def _run_on_dask(
+    client: Any,
+    todo: list[RunSpec],
+    finish: Callable[[RunSpec, Mapping[str, Any]], None],
+    bar: Callable[..., None],
+    n_failed: list[int],
+) -> None:
+    """Submit every run as a future; take the results as they finish."""
+    from distributed import as_completed
+
+    futures = {
+        client.submit(run_task, run.config, key=f"parapath-run-{run.key}"): run for run in todo
+    }
+    try:
+        for fut in as_completed(futures):
+            run = futures[fut]
+            try:
+                result = fut.result()
+            except Exception as exc:  # the worker died, ...
+                result = {"row": {"status": "failed", "error": _one_line(exc)}, "files": {}}
+            finish(run, result)
+            bar(advance=1, failed=n_failed[0])
+    finally:
+        client.cancel(list(futures))
+
+
 def _final_flush(flush: Callable[..., None]) -> None:
     """Write the table of the finished runs, also after Ctrl-C / SIGTERM.
 
@@ -465,41 +491,26 @@ def sweep(
         flush()
 
     dashboard = None
-    (out_dir / "runs").mkdir(parents=True, exist_ok=True)
-    flush(now=True)
-    try:
-        with _progress_bar(progress, len(todo), stem) as bar:
-            if scheduler == "sequential":
-                for run in todo:
-                    finish(run, run_task(run.config))
-                    bar(advance=1, failed=n_failed_run[0])
-            elif todo:
-                from distributed import as_completed
-
-                with _client(scheduler, workers) as client:
-                    dashboard = _dashboard(client)
-                    if dashboard:
-                        say(f"dask dashboard: {dashboard}")
-                    futures = {
-                        client.submit(run_task, run.config, key=f"parapath-run-{run.key}"): run
-                        for run in todo
-                    }
-                    try:
-                        for fut in as_completed(futures):
-                            run = futures[fut]
-                            try:
-                                result = fut.result()
-                            except Exception as exc:  # the worker died, ...
-                                result = {
-                                    "row": {"status": "failed", "error": _one_line(exc)},
-                                    "files": {},
-                                }
-                            finish(run, result)
-                            bar(advance=1, failed=n_failed_run[0])
-                    finally:
-                        client.cancel(list(futures))
-    finally:
-        _final_flush(flush)
+    with contextlib.ExitStack() as stack:
+        client = None
+        if scheduler != "sequential" and todo:
+            # Connect (or start the local cluster) before writing anything.
+            client = stack.enter_context(_client(scheduler, workers))
+            dashboard = _dashboard(client)
+            if dashboard:
+                say(f"dask dashboard: {dashboard}")
+        (out_dir / "runs").mkdir(parents=True, exist_ok=True)
+        flush(now=True)
+        try:
+            with _progress_bar(progress, len(todo), stem) as bar:
+                if client is None:
+                    for run in todo:
+                        finish(run, run_task(run.config))
+                        bar(advance=1, failed=n_failed_run[0])
+                else:
+                    _run_on_dask(client, todo, finish, bar, n_failed_run)
+        finally:
+            _final_flush(flush)
     table = [rows[i] for i in sorted(rows)]
     n_failed = sum(1 for r in table if r["status"] != "done")
     figs: list[Path] = []
