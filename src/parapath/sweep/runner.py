@@ -483,11 +483,19 @@ def sweep(
     n_failed_run = [0]
 
     def finish(run: RunSpec, result: Mapping[str, Any]) -> None:
-        if result["row"].get("status") == "done":
-            _write_run(out_dir / "runs" / run.folder_name, run, result, force)
-        else:
+        if result["row"].get("status") != "done":
             n_failed_run[0] += 1
-        record(run.key, result["row"])
+            record(run.key, result["row"])
+            flush()
+            return
+        run_dir = out_dir / "runs" / run.folder_name
+        try:
+            _write_run(run_dir, run, result, force)
+        finally:
+            # A signal held during the folder's swap is raised when the swap is complete:
+            # the run is on disk then, so its row goes into the table all the same.
+            if (run_dir / "row.json").is_file():
+                record(run.key, result["row"])
         flush()
 
     dashboard = None
