@@ -1,5 +1,5 @@
 """Command-line interface: ``parapath fk | ik | torques | verify | optimize | pareto | paper |
-delta | animate``.
+delta | animate | sweep``.
 
 Angles and lengths are in degrees and millimetres here; bad input gives a one-line error
 (exit code 2) naming the value and the allowed range, never a traceback. Exit codes
@@ -582,6 +582,40 @@ def _cmd_animate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep import sweep
+
+    con = _console()
+    log = None if args.quiet else (lambda msg: con.print(msg, soft_wrap=True, markup=False))
+    try:
+        res = sweep(
+            args.sweep,
+            args.out,
+            scheduler=args.scheduler,
+            workers=args.workers,
+            force=args.force,
+            progress=_interactive(args),
+            log=log,
+        )
+    except KeyboardInterrupt as exc:
+        name = _signal_name(exc)
+        out = args.out or Path("results") / Path(args.sweep).stem
+        print(
+            f"parapath: interrupted ({name}): the finished runs and their table are kept in "
+            f"'{out}'; run the same command again to resume",
+            file=sys.stderr,
+        )
+        return EXIT_TERMINATED if name == "SIGTERM" else EXIT_INTERRUPTED
+    for fig in res.figures:
+        con.print(f"figure: {fig}", markup=False)
+    if res.n_failed:
+        con.print(
+            f"{res.n_failed} run(s) failed: their errors are in the 'error' column of {res.table}",
+            markup=False,
+        )
+    return 0
+
+
 # ------------------------------------------------------------------------------ parser
 
 
@@ -723,6 +757,24 @@ def build_parser() -> argparse.ArgumentParser:
         help="guess and optimum side by side (default) or overlaid",
     )
     sp.set_defaults(func=_cmd_animate)
+
+    sp = sub.add_parser(
+        "sweep", help="many optimisations over axes of config values, on Dask (resumable)"
+    )
+    sp.add_argument("sweep", metavar="SWEEP.toml")
+    sp.add_argument("--out", metavar="DIR", help="default: results/<SWEEP stem>")
+    sp.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="a Dask scheduler (tcp://HOST:PORT), or 'sequential' (in this process); "
+        "default: a local cluster",
+    )
+    sp.add_argument(
+        "--workers", type=_count, metavar="N", help="local cluster size (default: one per core)"
+    )
+    sp.add_argument("--quiet", action="store_true")
+    force_opt(sp)
+    sp.set_defaults(func=_cmd_sweep)
     return p
 
 
