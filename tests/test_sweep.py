@@ -1,9 +1,9 @@
-"""Tests for sweeps (parapath.sweep): the sweep file, the Dask and in-process paths, resume
+"""Tests for sweeps (parapath.sweeps): the sweep file, the Dask and in-process paths, resume
 after a kill, failed runs, a scheduler with separately started workers, the CLI.
 
 Runs are small (CaPaMan, hybrid with a budget of 200 evaluations, about 0.1-0.3 s each);
 the results of the Dask paths are compared with the in-process path, which runs the same
-function (parapath.sweep.run_task) with one BLAS thread: equal to the last bit.
+function (parapath.sweeps.run_task) with one BLAS thread: equal to the last bit.
 """
 
 from __future__ import annotations
@@ -24,8 +24,8 @@ import parapath
 from parapath.cli import main
 from parapath.errors import ParapathInputError
 from parapath.reporting.folders import MANIFEST_NAME, scan_output_dir
-from parapath.sweep import METRIC_COLUMNS, RUN_FILES, load_sweep, parse_sweep, resolve_runs
-from parapath.sweep.table import read_table_csv
+from parapath.sweeps import METRIC_COLUMNS, RUN_FILES, load_sweep, parse_sweep, resolve_runs
+from parapath.sweeps.table import read_table_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 CARTESIAN = ROOT / "examples" / "cartesian.toml"
@@ -173,7 +173,7 @@ def test_example_sweeps_parse():
         assert spec.n_runs == n  # 9 x 9 grid; 9 crank lengths x 3 moves
 
 
-def _small_study(name: str, axis_edit) -> parapath.sweep.SweepSpec:
+def _small_study(name: str, axis_edit) -> parapath.sweeps.SweepSpec:
     """An example study at a test's size: fewer axis values, budget 100."""
     import tomllib
 

@@ -45,7 +45,7 @@ _LAZY = {
     "RestToRest": "trajectory",
     "SplineTrajectory": "trajectory",
     "polynomial_guess": "trajectory",
-    "sweep": "sweep",
+    "sweep": "sweeps",
 }
 
 

@@ -583,7 +583,7 @@ def _cmd_animate(args: argparse.Namespace) -> int:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from .sweep import sweep
+    from .sweeps import sweep
 
     con = _console()
     log = None if args.quiet else (lambda msg: con.print(msg, soft_wrap=True, markup=False))

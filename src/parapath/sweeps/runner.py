@@ -3,7 +3,7 @@
 The output folder of a sweep (``docs/sweeps.md``)::
 
     OUT/
-      table/results.csv, results.parquet   one row per run (parapath.sweep.table)
+      table/results.csv, results.parquet   one row per run (parapath.sweeps.table)
       runs/<key16>/                        one run: what `parapath optimize` writes
         trajectory.csv, result.json          (the same writers), plus
         config.json                          the run's full resolved config

@@ -1,0 +1,32 @@
+"""Sweeps: many optimisations of one base config over axes of config values, on Dask.
+
+``parapath.sweep(path)`` (or ``parapath sweep SWEEP.toml``) expands a sweep file
+(:mod:`~parapath.sweeps.spec`) into runs, runs each as one optimisation on a local Dask
+cluster, an existing Dask scheduler or in this process (:mod:`~parapath.sweeps.runner`),
+and writes one folder per run, a results table (:mod:`~parapath.sweeps.table`) and the
+sweep file's figures (:mod:`~parapath.sweeps.studies`). See ``docs/sweeps.md``.
+
+``parapath.sweep`` is :func:`sweep` of this package, ``parapath.sweeps``.
+"""
+
+from __future__ import annotations
+
+from .runner import RUN_FILES, SweepResult, run_task, sweep
+from .spec import AxisSpec, FigureSpec, RunSpec, SweepSpec, load_sweep, parse_sweep, resolve_runs
+from .table import METRIC_COLUMNS, TABLE_FILES
+
+__all__ = [
+    "METRIC_COLUMNS",
+    "RUN_FILES",
+    "TABLE_FILES",
+    "AxisSpec",
+    "FigureSpec",
+    "RunSpec",
+    "SweepResult",
+    "SweepSpec",
+    "load_sweep",
+    "parse_sweep",
+    "resolve_runs",
+    "run_task",
+    "sweep",
+]
