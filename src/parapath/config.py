@@ -14,7 +14,9 @@ the key names (deg, mm, s, N m) and converted to SI here::
 
     [objective]
     weights = [0.8, 0.2]              # (w1, w2), normalised to sum to one
-    energy_measure = "mean_absolute_power"
+    energy_measure = "mean_absolute_power"   # or "electrical", "mean_electrical_power"
+    # actuators = true                # the drive model and motor limits (docs/actuators.md);
+                                      # default: on with the electrical measures
 
     [time]
     guess_s = 2.0                     # T0 of the guess trajectory
@@ -44,6 +46,8 @@ the key names (deg, mm, s, N m) and converted to SI here::
 
     [robot]                           # overrides of parapath/robots/capaman/data/capaman.toml, or
     # file = "my_robot.toml"          # a robot file (relative to this config)
+    [robot.actuators]                 # overrides of the robot's drives (docs/actuators.md)
+    # regeneration = "bus"
 
     [optimizer]
     method = "hybrid"
@@ -61,6 +65,7 @@ from typing import Any
 
 import numpy as np
 
+from .actuators import actuators_from_config, shipped_actuator_config
 from .errors import ParapathInputError, read_toml
 from .path import PathLimits
 from .problem import EnergyMeasure, Limits, Task, TrajectoryProblem
@@ -150,7 +155,7 @@ _SCHEMA: dict[str, dict[str, tuple[type, ...]]] = {
         "position_start_mm": (list,),
         "position_end_mm": (list,),
     },
-    "objective": {"weights": (list,), "energy_measure": (str,)},
+    "objective": {"weights": (list,), "energy_measure": (str,), "actuators": (bool,)},
     "time": {"guess_s": (int, float), "min_s": (int, float), "max_s": (int, float)},
     "trajectory": {
         "n_ctrl": (int,),
@@ -377,6 +382,12 @@ def problem_from_config(
             f"config 'robot' must be a table of robot overrides, got {data['robot']!r}"
         )
     rob = dict(data.get("robot", {}))
+    act_over = rob.pop("actuators", None)
+    if act_over is not None and not isinstance(act_over, Mapping):
+        raise ParapathInputError(
+            f"config 'robot.actuators' must be a table of drive settings, got {act_over!r}"
+        )
+    act_file: Mapping[str, Any] = {}
     if "file" in rob:
         if not isinstance(rob["file"], str):
             raise ParapathInputError(
@@ -388,6 +399,10 @@ def problem_from_config(
         if set(rob) - {"kind"}:
             raise ParapathInputError("config 'robot' takes either 'file' or overrides, not both")
         robot = load_robot_model(path)
+        raw = read_toml(path, "robot file")
+        act_file = dict(raw.get("robot", raw)).get("actuators", {}) or {}
+        if not isinstance(act_file, Mapping):
+            raise ParapathInputError(f"robot file {path}: 'actuators' must be a table")
         if "kind" in rob and rob["kind"] != robot.kind:
             raise ParapathInputError(
                 f"config 'robot.kind' = {rob['kind']!r} but the robot file is a {robot.kind!r}"
@@ -441,6 +456,21 @@ def problem_from_config(
     obj = data["objective"]
     weights = _numbers("objective.weights", obj["weights"], n=2)
     measure = EnergyMeasure.parse(obj["energy_measure"])
+    actuators = None
+    if obj.get("actuators", measure.electrical):
+        section = {**shipped_actuator_config(robot.kind)}
+        try:
+            actuators = actuators_from_config(section, robot.actuated, act_file)
+            if act_over:
+                base = {**section, **act_file}
+                actuators = actuators_from_config(base, robot.actuated, act_over)
+        except ParapathInputError as exc:
+            raise ParapathInputError(f"config 'robot.actuators': {exc}") from None
+    elif act_over:
+        raise ParapathInputError(
+            "config 'robot.actuators' is given but the drive model is off: set "
+            "objective.actuators = true or use an electrical energy measure"
+        )
 
     tm = data["time"]
     t_min, t_max, t_guess = (
@@ -503,6 +533,7 @@ def problem_from_config(
         zero_acceleration=bool(tr["zero_acceleration"]),
         guess_shape=check_real("config 'trajectory.guess_shape'", tr["guess_shape"]),
         path=path_limits,
+        actuators=actuators,
     )
     o = data["optimizer"]
     from .optimizers.api import METHODS

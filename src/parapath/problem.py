@@ -22,6 +22,7 @@ from typing import Any, Literal, cast
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .actuators import ActuatorSet
 from .continuous import (
     NEAR_ACTIVE,
     DenseCheck,
@@ -78,6 +79,14 @@ class EnergyMeasure(StrEnum):
     POSITIVE = "positive"  #: integral of sum max(tau alpha_dot, 0) dt, J
     TORQUE_SQUARED = "torque_squared"  #: integral of sum tau^2 dt, N^2 m^2 s
     NET = "net"  #: Eq. (9) literally, integral of sum tau alpha_dot dt, J
+    #: Energy the drives draw (motor, gearbox, regeneration mode: docs/actuators.md), J
+    ELECTRICAL = "electrical"
+    MEAN_ELECTRICAL_POWER = "mean_electrical_power"  #: the same divided by T, W
+
+    @property
+    def electrical(self) -> bool:
+        """Whether the measure needs the drive model (``TrajectoryProblem.actuators``)."""
+        return self in (EnergyMeasure.ELECTRICAL, EnergyMeasure.MEAN_ELECTRICAL_POWER)
 
     @classmethod
     def parse(cls, value: str | EnergyMeasure) -> EnergyMeasure:
@@ -97,6 +106,8 @@ ENERGY_UNITS = {
     EnergyMeasure.POSITIVE: "J",
     EnergyMeasure.TORQUE_SQUARED: "N^2 m^2 s",
     EnergyMeasure.NET: "J",
+    EnergyMeasure.ELECTRICAL: "J",
+    EnergyMeasure.MEAN_ELECTRICAL_POWER: "W",
 }
 
 #: Samples per knot span of the default quadrature grid (101 samples at n_ctrl = 8).
@@ -371,6 +382,10 @@ def energy_from_power(
     duration: np.ndarray,
     measure: EnergyMeasure,
     smoothing: float = 0.0,
+    *,
+    q_dot: np.ndarray | None = None,
+    q_ddot: np.ndarray | None = None,
+    actuators: ActuatorSet | None = None,
 ) -> np.ndarray:
     """Energy of sampled trajectories by composite Simpson quadrature.
 
@@ -385,11 +400,24 @@ def energy_from_power(
         If > 0, |p| is replaced by sqrt(p^2 + eps^2) - eps and max(p, 0) by
         (p + sqrt(p^2 + eps^2) - eps) / 2 (smooth, within eps of the exact integrand);
         used by gradient methods only. Ignored by the smooth measures.
+    q_dot, q_ddot : ndarray (P, N, 3), optional
+        Joint speeds and accelerations (SI), for the electrical measures.
+    actuators : ActuatorSet, optional
+        The drives, for the electrical measures (:mod:`parapath.actuators`).
     """
     n = power.shape[-2]
     dt = duration / (n - 1)
     eps = float(smoothing)
-    if measure is EnergyMeasure.TORQUE_SQUARED:
+    if measure.electrical:
+        if actuators is None or q_dot is None or q_ddot is None:
+            raise ParapathInputError(
+                f"energy_measure = '{measure.value}' needs the drive model: give actuators "
+                "(parapath.actuators) and the joint speeds and accelerations"
+            )
+        integrand = actuators.supply_power(
+            np.moveaxis(tau, -1, 0), np.moveaxis(q_dot, -1, 0), np.moveaxis(q_ddot, -1, 0), eps
+        )
+    elif measure is EnergyMeasure.TORQUE_SQUARED:
         integrand = (tau * tau).sum(axis=-1)
     elif measure is EnergyMeasure.NET:
         integrand = power.sum(axis=-1)
@@ -403,7 +431,7 @@ def energy_from_power(
     else:
         integrand = np.abs(power).sum(axis=-1)
     energy = (integrand @ simpson_weights(n)) * dt
-    if measure is EnergyMeasure.MEAN_ABSOLUTE_POWER:
+    if measure in (EnergyMeasure.MEAN_ABSOLUTE_POWER, EnergyMeasure.MEAN_ELECTRICAL_POWER):
         energy = energy / duration
     return energy
 
@@ -445,6 +473,10 @@ class TrajectoryProblem:
         Cartesian limits on the platform centre: keep-out boxes (group ``path``) and via
         points (group ``via``); ``docs/problem.md``, section 9. The platform positions are
         sampled only when it is given.
+    actuators : ActuatorSet, optional
+        The drives (motor, gearbox, regeneration: ``docs/actuators.md``): needed by the
+        electrical energy measures; their motor torque, current and speed limits become the
+        constraint groups ``motor_torque``, ``motor_current``, ``motor_speed``.
     """
 
     robot: RobotModel = field(default_factory=lambda: _default_robot())
@@ -463,6 +495,7 @@ class TrajectoryProblem:
     samples_per_span: int = DEFAULT_SAMPLES_PER_SPAN
     constraint_points: tuple[float, ...] = ()
     path: PathLimits | None = None
+    actuators: ActuatorSet | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "robot", as_robot_model(self.robot))
@@ -538,6 +571,7 @@ class TrajectoryProblem:
                 raise ParapathInputError(
                     f"limits.{name} has {v.size} values; give one or one per actuated joint ({n})"
                 )
+        self._check_actuators()
         self._check_endpoints()
         self._check_path()
         rest = RestToRest(self.task.start, self.task.end, self.n_ctrl, self.zero_acceleration)
@@ -551,12 +585,11 @@ class TrajectoryProblem:
             guess_cp = _zero_acc_guess(rest, guess_cp)
         x0 = np.concatenate([rest.free_points(guess_cp).ravel(), [self.time_guess]])
         object.__setattr__(self, "_x_guess", x0)
-        power, tau, _ = self._power(
-            self._dynamics(x0[None, :], self.n_grid, False, False, path=False)
-        )
+        d0 = self._dynamics(x0[None, :], self.n_grid, False, False, path=False)
+        power, tau, _ = self._power(d0)
         # The guess's mean absolute power per crank: the scale of `smoothing` (W).
         object.__setattr__(self, "_power_scale", float(np.abs(power).mean()))
-        e0 = self._energy(power, tau, x0[None, -1])[0]
+        e0 = self._energy(power, tau, x0[None, -1], motion=(d0["q_dot"], d0["q_ddot"]))[0]
         if not (np.isfinite(e0) and e0 > 0.0):
             raise ParapathInputError(
                 f"the guess trajectory has energy E0 = {e0:.6g} "
@@ -565,6 +598,25 @@ class TrajectoryProblem:
                 "measure or task"
             )
         object.__setattr__(self, "_e0", float(e0))
+
+    def _check_actuators(self) -> None:
+        """The drive model fits the robot; the electrical measures have one."""
+        act = self.actuators
+        if act is not None and not isinstance(act, ActuatorSet):
+            raise ParapathInputError(
+                f"actuators = {act!r} must be a parapath.actuators.ActuatorSet or None"
+            )
+        if act is None and self.energy_measure.electrical:
+            raise ParapathInputError(
+                f"energy_measure = '{self.energy_measure.value}' needs the drive model: give "
+                "actuators (parapath.actuators.actuators_from_config; configs take the robot "
+                "TOML's [actuators] section)"
+            )
+        if act is not None and act.n_joints != self.n_joints:
+            raise ParapathInputError(
+                f"actuators describe {act.n_joints} drives, but {self.robot.name} has "
+                f"{self.n_joints} actuated joints"
+            )
 
     def _check_endpoints(self) -> None:
         """Refuse tasks that no trajectory can solve, before any search (docs/problem.md)."""
@@ -688,7 +740,7 @@ class TrajectoryProblem:
     @property
     def constraint_names(self) -> tuple[str, ...]:
         """Violation groups, in the column order of :attr:`Evaluation.violation`."""
-        return _group_names(self.robot, self.path)
+        return _group_names(self.robot, self.path, self.actuators)
 
     @property
     def rest_to_rest(self) -> RestToRest:
@@ -830,6 +882,8 @@ class TrajectoryProblem:
             "ok": np.asarray(mo.ok).reshape(n_pop, n_t),
         }
         out.update({k: v.reshape(-1, n_pop, n_t) for k, v in mo.extra.items()})
+        if self.actuators is not None:  # motor torque, current and speed (n, P, N)
+            out.update(self.actuators.motor_states(out["tau"], qd, qdd))
         if path and self.path is not None:
             if u is None:
                 u = np.linspace(0.0, 1.0, n_samples)
@@ -966,13 +1020,66 @@ class TrajectoryProblem:
         return tau * d["q_dot"], tau, ok
 
     def _energy(
-        self, power: np.ndarray, tau: np.ndarray, T: np.ndarray, smoothing: float = 0.0
+        self,
+        power: np.ndarray,
+        tau: np.ndarray,
+        T: np.ndarray,
+        smoothing: float = 0.0,
+        motion: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> np.ndarray:
-        """Energy (P,) from joint-first power and effort arrays (n, P, N)."""
+        """Energy (P,) from joint-first power and effort arrays (n, P, N); ``motion`` =
+        (q_dot, q_ddot), the same shape, for the electrical measures."""
         eps = smoothing * self._power_scale  # type: ignore[attr-defined]
+        if self.energy_measure.electrical and motion is not None:
+            act = cast(ActuatorSet, self.actuators)
+            integrand = act.supply_power(tau, motion[0], motion[1], eps)
+            energy = (
+                (integrand @ simpson_weights(integrand.shape[-1])) * T / (integrand.shape[-1] - 1)
+            )
+            if self.energy_measure is EnergyMeasure.MEAN_ELECTRICAL_POWER:
+                energy = energy / T
+            return energy
         return energy_from_power(
             np.moveaxis(power, 0, -1), np.moveaxis(tau, 0, -1), T, self.energy_measure, eps
         )
+
+    def energy_breakdown(self, x: np.ndarray, n_samples: int | None = None) -> dict[str, Any]:
+        """Where the electrical energy of one design goes (``docs/actuators.md``).
+
+        Parameters
+        ----------
+        x : array-like, shape (n_var,)
+        n_samples : int, optional
+            Odd sample count of the quadrature (default: the problem's grid).
+
+        Returns
+        -------
+        dict
+            The terms of :meth:`parapath.actuators.ActuatorSet.breakdown` (J; the mean
+            power in W), the peak motor torque (N m), current (A) and speed (rad/s) per
+            drive, and the mechanical measures of the same samples; ``{}`` without a drive
+            model.
+        """
+        if self.actuators is None:
+            return {}
+        x = self.check_x(x)[:1]
+        n = self.n_grid if n_samples is None else check_n_samples(n_samples)
+        d = self._dynamics(x, n, singularity=False, extra=False, path=False)
+        power, tau, ok = self._power(d)
+        T = x[:, -1]
+        out: dict[str, Any] = {
+            k: float(v[0])
+            for k, v in self.actuators.breakdown(tau, d["q_dot"], d["q_ddot"], T).items()
+        }
+        for k, unit in (("torque", "nm"), ("current", "a"), ("speed", "rad_s")):
+            v = np.where(ok[None], d[f"motor_{k}"], 0.0)
+            out[f"peak_motor_{k}_{unit}"] = np.abs(v).max(axis=-1)[:, 0].tolist()
+        for m in (EnergyMeasure.ABSOLUTE, EnergyMeasure.POSITIVE, EnergyMeasure.NET):
+            out[f"mechanical_{m.value}"] = float(
+                energy_from_power(np.moveaxis(power, 0, -1), np.moveaxis(tau, 0, -1), T, m)[0]
+            )
+        out["regeneration"] = self.actuators.regeneration.value
+        return out
 
     def evaluate(
         self,
@@ -1023,12 +1130,13 @@ class TrajectoryProblem:
         power, tau, ok = self._power(d)
         # The quadrature uses the uniform grid only; the limits use every sample.
         pq, tq = power[..., :n], tau[..., :n]
-        energy = self._energy(pq, tq, T, smoothing)
+        mq = (d["q_dot"][..., :n], d["q_ddot"][..., :n])
+        energy = self._energy(pq, tq, T, smoothing, mq)
         w1, w2 = self.weights
         f = w1 * energy / self.energy_guess + w2 * T / self.time_guess
         f_exact = None
         if smoothing > 0.0:
-            exact = self._energy(pq, tq, T)
+            exact = self._energy(pq, tq, T, motion=mq)
             f_exact = w1 * exact / self.energy_guess + w2 * T / self.time_guess
         viol, scale = self._violations(x, d, tau, ok)
         cv = (viol / scale).sum(axis=-1)
@@ -1136,10 +1244,13 @@ class TrajectoryProblem:
         T = x[:, -1]
         d = self._dynamics(x, n, singularity=True, extra=False)
         power, tau, ok = self._power(d)
-        energy = self._energy(power, tau, T)
+        motion = (d["q_dot"], d["q_ddot"])
+        energy = self._energy(power, tau, T, motion=motion)
         w1, w2 = self.weights
         f = w1 * energy / self.energy_guess + w2 * T / self.time_guess
-        half = self._energy(power[..., ::2], tau[..., ::2], T)
+        half = self._energy(
+            power[..., ::2], tau[..., ::2], T, motion=(motion[0][..., ::2], motion[1][..., ::2])
+        )
         f_err = np.abs(w1 * (energy - half) / self.energy_guess) / 3.0
         f_grid = self.evaluate(x).f
         series = _limit_series(self, d)
@@ -1319,13 +1430,22 @@ class Constraint:
         )
 
 
-def _group_names(robot: RobotModel, path: PathLimits | None = None) -> tuple[str, ...]:
+def _group_names(
+    robot: RobotModel, path: PathLimits | None = None, actuators: ActuatorSet | None = None
+) -> tuple[str, ...]:
     """Violation groups of a robot's problem (CaPaMan: CONSTRAINT_NAMES), then ``path``
-    and ``via`` when the problem has keep-out boxes or via points."""
+    and ``via`` when the problem has keep-out boxes or via points, then the motor limits
+    that a drive model bounds (``motor_torque``, ``motor_current``, ``motor_speed``)."""
     passive = (robot.passive_group,) if robot.passive else ()
     extra: tuple[str, ...] = ()
     if path is not None:
         extra = (("path",) if path.boxes.size else ()) + (("via",) if path.points.size else ())
+    if actuators is not None:
+        extra = extra + tuple(
+            f"motor_{name}"
+            for name in ("torque", "current", "speed")
+            if np.any(np.isfinite(getattr(actuators, f"{name}_max")))
+        )
     return (
         "assembly",
         robot.joint_group,
@@ -1445,6 +1565,29 @@ def _constraints(problem: TrajectoryProblem) -> tuple[Constraint, ...]:
                     over="some",
                 )
             )
+    act = problem.actuators
+    if act is not None:
+        for name, key, unit, assembly in (
+            ("torque", "motor_torque", "N m", True),
+            ("current", "motor_current", "A", True),
+            ("speed", "motor_speed", "rad/s", False),
+        ):
+            bound = getattr(act, f"{name}_max")
+            if np.any(np.isfinite(bound)):
+                finite = bound[np.isfinite(bound)]
+                out.append(
+                    Constraint(
+                        f"motor_{name}_max",
+                        f"motor_{name}",
+                        key,
+                        bound,
+                        True,
+                        float(finite.max()),
+                        unit,
+                        absolute=True,
+                        needs_assembly=assembly,
+                    )
+                )
     return tuple(out)
 
 

@@ -55,6 +55,7 @@ def robot_model(kind: str = "capaman", overrides: Mapping[str, Any] | None = Non
     """
     kind = _check_kind(kind)
     over = dict(overrides or {})
+    over.pop("actuators", None)  # the drives: parapath.actuators (config.problem_from_config)
     if kind == "capaman":
         from .capaman import CapamanModel
         from .capaman.model import robot_from_config

@@ -1,0 +1,533 @@
+"""Drive model: motor, gearbox and drive electronics of every actuated joint (SI, batched).
+
+The energy a plant pays for is the electrical energy its drives draw, not the mechanical work
+at the joints. This module maps joint-first arrays of effort ``tau``, speed ``q_dot`` and
+acceleration ``q_ddot`` (shape (n, P, N), as :mod:`parapath.problem` samples them) to the
+motor's torque, current and speed and to the electrical power, with pure elementwise numpy
+(no loop over samples or individuals). Formulas and their choices: ``docs/actuators.md``.
+
+Per joint k (index dropped), with gear ratio r (motor rad per joint rad, or per joint metre
+for a ball screw of lead l: r = 2 pi / l), gearbox efficiency eta, rotor inertia J_m (motor
+plus gearbox input, motor side), torque constant k_t, resistance R, viscous b and Coulomb
+tau_c friction on the motor side::
+
+    omega   = r q_dot                                  motor speed, rad/s
+    tau_g   = tau / (r eta)   if tau q_dot >= 0        the gearbox, by power-flow direction
+            = tau eta / r     otherwise                (driving / back-driven)
+    tau_m   = tau_g + J_m r q_ddot + b omega + tau_c sign(omega)
+    i       = tau_m / k_t
+    p_e     = tau_m omega + R i^2                      electrical power of the drive, W
+
+so the rotor inertia reflected to the joint is r^2 J_m. The power drawn from the supply
+follows the regeneration mode: ``none`` sum_k max(p_e,k, 0); ``bus`` (the drives share a DC
+bus) max(sum_k p_e,k^+ + eta_r p_e,k^-, 0); ``full`` sum_k (p_e,k^+ + eta_r p_e,k^-), with
+p^+ = max(p, 0), p^- = min(p, 0) and eta_r the regeneration efficiency.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from enum import StrEnum
+from importlib import resources
+from typing import Any
+
+import numpy as np
+from scipy.integrate import simpson
+
+from .errors import ParapathInputError
+from .robots.base import Joint, JointKind
+
+__all__ = [
+    "BREAKDOWN_TERMS",
+    "ActuatorSet",
+    "Regeneration",
+    "actuators_from_config",
+    "shipped_actuator_config",
+]
+
+RPM = 2.0 * math.pi / 60.0
+
+#: The terms of :meth:`ActuatorSet.breakdown` that sum to the total (J).
+BREAKDOWN_TERMS = (
+    "mechanical_work",
+    "gearbox_loss",
+    "friction",
+    "copper_loss",
+    "rotor_kinetic",
+    "braking_loss",
+)
+
+
+class Regeneration(StrEnum):
+    """What happens to the power a braking drive returns (docs/actuators.md)."""
+
+    NONE = "none"  #: lost in each drive's brake resistor
+    BUS = "bus"  #: the drives share a DC bus: the net power counts, a negative total is lost
+    FULL = "full"  #: all returned to the supply (times the regeneration efficiency)
+
+    @classmethod
+    def parse(cls, value: Any) -> Regeneration:
+        """Validate a mode name; raises ParapathInputError naming the allowed ones."""
+        try:
+            return cls(value)
+        except ValueError:
+            allowed = ", ".join(m.value for m in cls)
+            raise ParapathInputError(
+                f"actuators.regeneration = {value!r} is not known; use one of: {allowed}"
+            ) from None
+
+
+# key: (attribute, factor to SI, lower bound, lower bound open, unit shown)
+_KEYS: dict[str, tuple[str, float, float, bool, str]] = {
+    "gear_efficiency": ("efficiency", 1.0, 0.0, True, ""),
+    "rotor_inertia_kg_m2": ("rotor_inertia", 1.0, 0.0, False, "kg m^2"),
+    "torque_constant_nm_a": ("torque_constant", 1.0, 0.0, True, "N m/A"),
+    "resistance_ohm": ("resistance", 1.0, 0.0, False, "ohm"),
+    "viscous_nm_s_rad": ("viscous", 1.0, 0.0, False, "N m s/rad"),
+    "coulomb_nm": ("coulomb", 1.0, 0.0, False, "N m"),
+    "torque_max_nm": ("torque_max", 1.0, 0.0, True, "N m"),
+    "current_max_a": ("current_max", 1.0, 0.0, True, "A"),
+    "speed_max_rpm": ("speed_max", RPM, 0.0, True, "rpm"),
+}
+_TEXT_KEYS = ("motor", "gearbox", "source")
+_ALLOWED = (
+    "ratio",
+    "lead_mm",
+    *_KEYS,
+    "regeneration",
+    "regeneration_efficiency",
+    *_TEXT_KEYS,
+)
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class ActuatorSet:
+    """The drives of a robot's n actuated joints (SI, one entry per joint).
+
+    Attributes
+    ----------
+    ratio : ndarray (n,)
+        Motor rad per joint rad (revolute) or per joint metre (ball screw: 2 pi / lead).
+    efficiency : ndarray (n,)
+        Gearbox efficiency in (0, 1], applied by power-flow direction.
+    rotor_inertia : ndarray (n,), kg m^2
+        Motor rotor plus gearbox input, about the motor axis (motor side).
+    torque_constant : ndarray (n,), N m/A
+    resistance : ndarray (n,), ohm
+        Such that the copper loss is R i^2 at the current i = tau_m / k_t (a three-phase
+        winding with sine currents: 1.5 times the phase-to-phase value, k_t per A rms).
+    viscous : ndarray (n,), N m s/rad
+    coulomb : ndarray (n,), N m
+        Friction on the motor side.
+    torque_max : ndarray (n,), N m
+        Peak motor torque (motor side), ``inf`` for none.
+    current_max : ndarray (n,), A
+    speed_max : ndarray (n,), rad/s
+    regeneration : Regeneration
+    regeneration_efficiency : float
+        Fraction of the braking power fed back (``bus`` and ``full``), in [0, 1].
+    description : dict of str
+        Provenance (motor, gearbox, source), for outputs.
+    """
+
+    ratio: np.ndarray
+    efficiency: np.ndarray
+    rotor_inertia: np.ndarray
+    torque_constant: np.ndarray
+    resistance: np.ndarray
+    viscous: np.ndarray
+    coulomb: np.ndarray
+    torque_max: np.ndarray
+    current_max: np.ndarray
+    speed_max: np.ndarray
+    regeneration: Regeneration = Regeneration.NONE
+    regeneration_efficiency: float = 1.0
+    description: Mapping[str, str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        names = (
+            "ratio",
+            "efficiency",
+            "rotor_inertia",
+            "torque_constant",
+            "resistance",
+            "viscous",
+            "coulomb",
+            "torque_max",
+            "current_max",
+            "speed_max",
+        )
+        arrays = [np.atleast_1d(np.asarray(getattr(self, k), dtype=float)) for k in names]
+        n = max(a.size for a in arrays)
+        for name, a in zip(names, arrays, strict=True):
+            if a.ndim != 1 or a.size not in (1, n):
+                raise ParapathInputError(
+                    f"actuators.{name} has {a.size} values; give one or one per joint ({n})"
+                )
+            a = np.broadcast_to(a, (n,))
+            if np.any(np.isnan(a)) or np.any(a == -np.inf):
+                raise ParapathInputError(f"actuators.{name} = {a.tolist()} must be numbers")
+            object.__setattr__(self, name, _frozen(a))
+        for name in ("ratio", "torque_constant", "torque_max", "current_max", "speed_max"):
+            v = getattr(self, name)
+            if np.any(v <= 0.0):
+                raise ParapathInputError(
+                    f"actuators.{name} = {v.tolist()} must be > 0 for every joint"
+                )
+        for name in ("ratio", "torque_constant", "rotor_inertia", "resistance"):
+            v = getattr(self, name)
+            if not np.all(np.isfinite(v)):
+                raise ParapathInputError(f"actuators.{name} = {v.tolist()} must be finite")
+        for name in ("rotor_inertia", "resistance", "viscous", "coulomb"):
+            v = getattr(self, name)
+            if np.any(v < 0.0) or not np.all(np.isfinite(v)):
+                raise ParapathInputError(
+                    f"actuators.{name} = {v.tolist()} must be finite and >= 0 for every joint"
+                )
+        if np.any(self.efficiency <= 0.0) or np.any(self.efficiency > 1.0):
+            raise ParapathInputError(
+                f"actuators.gear_efficiency = {self.efficiency.tolist()} must be in (0, 1]"
+            )
+        object.__setattr__(self, "regeneration", Regeneration.parse(self.regeneration))
+        eta_r = self.regeneration_efficiency
+        if isinstance(eta_r, bool) or not isinstance(eta_r, int | float) or not 0 <= eta_r <= 1:
+            raise ParapathInputError(
+                f"actuators.regeneration_efficiency = {eta_r!r} must be a number in [0, 1]"
+            )
+        object.__setattr__(self, "regeneration_efficiency", float(eta_r))
+        object.__setattr__(self, "description", dict(self.description))
+
+    @property
+    def n_joints(self) -> int:
+        """Number of drives n."""
+        return int(self.ratio.size)
+
+    def _col(self, name: str) -> np.ndarray:
+        """A per-joint parameter as (n, 1, 1), to broadcast over (n, P, N)."""
+        return getattr(self, name)[:, None, None]
+
+    # ------------------------------------------------------------------ motor side
+
+    def motor_states(
+        self,
+        tau: np.ndarray,
+        q_dot: np.ndarray,
+        q_ddot: np.ndarray,
+        smoothing: float = 0.0,
+    ) -> dict[str, np.ndarray]:
+        """Motor torque (N m), current (A) and speed (rad/s), each (n, P, N).
+
+        Parameters
+        ----------
+        tau, q_dot, q_ddot : ndarray (n, P, N)
+            Joint effort (N m or N), speed and acceleration (SI), joint-first.
+        smoothing : float, W
+            If > 0, the gearbox switch and sign(omega) are smoothed over a power (and
+            friction power) of this size, for gradient methods; 0: exact.
+
+        Returns
+        -------
+        dict with ``motor_torque``, ``motor_current``, ``motor_speed``.
+        """
+        r, eta = self._col("ratio"), self._col("efficiency")
+        omega = r * q_dot
+        power = tau * q_dot
+        driving = _step(power, smoothing)
+        # tau / (r eta) when driving the load, tau eta / r when back-driven.
+        tau_g = tau / r * (eta + (1.0 / eta - eta) * driving)
+        tc = self._col("coulomb")
+        if smoothing > 0.0:
+            w_eps = smoothing / np.maximum(tc, 1e-12)
+            sign = omega / np.sqrt(omega * omega + w_eps * w_eps)
+        else:
+            sign = np.sign(omega)
+        tau_m = tau_g + self._col("rotor_inertia") * r * q_ddot + self._col("viscous") * omega
+        tau_m = tau_m + tc * sign
+        return {
+            "motor_torque": tau_m,
+            "motor_current": tau_m / self._col("torque_constant"),
+            "motor_speed": omega,
+        }
+
+    def electrical_power(
+        self,
+        tau: np.ndarray,
+        q_dot: np.ndarray,
+        q_ddot: np.ndarray,
+        smoothing: float = 0.0,
+    ) -> np.ndarray:
+        """Electrical power of every drive p_e = tau_m omega + R i^2, (n, P, N), W."""
+        m = self.motor_states(tau, q_dot, q_ddot, smoothing)
+        i = m["motor_current"]
+        return m["motor_torque"] * m["motor_speed"] + self._col("resistance") * i * i
+
+    def drawn_power(self, p_e: np.ndarray, smoothing: float = 0.0) -> np.ndarray:
+        """Power drawn from the supply (P, N), W, from the drives' powers p_e (n, P, N).
+
+        ``smoothing`` (W) > 0 replaces max(p, 0) by (p + sqrt(p^2 + eps^2) - eps) / 2.
+        """
+        eta_r = self.regeneration_efficiency
+        pos = _positive(p_e, smoothing)
+        if self.regeneration is Regeneration.NONE:
+            return pos.sum(axis=0)
+        net = (pos + eta_r * (p_e - pos)).sum(axis=0)  # p^+ + eta_r p^-
+        if self.regeneration is Regeneration.FULL:
+            return net
+        return _positive(net, smoothing)
+
+    def supply_power(
+        self,
+        tau: np.ndarray,
+        q_dot: np.ndarray,
+        q_ddot: np.ndarray,
+        smoothing: float = 0.0,
+    ) -> np.ndarray:
+        """:meth:`drawn_power` of the joint states (n, P, N): (P, N), W."""
+        return self.drawn_power(self.electrical_power(tau, q_dot, q_ddot, smoothing), smoothing)
+
+    def breakdown(
+        self, tau: np.ndarray, q_dot: np.ndarray, q_ddot: np.ndarray, duration: np.ndarray
+    ) -> dict[str, np.ndarray]:
+        """Where the electrical energy of sampled moves goes, each (P,), J.
+
+        Parameters
+        ----------
+        tau, q_dot, q_ddot : ndarray (n, P, N)
+            Joint-first samples on a uniform grid over [0, T] (N odd, composite Simpson).
+        duration : ndarray (P,), s
+
+        Returns
+        -------
+        dict
+            The terms of :data:`BREAKDOWN_TERMS`, which sum to ``electrical``:
+            ``mechanical_work`` (net joint work, integral of sum tau q_dot), ``gearbox_loss``,
+            ``friction`` (viscous and Coulomb), ``copper_loss`` (R i^2), ``rotor_kinetic``
+            (integral of J_m omega omega_dot: the change of the rotors' kinetic energy, 0
+            rest to rest) and ``braking_loss`` (braking power the supply does not get back);
+            and besides: ``electrical`` (the energy drawn, J), ``regenerated`` (the braking
+            energy at the drives' terminals, integral of sum max(-p_e, 0)), ``recovered``
+            (``regenerated - braking_loss``: what the bus or supply reused) and
+            ``electrical_mean_power`` (W).
+        """
+        n_t = tau.shape[-1]
+        dt = np.asarray(duration, dtype=float) / (n_t - 1)
+        r, eta = self._col("ratio"), self._col("efficiency")
+        m = self.motor_states(tau, q_dot, q_ddot)
+        omega, i = m["motor_speed"], m["motor_current"]
+        power = tau * q_dot
+        tau_g = np.where(power >= 0.0, tau / (r * eta), tau * eta / r)
+        p_e = m["motor_torque"] * omega + self._col("resistance") * i * i
+        drawn = self.drawn_power(p_e)
+        terms = {
+            "mechanical_work": power.sum(axis=0),
+            "gearbox_loss": (tau_g * omega - power).sum(axis=0),
+            "friction": (
+                self._col("viscous") * omega * omega + self._col("coulomb") * np.abs(omega)
+            ).sum(axis=0),
+            "copper_loss": (self._col("resistance") * i * i).sum(axis=0),
+            "rotor_kinetic": (self._col("rotor_inertia") * r * q_ddot * omega).sum(axis=0),
+            "braking_loss": drawn - p_e.sum(axis=0),
+            "electrical": drawn,
+            "regenerated": np.maximum(-p_e, 0.0).sum(axis=0),
+        }
+        out = {k: simpson(v, dx=1.0, axis=-1) * dt for k, v in terms.items()}
+        out["recovered"] = out["regenerated"] - out["braking_loss"]
+        out["electrical_mean_power"] = out["electrical"] / duration
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready record (SI; speeds also in rpm)."""
+        return {
+            **self.description,
+            "ratio": self.ratio.tolist(),
+            "gear_efficiency": self.efficiency.tolist(),
+            "rotor_inertia_kg_m2": self.rotor_inertia.tolist(),
+            "reflected_inertia_kg_m2": (self.rotor_inertia * self.ratio**2).tolist(),
+            "torque_constant_nm_a": self.torque_constant.tolist(),
+            "resistance_ohm": self.resistance.tolist(),
+            "viscous_nm_s_rad": self.viscous.tolist(),
+            "coulomb_nm": self.coulomb.tolist(),
+            "torque_max_nm": self.torque_max.tolist(),
+            "current_max_a": self.current_max.tolist(),
+            "speed_max_rad_s": self.speed_max.tolist(),
+            "speed_max_rpm": (self.speed_max / RPM).tolist(),
+            "regeneration": self.regeneration.value,
+            "regeneration_efficiency": self.regeneration_efficiency,
+        }
+
+    @classmethod
+    def ideal(cls, n: int, regeneration: Regeneration | str = Regeneration.NONE) -> ActuatorSet:
+        """Lossless direct drives (ratio 1, efficiency 1, no R, friction or inertia, no
+        limits): the electrical energy is then the positive (``none``) or net (``full``)
+        mechanical work."""
+        one, zero, inf = np.ones(n), np.zeros(n), np.full(n, np.inf)
+        return cls(one, one, zero, one, zero, zero, zero, inf, inf, inf, regeneration, 1.0)
+
+
+def _step(x: np.ndarray, eps: float) -> np.ndarray:
+    """1 where x >= 0, else 0; smoothed to (1 + x / sqrt(x^2 + eps^2)) / 2 when eps > 0."""
+    if eps > 0.0:
+        return 0.5 * (1.0 + x / np.sqrt(x * x + eps * eps))
+    return (x >= 0.0).astype(float)
+
+
+def _positive(x: np.ndarray, eps: float) -> np.ndarray:
+    """max(x, 0); smoothed to (x + sqrt(x^2 + eps^2) - eps) / 2 (within eps / 2) when eps > 0."""
+    if eps > 0.0:
+        return 0.5 * (x + np.sqrt(x * x + eps * eps) - eps)
+    return np.maximum(x, 0.0)
+
+
+# ---------------------------------------------------------------------------- configs
+
+
+def shipped_actuator_config(kind: str) -> dict[str, Any]:
+    """The ``[actuators]`` table of a shipped robot's TOML (``{}`` if it has none)."""
+    try:
+        text = resources.files(f"parapath.robots.{kind}").joinpath(f"data/{kind}.toml")
+        data = tomllib.loads(text.read_text("utf-8"))
+    except (ModuleNotFoundError, FileNotFoundError):
+        return {}
+    return dict(data.get("actuators", {}))
+
+
+def _values(key: str, value: Any, n: int) -> np.ndarray:
+    """A number or a list of n numbers from a config, as (n,) floats."""
+    items = value if isinstance(value, list | tuple) else [value]
+    ok = all(isinstance(v, int | float) and not isinstance(v, bool) for v in items)
+    if not ok or len(items) not in (1, n):
+        raise ParapathInputError(
+            f"actuators.{key} = {value!r} must be a number or a list of {n} numbers (one per "
+            "actuated joint)"
+        )
+    try:
+        return np.broadcast_to(np.array(items, dtype=float), (n,)).copy()
+    except OverflowError:
+        raise ParapathInputError(f"actuators.{key} = {value!r} is too large") from None
+
+
+def actuators_from_config(
+    section: Mapping[str, Any],
+    joints: Sequence[Joint],
+    overrides: Mapping[str, Any] | None = None,
+) -> ActuatorSet:
+    """The drives of a robot from an ``[actuators]`` table (display units in the key names).
+
+    Parameters
+    ----------
+    section : mapping
+        The robot TOML's ``[actuators]`` table (:func:`shipped_actuator_config`).
+    joints : sequence of Joint
+        The robot's actuated joints: revolute ones take ``ratio``, prismatic ones (ball
+        screws) ``lead_mm``.
+    overrides : mapping, optional
+        Keys replacing those of ``section`` (a config's ``[robot.actuators]``).
+
+    Raises
+    ------
+    ParapathInputError
+        An unknown key, a wrong type, a value out of range, or a ratio / lead that does not
+        fit the joint kind, naming the key.
+    """
+    data = dict(section)
+    for key, value in (overrides or {}).items():
+        if key not in _ALLOWED:
+            raise ParapathInputError(
+                f"unknown actuators key '{key}'; allowed: {', '.join(_ALLOWED)}"
+            )
+        if key == "lead_mm":
+            data.pop("ratio", None)
+        if key == "ratio":
+            data.pop("lead_mm", None)
+        data[key] = value
+    unknown = sorted(set(data) - set(_ALLOWED))
+    if unknown:
+        raise ParapathInputError(
+            f"unknown actuators key '{unknown[0]}'; allowed: {', '.join(_ALLOWED)}"
+        )
+    if not data:
+        raise ParapathInputError(
+            "the robot has no [actuators] section: give one (docs/actuators.md) to use the "
+            "electrical energy measures or the motor limits"
+        )
+    n = len(joints)
+    missing = [k for k in ("torque_constant_nm_a",) if k not in data]
+    if missing or not ({"ratio", "lead_mm"} & set(data)):
+        raise ParapathInputError(
+            "actuators needs 'ratio' (revolute joints) or 'lead_mm' (ball screws) and "
+            "'torque_constant_nm_a'"
+        )
+    prismatic = np.array([j.kind is JointKind.PRISMATIC for j in joints])
+    if "ratio" in data:
+        if prismatic.any():
+            raise ParapathInputError(
+                "actuators.ratio is for revolute joints; the robot's joints "
+                f"{[j.name for j, p in zip(joints, prismatic, strict=True) if p]} are "
+                "prismatic: give the ball screw's lead_mm instead"
+            )
+        ratio = _values("ratio", data["ratio"], n)
+    else:
+        if not prismatic.all():
+            raise ParapathInputError(
+                "actuators.lead_mm is for prismatic joints (ball screws); the robot's "
+                "revolute joints need 'ratio' instead"
+            )
+        lead = _values("lead_mm", data["lead_mm"], n) * 1e-3
+        if np.any(lead <= 0.0) or not np.all(np.isfinite(lead)):
+            raise ParapathInputError(
+                f"actuators.lead_mm = {data['lead_mm']!r} must be finite and > 0"
+            )
+        ratio = 2.0 * math.pi / lead
+    kw: dict[str, np.ndarray] = {}
+    defaults = {
+        "gear_efficiency": 1.0,
+        "rotor_inertia_kg_m2": 0.0,
+        "resistance_ohm": 0.0,
+        "viscous_nm_s_rad": 0.0,
+        "coulomb_nm": 0.0,
+        "torque_max_nm": math.inf,
+        "current_max_a": math.inf,
+        "speed_max_rpm": math.inf,
+    }
+    for key, (attr, factor, lo, lo_open, unit) in _KEYS.items():
+        v = _values(key, data.get(key, defaults.get(key)), n) * factor
+        bad = (v <= lo) if lo_open else (v < lo)
+        if np.any(bad) or np.any(np.isnan(v)):
+            rel = ">" if lo_open else ">="
+            shown = data.get(key, defaults.get(key))
+            raise ParapathInputError(
+                f"actuators.{key} = {shown!r} {unit} is not allowed: need {rel} {lo:g} for every "
+                "joint; check the datasheet value".replace("  ", " ")
+            )
+        kw[attr] = v
+    if np.any(kw["efficiency"] > 1.0):
+        raise ParapathInputError(
+            f"actuators.gear_efficiency = {data['gear_efficiency']!r} must be in (0, 1]"
+        )
+    eta_r = data.get("regeneration_efficiency", 1.0)
+    if isinstance(eta_r, bool) or not isinstance(eta_r, int | float) or not 0 <= eta_r <= 1:
+        raise ParapathInputError(
+            f"actuators.regeneration_efficiency = {eta_r!r} must be a number in [0, 1]"
+        )
+    desc = {}
+    for key in _TEXT_KEYS:
+        if key in data:
+            if not isinstance(data[key], str):
+                raise ParapathInputError(f"actuators.{key} = {data[key]!r} must be a string")
+            desc[key] = data[key]
+    return ActuatorSet(
+        ratio=ratio,
+        regeneration=Regeneration.parse(data.get("regeneration", "none")),
+        regeneration_efficiency=float(eta_r),
+        description=desc,
+        **kw,
+    )
