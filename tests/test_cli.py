@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 from scipy.integrate import simpson
 
+from parapath.actuators import robot_actuators
 from parapath.cli import main
 from parapath.problem import EnergyMeasure, Limits, Task, TrajectoryProblem
 from parapath.reporting.folders import MANIFEST_NAME, write_manifest
@@ -162,6 +163,14 @@ def test_torques_prints_peak_torques_and_energies(capsys):
         "torque_squared": (simpson((st["tau"] ** 2).sum(axis=1), x=t), "N^2 m^2 s"),
         "net": (simpson(power.sum(axis=1), x=t), "J"),
     }
+    # The drive energy of the shipped [actuators] (regeneration "none"): the breakdown's
+    # scipy Simpson on the same samples (docs/actuators.md).
+    drives = robot_actuators(p.robot)
+    jf = [st[k].T[:, None, :] for k in ("tau", "q_dot", "q_ddot")]
+    electrical = drives.breakdown(*jf, np.array([2.0]))["electrical"][0]
+    expected["electrical"] = (electrical, "J")
+    expected["mean_electrical_power"] = (electrical / 2.0, "W")
+    assert "electrical energy breakdown" in out and "motor peaks" in out
     rows = table_rows(out)
     cranks = ("crank 1", "crank 2", "crank 3")
     peaks = {r[0]: float(r[1]) for r in rows if len(r) == 2 and r[0] in cranks}

@@ -45,6 +45,7 @@ __all__ = [
     "ActuatorSet",
     "Regeneration",
     "actuators_from_config",
+    "robot_actuators",
     "shipped_actuator_config",
 ]
 
@@ -374,9 +375,12 @@ class ActuatorSet:
 
 
 def _step(x: np.ndarray, eps: float) -> np.ndarray:
-    """1 where x >= 0, else 0; smoothed to (1 + x / sqrt(x^2 + eps^2)) / 2 when eps > 0."""
+    """1 where x >= 0, else 0; with eps > 0, 1 + x / sqrt(x^2 + eps^2) for x < 0: continuous,
+    and still 1 at x = 0 (a joint holding a load at rest drives it: ``docs/actuators.md``)."""
     if eps > 0.0:
-        return 0.5 * (1.0 + x / np.sqrt(x * x + eps * eps))
+        with np.errstate(invalid="ignore"):
+            soft = 1.0 + np.minimum(x, 0.0) / np.sqrt(x * x + eps * eps)
+        return soft
     return (x >= 0.0).astype(float)
 
 
@@ -531,3 +535,32 @@ def actuators_from_config(
         description=desc,
         **kw,
     )
+
+
+def robot_actuators(
+    robot: Any,
+    file_section: Mapping[str, Any] | None = None,
+    overrides: Mapping[str, Any] | None = None,
+) -> ActuatorSet:
+    """The drives of a robot: its shipped ``[actuators]`` table (by ``robot.kind``), then a
+    robot file's table, then a config's ``[robot.actuators]`` overrides, key by key."""
+    data = shipped_actuator_config(robot.kind)
+    for layer in (file_section, overrides):
+        if layer:
+            data = {**data, **_checked_layer(layer)}
+            if "lead_mm" in layer:
+                data.pop("ratio", None)
+            if "ratio" in layer:
+                data.pop("lead_mm", None)
+    return actuators_from_config(data, robot.actuated)
+
+
+def _checked_layer(layer: Mapping[str, Any]) -> dict[str, Any]:
+    if not isinstance(layer, Mapping):
+        raise ParapathInputError(f"actuators must be a table of drive settings, got {layer!r}")
+    for key in layer:
+        if key not in _ALLOWED:
+            raise ParapathInputError(
+                f"unknown actuators key '{key}'; allowed: {', '.join(_ALLOWED)}"
+            )
+    return dict(layer)

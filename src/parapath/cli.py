@@ -14,6 +14,7 @@ one line too.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
 import sys
@@ -211,6 +212,7 @@ def _cmd_ik(args: argparse.Namespace) -> int:
 def _cmd_torques(args: argparse.Namespace) -> int:
     import numpy as np
 
+    from .actuators import BREAKDOWN_TERMS, Regeneration
     from .problem import (
         ENERGY_UNITS,
         EnergyMeasure,
@@ -256,9 +258,18 @@ def _cmd_torques(args: argparse.Namespace) -> int:
     st = p.states(p.x_guess, p.n_grid)
     power = (st["tau"] * st["q_dot"])[None]
     labels = [j.label for j in robot.actuated]
+    drives = _cli_actuators(robot, args)
     rows = []
     for m in EnergyMeasure:
-        e = energy_from_power(power, st["tau"][None], np.array([args.time]), m)[0]
+        e = energy_from_power(
+            power,
+            st["tau"][None],
+            np.array([args.time]),
+            m,
+            q_dot=st["q_dot"][None],
+            q_ddot=st["q_ddot"][None],
+            actuators=drives,
+        )[0]
         rows.append((m.value, f"{e:.6g}", ENERGY_UNITS[m]))
     peak = ev.peak_torque[0]
     con = _console()
@@ -270,7 +281,60 @@ def _cmd_torques(args: argparse.Namespace) -> int:
         )
     )
     con.print(_table("energies", ("measure", "value", "unit"), rows))
+    joint_first = [st[k].T[:, None, :] for k in ("tau", "q_dot", "q_ddot")]
+    modes = list(Regeneration)
+    parts = [
+        dataclasses.replace(drives, regeneration=mode).breakdown(
+            *joint_first, np.array([args.time])
+        )
+        for mode in modes
+    ]
+    terms = (*BREAKDOWN_TERMS, "electrical", "regenerated", "recovered")
+    con.print(
+        _table(
+            f"electrical energy breakdown [J] ({drives.description.get('motor', 'drives')}, "
+            f"regeneration = {drives.regeneration.value} in the energies above)",
+            ("term", *(f"regeneration = {m.value}" for m in modes)),
+            [
+                (
+                    t if t != "electrical" else "total (electrical)",
+                    *(f"{b[t][0]:.6g}" for b in parts),
+                )
+                for t in terms
+            ],
+        )
+    )
+    ms = drives.motor_states(*joint_first)
+    con.print(
+        _table(
+            "motor peaks",
+            ("actuator", "|torque| [N m]", "|current| [A]", "|speed| (rpm)"),
+            [
+                (
+                    labels[k],
+                    f"{np.abs(ms['motor_torque'][k]).max():.5g}",
+                    f"{np.abs(ms['motor_current'][k]).max():.5g}",
+                    f"{np.abs(ms['motor_speed'][k]).max() * 60 / (2 * np.pi):.5g}",
+                )
+                for k in range(len(labels))
+            ],
+        )
+    )
     return 0
+
+
+def _cli_actuators(robot, args: argparse.Namespace):
+    """The drives of ``parapath torques``: the robot's (file's) [actuators] section, with
+    ``--regeneration`` if given."""
+    from .actuators import robot_actuators
+    from .errors import read_toml
+
+    section = None
+    if args.robot is not None and Path(args.robot).is_file():
+        raw = read_toml(args.robot, "robot file")
+        section = dict(raw.get("robot", raw)).get("actuators")
+    over = {} if args.regeneration is None else {"regeneration": args.regeneration}
+    return robot_actuators(robot, section, over)
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
@@ -571,6 +635,11 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--time", type=_number, default=2.0, metavar="S", help="travel time, s")
     sp.add_argument(
         "--robot", metavar="KIND|FILE", help="capaman (default), delta, or a robot TOML"
+    )
+    sp.add_argument(
+        "--regeneration",
+        choices=("none", "bus", "full"),
+        help="regeneration mode of the drives (default: the robot TOML's [actuators])",
     )
     sp.set_defaults(func=_cmd_torques)
 

@@ -65,7 +65,7 @@ from typing import Any
 
 import numpy as np
 
-from .actuators import actuators_from_config, shipped_actuator_config
+from .actuators import robot_actuators
 from .errors import ParapathInputError, read_toml
 from .path import PathLimits
 from .problem import EnergyMeasure, Limits, Task, TrajectoryProblem
@@ -458,12 +458,8 @@ def problem_from_config(
     measure = EnergyMeasure.parse(obj["energy_measure"])
     actuators = None
     if obj.get("actuators", measure.electrical):
-        section = {**shipped_actuator_config(robot.kind)}
         try:
-            actuators = actuators_from_config(section, robot.actuated, act_file)
-            if act_over:
-                base = {**section, **act_file}
-                actuators = actuators_from_config(base, robot.actuated, act_over)
+            actuators = robot_actuators(robot, act_file, act_over)
         except ParapathInputError as exc:
             raise ParapathInputError(f"config 'robot.actuators': {exc}") from None
     elif act_over:

@@ -187,6 +187,8 @@ def problem_to_dict(problem: TrajectoryProblem) -> dict[str, Any]:
     }
     if problem.path is not None:  # only with path constraints: other records unchanged
         out["path"] = problem.path.to_dict()
+    if problem.actuators is not None:  # only with a drive model (docs/actuators.md)
+        out["actuators"] = problem.actuators.to_dict()
     return out
 
 
@@ -211,6 +213,11 @@ def result_to_dict(result: Result) -> dict[str, Any]:
             "first_order_optimality": result.first_order_optimality,
         },
         "dense_check": None if result.dense_check is None else result.dense_check.to_dict(),
+        **(
+            {"energy_breakdown": _breakdown(problem, result)}
+            if problem.actuators is not None
+            else {}
+        ),
         "run": {
             "method": result.method,
             "settings": result.settings,
@@ -224,6 +231,16 @@ def result_to_dict(result: Result) -> dict[str, Any]:
         "versions": result.versions or package_versions(),
     }
     return _jsonable(out)
+
+
+def _breakdown(problem: TrajectoryProblem, result: Result) -> dict[str, Any]:
+    """The electrical energy breakdown on the grid of the reported energy (the dense
+    check's, when there is one), with that grid's size."""
+    n = None if result.dense_check is None else int(result.dense_check.n_samples)
+    out = problem.energy_breakdown(result.x, n_samples=n)
+    out["n_samples"] = problem.n_grid if n is None else n
+    out["unit"] = "J (electrical_mean_power: W)"
+    return out
 
 
 def write_json(path: str | Path, data: dict[str, Any]) -> Path:
