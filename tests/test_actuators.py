@@ -115,18 +115,19 @@ def test_regeneration_modes_order():
 
 
 def one_joint(**kw) -> ActuatorSet:
-    base = dict(
-        ratio=10.0,
-        efficiency=0.8,
-        rotor_inertia=0.0,
-        torque_constant=0.1,
-        resistance=2.0,
-        viscous=0.001,
-        coulomb=0.01,
-        torque_max=math.inf,
-        current_max=math.inf,
-        speed_max=math.inf,
-    )
+    base = {
+        "ratio": 10.0,
+        "efficiency": 0.8,
+        "rotor_inertia": 0.0,
+        "torque_constant": 0.1,
+        "resistance": 2.0,
+        "viscous": 0.001,
+        "coulomb": 0.01,
+        "torque_max": math.inf,
+        "current_max": math.inf,
+        "speed_max": math.inf,
+        "coulomb_speed": 0.0,  # exact sign(omega) and power-flow switch
+    }
     base.update(kw)
     return ActuatorSet(**base)
 
@@ -159,9 +160,7 @@ def test_hand_computed_driving_joint():
         assert b[key][0] == pytest.approx(value, rel=1e-13), key
 
 
-@pytest.mark.parametrize(
-    ("mode", "expected"), [("none", 0.0), ("bus", 0.0), ("full", -1.0836)]
-)
+@pytest.mark.parametrize(("mode", "expected"), [("none", 0.0), ("bus", 0.0), ("full", -1.0836)])
 def test_hand_computed_braking_joint(mode, expected):
     """Back-driven: tau = -2 N m at q_dot = 1 rad/s, R = 0.1 ohm. tau_g = -2 x 0.8 / 10 =
     -0.16 N m, tau_m = -0.16 + 0.01 + 0.01 = -0.14 N m, i = -1.4 A, p_e = -1.4 + 0.1 x 1.96
@@ -227,9 +226,7 @@ def test_motor_limits_are_constraint_groups():
     b = prob.energy_breakdown(prob.x_guess)
     peak = max(b["peak_motor_torque_nm"])
     # A torque limit of half the guess's peak motor torque is broken, by peak - limit.
-    tight = with_drives(
-        prob, dataclasses.replace(prob.actuators, torque_max=np.full(3, peak / 2))
-    )
+    tight = with_drives(prob, dataclasses.replace(prob.actuators, torque_max=np.full(3, peak / 2)))
     v = tight.evaluate(tight.x_guess).violations(0)
     assert v["motor_torque"] == pytest.approx(peak / 2, rel=1e-9)
     # ... and the continuous-time check holds it like the other limits.
@@ -280,7 +277,7 @@ def test_ball_screw_lead():
     drives = actuators_from_config({"lead_mm": 5.0, "torque_constant_nm_a": 0.1}, joints)
     # 2 pi rad per 5 mm of travel.
     np.testing.assert_allclose(drives.ratio, 2 * np.pi / 5e-3, rtol=1e-15)
-    with pytest.raises(ParapathInputError, match="prismatic.*lead_mm"):
+    with pytest.raises(ParapathInputError, match=r"prismatic.*lead_mm"):
         actuators_from_config({"ratio": 10.0, "torque_constant_nm_a": 0.1}, joints)
 
 

@@ -32,8 +32,10 @@ def test_config_example_optimizes(path):
     assert res.feasible, res.violations
     # The travel time respects the config's bounds (bound-constrained variable, 1e-12 s).
     assert problem.limits.time_min - 1e-12 <= res.time <= problem.limits.time_max + 1e-12
-    # The guess is in the initial population, so the best point is no worse than it (f = 1).
-    assert res.f <= 1.0 + 1e-12
+    # The guess is in the initial population, so the best point is no worse than it (f = 1)
+    # when it is feasible (the Delta examples' guesses cross the keep-out box: f may be > 1).
+    if problem.evaluate(problem.x_guess).cv[0] == 0.0:
+        assert res.f <= 1.0 + 1e-12
     assert cfg.method == "hybrid"
 
 

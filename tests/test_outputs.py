@@ -153,11 +153,19 @@ def test_result_to_dict_json_and_robot(index, tmp_path):
     back = json.loads(text)
     assert back == data  # JSON-native values only
     assert back["format"] == "parapath-result/1"
-    assert set(back) == {"format", "problem", "result", "dense_check", "run", "versions"}
+    keys = {"format", "problem", "result", "dense_check", "run", "versions"}
+    if problem.actuators is not None:  # the electrical examples: the drive record too
+        keys.add("energy_breakdown")
+        b = back["energy_breakdown"]
+        # The breakdown of the reported energy (same grid: 1e-12 relative, rounding only).
+        assert b["electrical"] == pytest.approx(res.energy, rel=1e-12)
+        assert back["problem"]["actuators"]["regeneration"] == b["regeneration"]
+    assert set(back) == keys
     # CaPaMan's groups, or the robot's own (and path, via) for the Delta example.
     assert set(back["result"]["violations"]) == set(problem.constraint_names)
     if problem.robot.kind == "capaman":
-        assert problem.constraint_names == CONSTRAINT_NAMES
+        motor = ("motor_torque", "motor_current", "motor_speed") if problem.actuators else ()
+        assert problem.constraint_names == (*CONSTRAINT_NAMES, *motor)
     assert back["result"]["design_vector"] == res.x.tolist()
     assert back["result"]["f"] == res.f and back["result"]["time_s"] == res.time
     assert back["run"]["n_evaluations"] == res.n_evaluations

@@ -12,13 +12,18 @@ plus gearbox input, motor side), torque constant k_t, resistance R, viscous b an
 tau_c friction on the motor side::
 
     omega   = r q_dot                                  motor speed, rad/s
-    tau_g   = tau / (r eta)   if tau q_dot >= 0        the gearbox, by power-flow direction
-            = tau eta / r     otherwise                (driving / back-driven)
+    tau_g   = tau / (r eta)   if tau q_dot > 0         the gearbox, by power-flow direction
+            = tau eta / r     if tau q_dot < 0         (driving / back-driven)
     tau_m   = tau_g + J_m r q_ddot + b omega + tau_c sign(omega)
     i       = tau_m / k_t
     p_e     = tau_m omega + R i^2                      electrical power of the drive, W
 
-so the rotor inertia reflected to the joint is r^2 J_m. The power drawn from the supply
+so the rotor inertia reflected to the joint is r^2 J_m. Both switches, sign(omega) and the
+power-flow direction sign(tau) sign(omega), are regularised over a motor speed omega_s
+(``coulomb_speed``, default 1 rpm): sign(omega) ~ omega / sqrt(omega^2 + omega_s^2), so that
+the motor torque is continuous in the design (a jump would stall gradient methods on the
+motor-torque constraints) and at standstill the gearbox sits half-way between 1/eta and eta.
+omega_s = 0 gives the exact switches. The power drawn from the supply
 follows the regeneration mode: ``none`` sum_k max(p_e,k, 0); ``bus`` (the drives share a DC
 bus) max(sum_k p_e,k^+ + eta_r p_e,k^-, 0); ``full`` sum_k (p_e,k^+ + eta_r p_e,k^-), with
 p^+ = max(p, 0), p^- = min(p, 0) and eta_r the regeneration efficiency.
@@ -100,6 +105,7 @@ _ALLOWED = (
     *_KEYS,
     "regeneration",
     "regeneration_efficiency",
+    "coulomb_speed_rpm",
     *_TEXT_KEYS,
 )
 
@@ -136,6 +142,8 @@ class ActuatorSet:
     regeneration : Regeneration
     regeneration_efficiency : float
         Fraction of the braking power fed back (``bus`` and ``full``), in [0, 1].
+    coulomb_speed : float, rad/s
+        Regularisation speed omega_s of sign(omega) (motor side), >= 0; 0: exact switches.
     description : dict of str
         Provenance (motor, gearbox, source), for outputs.
     """
@@ -152,6 +160,7 @@ class ActuatorSet:
     speed_max: np.ndarray
     regeneration: Regeneration = Regeneration.NONE
     regeneration_efficiency: float = 1.0
+    coulomb_speed: float = RPM
     description: Mapping[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -205,6 +214,12 @@ class ActuatorSet:
                 f"actuators.regeneration_efficiency = {eta_r!r} must be a number in [0, 1]"
             )
         object.__setattr__(self, "regeneration_efficiency", float(eta_r))
+        ws = self.coulomb_speed
+        if isinstance(ws, bool) or not isinstance(ws, int | float) or not 0 <= ws < math.inf:
+            raise ParapathInputError(
+                f"actuators.coulomb_speed = {ws!r} rad/s must be a finite number >= 0"
+            )
+        object.__setattr__(self, "coulomb_speed", float(ws))
         object.__setattr__(self, "description", dict(self.description))
 
     @property
@@ -219,11 +234,7 @@ class ActuatorSet:
     # ------------------------------------------------------------------ motor side
 
     def motor_states(
-        self,
-        tau: np.ndarray,
-        q_dot: np.ndarray,
-        q_ddot: np.ndarray,
-        smoothing: float = 0.0,
+        self, tau: np.ndarray, q_dot: np.ndarray, q_ddot: np.ndarray
     ) -> dict[str, np.ndarray]:
         """Motor torque (N m), current (A) and speed (rad/s), each (n, P, N).
 
@@ -231,33 +242,31 @@ class ActuatorSet:
         ----------
         tau, q_dot, q_ddot : ndarray (n, P, N)
             Joint effort (N m or N), speed and acceleration (SI), joint-first.
-        smoothing : float, W
-            If > 0, the gearbox switch and sign(omega) are smoothed over a power (and
-            friction power) of this size, for gradient methods; 0: exact.
 
         Returns
         -------
         dict with ``motor_torque``, ``motor_current``, ``motor_speed``.
         """
-        r, eta = self._col("ratio"), self._col("efficiency")
-        omega = r * q_dot
-        power = tau * q_dot
-        driving = _step(power, smoothing)
-        # tau / (r eta) when driving the load, tau eta / r when back-driven.
-        tau_g = tau / r * (eta + (1.0 / eta - eta) * driving)
-        tc = self._col("coulomb")
-        if smoothing > 0.0:
-            w_eps = smoothing / np.maximum(tc, 1e-12)
-            sign = omega / np.sqrt(omega * omega + w_eps * w_eps)
-        else:
-            sign = np.sign(omega)
-        tau_m = tau_g + self._col("rotor_inertia") * r * q_ddot + self._col("viscous") * omega
-        tau_m = tau_m + tc * sign
+        tau_m, omega, _, _ = self._motor(tau, q_dot, q_ddot)
         return {
             "motor_torque": tau_m,
             "motor_current": tau_m / self._col("torque_constant"),
             "motor_speed": omega,
         }
+
+    def _motor(self, tau: np.ndarray, q_dot: np.ndarray, q_ddot: np.ndarray):
+        """(tau_m, omega, regularised sign(omega), tau_g), each (n, P, N)."""
+        r, eta = self._col("ratio"), self._col("efficiency")
+        omega = r * q_dot
+        ws = self.coulomb_speed
+        sign = omega / np.sqrt(omega * omega + ws * ws) if ws > 0.0 else np.sign(omega)
+        # Power flows to the load (driving: 1) or back (back-driven: 0).
+        driving = 0.5 * (1.0 + np.sign(tau) * sign)
+        # tau / (r eta) when driving the load, tau eta / r when back-driven.
+        tau_g = tau / r * (eta + (1.0 / eta - eta) * driving)
+        tau_m = tau_g + self._col("rotor_inertia") * r * q_ddot + self._col("viscous") * omega
+        tau_m = tau_m + self._col("coulomb") * sign
+        return tau_m, omega, sign, tau_g
 
     def electrical_power(
         self,
@@ -266,10 +275,13 @@ class ActuatorSet:
         q_ddot: np.ndarray,
         smoothing: float = 0.0,
     ) -> np.ndarray:
-        """Electrical power of every drive p_e = tau_m omega + R i^2, (n, P, N), W."""
-        m = self.motor_states(tau, q_dot, q_ddot, smoothing)
-        i = m["motor_current"]
-        return m["motor_torque"] * m["motor_speed"] + self._col("resistance") * i * i
+        """Electrical power of every drive p_e = tau_m omega + R i^2, (n, P, N), W.
+
+        ``smoothing`` is accepted for symmetry with :meth:`drawn_power` (the motor states
+        are continuous already: ``coulomb_speed``)."""
+        tau_m, omega, _, _ = self._motor(tau, q_dot, q_ddot)
+        i = tau_m / self._col("torque_constant")
+        return tau_m * omega + self._col("resistance") * i * i
 
     def drawn_power(self, p_e: np.ndarray, smoothing: float = 0.0) -> np.ndarray:
         """Power drawn from the supply (P, N), W, from the drives' powers p_e (n, P, N).
@@ -321,18 +333,17 @@ class ActuatorSet:
         """
         n_t = tau.shape[-1]
         dt = np.asarray(duration, dtype=float) / (n_t - 1)
-        r, eta = self._col("ratio"), self._col("efficiency")
-        m = self.motor_states(tau, q_dot, q_ddot)
-        omega, i = m["motor_speed"], m["motor_current"]
+        r = self._col("ratio")
+        tau_m, omega, sign, tau_g = self._motor(tau, q_dot, q_ddot)
+        i = tau_m / self._col("torque_constant")
         power = tau * q_dot
-        tau_g = np.where(power >= 0.0, tau / (r * eta), tau * eta / r)
-        p_e = m["motor_torque"] * omega + self._col("resistance") * i * i
+        p_e = tau_m * omega + self._col("resistance") * i * i
         drawn = self.drawn_power(p_e)
         terms = {
             "mechanical_work": power.sum(axis=0),
             "gearbox_loss": (tau_g * omega - power).sum(axis=0),
             "friction": (
-                self._col("viscous") * omega * omega + self._col("coulomb") * np.abs(omega)
+                self._col("viscous") * omega * omega + self._col("coulomb") * sign * omega
             ).sum(axis=0),
             "copper_loss": (self._col("resistance") * i * i).sum(axis=0),
             "rotor_kinetic": (self._col("rotor_inertia") * r * q_ddot * omega).sum(axis=0),
@@ -363,6 +374,7 @@ class ActuatorSet:
             "speed_max_rpm": (self.speed_max / RPM).tolist(),
             "regeneration": self.regeneration.value,
             "regeneration_efficiency": self.regeneration_efficiency,
+            "coulomb_speed_rpm": self.coulomb_speed / RPM,
         }
 
     @classmethod
@@ -371,17 +383,7 @@ class ActuatorSet:
         limits): the electrical energy is then the positive (``none``) or net (``full``)
         mechanical work."""
         one, zero, inf = np.ones(n), np.zeros(n), np.full(n, np.inf)
-        return cls(one, one, zero, one, zero, zero, zero, inf, inf, inf, regeneration, 1.0)
-
-
-def _step(x: np.ndarray, eps: float) -> np.ndarray:
-    """1 where x >= 0, else 0; with eps > 0, 1 + x / sqrt(x^2 + eps^2) for x < 0: continuous,
-    and still 1 at x = 0 (a joint holding a load at rest drives it: ``docs/actuators.md``)."""
-    if eps > 0.0:
-        with np.errstate(invalid="ignore"):
-            soft = 1.0 + np.minimum(x, 0.0) / np.sqrt(x * x + eps * eps)
-        return soft
-    return (x >= 0.0).astype(float)
+        return cls(one, one, zero, one, zero, zero, zero, inf, inf, inf, regeneration, 1.0, 0.0)
 
 
 def _positive(x: np.ndarray, eps: float) -> np.ndarray:
@@ -522,6 +524,11 @@ def actuators_from_config(
         raise ParapathInputError(
             f"actuators.regeneration_efficiency = {eta_r!r} must be a number in [0, 1]"
         )
+    ws = data.get("coulomb_speed_rpm", 1.0)
+    if isinstance(ws, bool) or not isinstance(ws, int | float) or not 0 <= ws < math.inf:
+        raise ParapathInputError(
+            f"actuators.coulomb_speed_rpm = {ws!r} must be a finite number >= 0 (rpm)"
+        )
     desc = {}
     for key in _TEXT_KEYS:
         if key in data:
@@ -532,6 +539,7 @@ def actuators_from_config(
         ratio=ratio,
         regeneration=Regeneration.parse(data.get("regeneration", "none")),
         regeneration_efficiency=float(eta_r),
+        coulomb_speed=float(ws) * RPM,
         description=desc,
         **kw,
     )
