@@ -83,3 +83,33 @@ def test_delta_cycle_script_prints_the_cycle(tmp_path):
     assert lines[-1].startswith("cycle ") and "cycles/min" in lines[-1]
     assert "peak |tau|" in lines[-1] and "feasible True" in lines[-1]
     assert list(tmp_path.iterdir()) == []  # prints only
+
+
+def test_actuator_fronts_quick(tmp_path):
+    """examples/actuator_fronts.py --quick on CaPaMan (small populations, about 10 s): a strict
+    JSON record whose electrical fronts lie in the time bounds and are non-dominated, and
+    whose own-mode re-evaluation is the front's energy (the same dense grid)."""
+    import importlib.util
+    import json
+
+    spec = importlib.util.spec_from_file_location("fronts", EXAMPLES / "actuator_fronts.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    out = tmp_path / "fronts.json"
+    assert mod.main(["--quick", "--robot", "capaman", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    moves = data["results"]["capaman"]["moves"]
+    assert set(moves) == {"paper move", "paper move, T >= 0.2 s"}
+    for move in moves.values():
+        for name, front in move["fronts"].items():
+            t, e = np.array(front["time_s"]), np.array(front["energy"])
+            assert t.size >= 1 and np.all(np.diff(t) >= 0.0) and np.all(np.diff(e) <= 0.0)
+            assert np.all((t >= 0.2 - 1e-12) & (t <= 3.0 + 1e-12))
+            if name.startswith("electrical/"):
+                own = front[f"electrical_{name.split('/')[1]}_j"]
+                # The same dense check on the same designs: equal up to rounding.
+                np.testing.assert_allclose(own, e, rtol=1e-12)
+    # A second run never replaces the file (exit code 2, file unchanged).
+    before = out.read_bytes()
+    assert mod.main(["--quick", "--robot", "capaman", "--json", str(out)]) == 2
+    assert out.read_bytes() == before
