@@ -102,9 +102,9 @@ def front_record(problem, res, seeds) -> dict[str, Any]:
     return rec
 
 
-def run_case(robot: str, quick: bool, seed: int) -> dict[str, Any]:
+def run_case(robot: str, quick: bool, seed: int, pop: int = 60, gens: int = 80) -> dict[str, Any]:
     probs, weights = moves(robot)
-    pop, gens = (16, 8) if quick else (60, 80)
+    pop, gens = (16, 8) if quick else (pop, gens)
     budget = 400 if quick else None
     case: dict[str, Any] = {"weights": list(weights), "moves": {}}
     for name, base in probs.items():
@@ -209,17 +209,21 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", metavar="PATH", help="write the fronts to this new file")
     ap.add_argument("--robot", choices=("capaman", "delta"), action="append")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--pop", type=int, default=60, help="NSGA-II population (default 60)")
+    ap.add_argument("--generations", type=int, default=80, help="NSGA-II generations (80)")
     args = ap.parse_args(argv)
     if args.json and Path(args.json).exists():
         print(f"actuator_fronts: {args.json} exists; give a new file", file=sys.stderr)
         return 2
     robots = args.robot or ["capaman", "delta"]
-    results = {r: run_case(r, args.quick, args.seed) for r in robots}
+    results = {r: run_case(r, args.quick, args.seed, args.pop, args.generations) for r in robots}
     print(summary(results))
     if args.json:
         from parapath.reporting.outputs import write_json
 
-        write_json(args.json, {"seed": args.seed, "quick": args.quick, "results": results})
+        settings = {"seed": args.seed, "quick": args.quick, "pop": args.pop}
+        settings["generations"] = args.generations
+        write_json(args.json, {**settings, "results": results})
         json.loads(Path(args.json).read_text())  # strict JSON written
     return 0
 
