@@ -383,7 +383,8 @@ class ActuatorSet:
         limits): the electrical energy is then the positive (``none``) or net (``full``)
         mechanical work."""
         one, zero, inf = np.ones(n), np.zeros(n), np.full(n, np.inf)
-        return cls(one, one, zero, one, zero, zero, zero, inf, inf, inf, regeneration, 1.0, 0.0)
+        mode = Regeneration.parse(regeneration)
+        return cls(one, one, zero, one, zero, zero, zero, inf, inf, inf, mode, 1.0, 0.0)
 
 
 def _positive(x: np.ndarray, eps: float) -> np.ndarray:

@@ -1565,14 +1565,14 @@ def _constraints(problem: TrajectoryProblem) -> tuple[Constraint, ...]:
                     over="some",
                 )
             )
-    act = problem.actuators
-    if act is not None:
+    drives = problem.actuators
+    if drives is not None:
         for name, key, unit, assembly in (
             ("torque", "motor_torque", "N m", True),
             ("current", "motor_current", "A", True),
             ("speed", "motor_speed", "rad/s", False),
         ):
-            bound = getattr(act, f"{name}_max")
+            bound = getattr(drives, f"{name}_max")
             if np.any(np.isfinite(bound)):
                 finite = bound[np.isfinite(bound)]
                 out.append(
