@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -80,6 +81,30 @@ def time_scan(problem: TrajectoryProblem) -> dict[str, Any]:
     return out
 
 
+def fixed_time_optima(
+    base: TrajectoryProblem, times: np.ndarray, seed: int, budget: int
+) -> dict[str, Any]:
+    """E*(T): the least energy of each measure at fixed travel times (hybrid, weights (1, 0),
+    time_min = time_max = T), and the electrical energy (each mode) of those designs."""
+    out: dict[str, Any] = {"time_s": times.tolist()}
+    for m in MEASURES:
+        rows: dict[str, list[float]] = {"energy": [], **{f"electrical_{k}_j": [] for k in MODES}}
+        for T in times:
+            lim = dataclasses.replace(base.limits, time_min=float(T), time_max=float(T))
+            p = dataclasses.replace(
+                variant(base, m), limits=lim, time_guess=float(T), weights=(1.0, 0.0)
+            )
+            r = pp.minimize(p, "hybrid", seed=seed, budget=budget)
+            ok = bool(r.feasible)
+            rows["energy"].append(r.energy if ok else math.nan)
+            for k in MODES:
+                e = float(electrical_of(base, r.x[None], k)[0]) if ok else math.nan
+                rows[f"electrical_{k}_j"].append(e)
+            print(f"    fixed T = {T:.3f} s, {m}: E = {rows['energy'][-1]:.5g}", flush=True)
+        out[m] = rows
+    return out
+
+
 def electrical_of(problem: TrajectoryProblem, x: np.ndarray, mode: str) -> np.ndarray:
     """Dense-grid electrical energy (J) of designs in a regeneration mode."""
     p = variant(problem, f"electrical/{mode}")
@@ -102,9 +127,24 @@ def front_record(problem, res, seeds) -> dict[str, Any]:
     return rec
 
 
-def run_case(robot: str, quick: bool, seed: int, pop: int = 60, gens: int = 80) -> dict[str, Any]:
+def run_case(
+    robot: str,
+    quick: bool,
+    seed: int,
+    pop: int = 60,
+    gens: int = 80,
+    times: np.ndarray | None = None,
+) -> dict[str, Any]:
     probs, weights = moves(robot)
     pop, gens = (16, 8) if quick else (pop, gens)
+    if times is not None:  # E*(T) at fixed travel times instead of the fronts
+        fixed = {}
+        for name, base in probs.items():
+            if name == "paper move":  # the same problem as the next one at a fixed T
+                continue
+            print(f"  {robot}, {name}", flush=True)
+            fixed[name] = fixed_time_optima(base, times, seed, 400 if quick else 1500)
+        return {"weights": list(weights), "fixed_time": fixed}
     budget = 400 if quick else None
     case: dict[str, Any] = {"weights": list(weights), "moves": {}}
     for name, base in probs.items():
@@ -164,6 +204,8 @@ def cycle_fronts(moves_rec: dict[str, Any]) -> dict[str, Any]:
 def summary(results: dict[str, Any]) -> str:
     lines = []
     for robot, case in results.items():
+        if "moves" not in case:
+            continue
         parts = dict(case["moves"])
         if "cycle" in case:
             parts["cycle"] = {"fronts": case["cycle"]}
@@ -177,6 +219,7 @@ def summary(results: dict[str, Any]) -> str:
                     for m in MEASURES
                     if np.isfinite(sc[m]).any()
                 )
+                best = best or "none (the guess breaks a limit at every T)"
                 lines.append(f"  guess shape, least energy over the time bounds: {best}")
             for m, fr in move["fronts"].items():
                 if not fr["time_s"]:
@@ -209,6 +252,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", metavar="PATH", help="write the fronts to this new file")
     ap.add_argument("--robot", choices=("capaman", "delta"), action="append")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument(
+        "--fixed-times",
+        metavar="S",
+        type=float,
+        nargs="+",
+        help="instead of the fronts: least energy of every measure at these travel times",
+    )
     ap.add_argument("--pop", type=int, default=60, help="NSGA-II population (default 60)")
     ap.add_argument("--generations", type=int, default=80, help="NSGA-II generations (80)")
     args = ap.parse_args(argv)
@@ -216,8 +266,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"actuator_fronts: {args.json} exists; give a new file", file=sys.stderr)
         return 2
     robots = args.robot or ["capaman", "delta"]
-    results = {r: run_case(r, args.quick, args.seed, args.pop, args.generations) for r in robots}
-    print(summary(results))
+    times = None if args.fixed_times is None else np.array(args.fixed_times)
+    results = {
+        r: run_case(r, args.quick, args.seed, args.pop, args.generations, times=times)
+        for r in robots
+    }
+    if times is None:
+        print(summary(results))
     if args.json:
         from parapath.reporting.outputs import write_json
 
