@@ -201,6 +201,40 @@ def cycle_fronts(moves_rec: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def envelope(rec: dict[str, Any], measure: str) -> np.ndarray:
+    """Best known E*(T) of a measure: for the electrical modes the least, at each T, over the
+    designs that every measure's optimisation found (each is evaluated in every mode)."""
+    if measure == "absolute":
+        return np.array(rec["absolute"]["energy"], dtype=float)
+    key = f"electrical_{measure.split('/')[1]}_j"
+    rows = np.array([rec[m][key] for m in MEASURES], dtype=float)
+    return np.nanmin(rows, axis=0)
+
+
+def fixed_summary(results: dict[str, Any]) -> str:
+    lines = []
+    for robot, case in results.items():
+        best_t: dict[str, list[float]] = {m: [] for m in MEASURES}
+        best_e: dict[str, list[float]] = {m: [] for m in MEASURES}
+        for name, rec in case.get("fixed_time", {}).items():
+            t = np.array(rec["time_s"])
+            lines.append(f"== {robot}, {name}: least energy E*(T), J, at T = {t.tolist()} s")
+            for m in MEASURES:
+                e = envelope(rec, m)
+                k = int(np.nanargmin(e))
+                best_t[m].append(float(t[k]))
+                best_e[m].append(float(e[k]))
+                cells = " ".join(f"{v:.4g}" for v in e)
+                lines.append(f"  {m:16s} {cells}   min {e[k]:.4g} J at T = {t[k]:.3g} s")
+        if len(case.get("fixed_time", {})) > 1:
+            for m in MEASURES:
+                lines.append(
+                    f"  cycle {m:16s} least energy {sum(best_e[m]):.4g} J at T = "
+                    f"{' + '.join(f'{v:.3g}' for v in best_t[m])} = {sum(best_t[m]):.3g} s"
+                )
+    return "\n".join(lines)
+
+
 def summary(results: dict[str, Any]) -> str:
     lines = []
     for robot, case in results.items():
@@ -250,6 +284,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="smoke run: small populations")
     ap.add_argument("--json", metavar="PATH", help="write the fronts to this new file")
+    ap.add_argument("--summary", metavar="PATH", help="only print the summary of a --json file")
     ap.add_argument("--robot", choices=("capaman", "delta"), action="append")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument(
@@ -262,6 +297,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--pop", type=int, default=60, help="NSGA-II population (default 60)")
     ap.add_argument("--generations", type=int, default=80, help="NSGA-II generations (80)")
     args = ap.parse_args(argv)
+    if args.summary:
+        data = json.loads(Path(args.summary).read_text())
+        fixed = any("fixed_time" in c for c in data["results"].values())
+        print(fixed_summary(data["results"]) if fixed else summary(data["results"]))
+        return 0
     if args.json and Path(args.json).exists():
         print(f"actuator_fronts: {args.json} exists; give a new file", file=sys.stderr)
         return 2
@@ -271,8 +311,7 @@ def main(argv: list[str] | None = None) -> int:
         r: run_case(r, args.quick, args.seed, args.pop, args.generations, times=times)
         for r in robots
     }
-    if times is None:
-        print(summary(results))
+    print(summary(results) if times is None else fixed_summary(results))
     if args.json:
         from parapath.reporting.outputs import write_json
 
