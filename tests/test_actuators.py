@@ -225,13 +225,16 @@ def test_motor_limits_are_constraint_groups():
     assert ev.cv[0] == 0.0
     b = prob.energy_breakdown(prob.x_guess)
     peak = max(b["peak_motor_torque_nm"])
-    # A torque limit of half the guess's peak motor torque is broken, by peak - limit.
-    tight = with_drives(prob, dataclasses.replace(prob.actuators, torque_max=np.full(3, peak / 2)))
+    # A limit between the holding torques (0.0194 N m at most, crank 2 at the start) and the
+    # guess's peak motor torque (0.0285 N m) is broken, by peak - limit (grid values).
+    limit = 0.024
+    tight = with_drives(prob, dataclasses.replace(prob.actuators, torque_max=np.full(3, limit)))
     v = tight.evaluate(tight.x_guess).violations(0)
-    assert v["motor_torque"] == pytest.approx(peak / 2, rel=1e-9)
-    # ... and the continuous-time check holds it like the other limits.
+    assert v["motor_torque"] == pytest.approx(peak - limit, rel=1e-9)
+    # ... and the continuous-time check holds it like the other limits (its peak is the grid
+    # peak or above it: ratio >= peak / limit = 1.19).
     dense = tight.dense_check(tight.x_guess)
-    assert dense.limits["motor_torque_max"].ratio > 1.9
+    assert dense.limits["motor_torque_max"].ratio >= peak / limit - 1e-12
     assert prob.dense_check(prob.x_guess).limits["motor_speed_max"].ratio < 1.0
 
 
@@ -331,3 +334,10 @@ def test_robot_actuators_of_a_model():
 
     drives = robot_actuators(robot_model("delta"))
     assert drives.n_joints == 3 and drives.description["motor"].startswith("Beckhoff")
+
+
+def test_holding_beyond_motor_limit_refused():
+    # CaPaMan's cranks hold the start pose with up to 0.228 N m (0.0194 N m at the motors
+    # through 12:1): a 1 mN m motor cannot hold it, and the refusal names the limit.
+    with pytest.raises(ParapathInputError, match=r"to hold the pose at the start.*limit 0\.001"):
+        capaman(torque_max_nm=0.001)

@@ -573,6 +573,7 @@ class TrajectoryProblem:
                 )
         self._check_actuators()
         self._check_endpoints()
+        self._check_holding_drives()
         self._check_path()
         rest = RestToRest(self.task.start, self.task.end, self.n_ctrl, self.zero_acceleration)
         object.__setattr__(self, "_rest", rest)
@@ -617,6 +618,29 @@ class TrajectoryProblem:
                 f"actuators describe {act.n_joints} drives, but {self.robot.name} has "
                 f"{self.n_joints} actuated joints"
             )
+
+    def _check_holding_drives(self) -> None:
+        """Refuse endpoints whose holding torque needs more than a motor's torque or current
+        limit (no trajectory can start or end there)."""
+        act = self.actuators
+        if act is None:
+            return
+        hold = self.holding_torque().T[:, :, None]  # (n, 2, 1)
+        zero = np.zeros_like(hold)
+        m = act.motor_states(hold, zero, zero)
+        for key, lim, unit in (
+            ("motor_torque", act.torque_max, "N m"),
+            ("motor_current", act.current_max, "A"),
+        ):
+            need = np.abs(m[key][:, :, 0])  # (n, 2)
+            k, e = np.unravel_index(int(np.argmax(need - lim[:, None])), need.shape)
+            if need[k, e] > lim[k]:
+                raise ParapathInputError(
+                    f"{self.robot.actuated[k].label} needs a {key.replace('_', ' ')} of "
+                    f"{need[k, e]:.6g} {unit} to hold the pose at the {('start', 'end')[e]}, "
+                    f"above the drive's limit {lim[k]:.6g} {unit}: no trajectory can start or "
+                    "end there; choose a larger motor or gear ratio (actuators) or another task"
+                )
 
     def _check_endpoints(self) -> None:
         """Refuse tasks that no trajectory can solve, before any search (docs/problem.md)."""
