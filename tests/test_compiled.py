@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from parapath import compiled
+from parapath.actuators import robot_actuators
 from parapath.errors import ParapathInputError
 from parapath.problem import EnergyMeasure, Limits, Task, TrajectoryProblem
 from parapath.robots.capaman import CapamanModel, default_capaman
@@ -176,7 +177,7 @@ FIELDS = ("f", "energy", "time", "violation", "cv", "peak_torque", "g", "f_exact
 
 
 @pytest.mark.parametrize("name", list(ROBOTS))
-@pytest.mark.parametrize("measure", [m.value for m in EnergyMeasure])
+@pytest.mark.parametrize("measure", list(compiled.MeasureCode.BY_NAME))
 def test_evaluate_matches_numpy(name, measure):
     kw = problem_kwargs(name, measure)
     ref = TrajectoryProblem(energy_measure=measure, kernel="numpy", **kw)
@@ -221,6 +222,21 @@ def test_evaluate_matches_numpy(name, measure):
                 broken[0] |= name.startswith("capaman")
                 assert np.all(broken), dict(zip(a.names, (v > 0).sum(axis=0), strict=True))
                 assert np.all((v == 0).any(axis=0))
+
+
+def test_measures_without_a_compiled_form_run_numpy():
+    # The electrical measures and the motor limits (parapath.actuators) have no compiled form
+    # yet: "auto" falls back to the numpy reference, "compiled" refuses with the reason.
+    assert set(compiled.MeasureCode.BY_NAME) < {m.value for m in EnergyMeasure}
+    kw = problem_kwargs("capaman")
+    drives = robot_actuators(kw["robot"])
+    p = TrajectoryProblem(energy_measure="electrical", actuators=drives, **kw)
+    assert p._compiled is None
+    with pytest.raises(ParapathInputError, match="no compiled form"):
+        TrajectoryProblem(energy_measure="electrical", actuators=drives, kernel="compiled", **kw)
+    # The mechanical measure with the drives' limits as constraints: numpy as well.
+    p = TrajectoryProblem(actuators=drives, **kw)
+    assert p._compiled is None and "motor_torque" in p.constraint_names
 
 
 def test_sample_constraints_and_other_grid():

@@ -285,6 +285,8 @@ def test_torques_and_verify_cli_for_prismatic(fakes, capsys):
         r[0]: " ".join(r[2:]) for r in rows if r and r[0] in {m.value for m in EnergyMeasure}
     }
     assert energies["torque_squared"] == "N^2 s" and energies["absolute"] == "J"
+    # No drive data for this robot: the electrical rows are left out, and the output says so.
+    assert "electrical" not in energies and "no drive data" in out
     # Peak force of leg 1 against the closed form: guess polynomial 3u^2 - 2u^3 over 60 mm
     # in 1 s has peak |q_ddot| = 6 * 0.06 m/s^2 at the ends, where the gravity term adds.
     peaks = {r[0]: float(r[1]) for r in rows if r and r[0].startswith("leg ")}

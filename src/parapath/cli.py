@@ -14,6 +14,7 @@ one line too.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
 import sys
@@ -229,6 +230,7 @@ def _peak_table(act: Sequence[Any], peak: Any) -> tuple[tuple[str, ...], list[tu
 def _cmd_torques(args: argparse.Namespace) -> int:
     import numpy as np
 
+    from .actuators import BREAKDOWN_TERMS, Regeneration
     from .problem import (
         EnergyMeasure,
         Limits,
@@ -285,9 +287,21 @@ def _cmd_torques(args: argparse.Namespace) -> int:
         raise ParapathInputError(f"the move violates constraints: {bad}")
     st = p.states(p.x_guess, p.n_grid)
     power = (st["tau"] * st["q_dot"])[None]
+    labels = [j.label for j in robot.actuated]
+    drives = _cli_actuators(robot, args)
     rows = []
     for m in EnergyMeasure:
-        e = energy_from_power(power, st["tau"][None], np.array([args.time]), m)[0]
+        if m.electrical and drives is None:
+            continue
+        e = energy_from_power(
+            power,
+            st["tau"][None],
+            np.array([args.time]),
+            m,
+            q_dot=st["q_dot"][None],
+            q_ddot=st["q_ddot"][None],
+            actuators=drives,
+        )[0]
         rows.append((m.value, f"{e:.6g}", energy_unit(m, robot)))
     peak = ev.peak_torque[0]
     con = _console()
@@ -298,7 +312,70 @@ def _cmd_torques(args: argparse.Namespace) -> int:
         )
     )
     con.print(_table("energies", ("measure", "value", "unit"), rows))
+    if drives is None:
+        con.print(
+            f"{robot.name} has no drive data ([actuators], docs/actuators.md): no electrical "
+            "energies",
+            markup=False,
+        )
+        return 0
+    joint_first = [st[k].T[:, None, :] for k in ("tau", "q_dot", "q_ddot")]
+    modes = list(Regeneration)
+    parts = [
+        dataclasses.replace(drives, regeneration=mode).breakdown(
+            *joint_first, np.array([args.time])
+        )
+        for mode in modes
+    ]
+    terms = (*BREAKDOWN_TERMS, "electrical", "regenerated", "recovered")
+    con.print(
+        _table(
+            f"electrical energy breakdown [J] ({drives.description.get('motor', 'drives')}, "
+            f"regeneration = {drives.regeneration.value} in the energies above)",
+            ("term", *(f"regeneration = {m.value}" for m in modes)),
+            [
+                (
+                    t if t != "electrical" else "total (electrical)",
+                    *(f"{b[t][0]:.6g}" for b in parts),
+                )
+                for t in terms
+            ],
+        )
+    )
+    ms = drives.motor_states(*joint_first)
+    con.print(
+        _table(
+            "motor peaks",
+            ("actuator", "|torque| [N m]", "|current| [A]", "|speed| (rpm)"),
+            [
+                (
+                    labels[k],
+                    f"{np.abs(ms['motor_torque'][k]).max():.5g}",
+                    f"{np.abs(ms['motor_current'][k]).max():.5g}",
+                    f"{np.abs(ms['motor_speed'][k]).max() * 60 / (2 * np.pi):.5g}",
+                )
+                for k in range(len(labels))
+            ],
+        )
+    )
     return 0
+
+
+def _cli_actuators(robot, args: argparse.Namespace):
+    """The drives of ``parapath torques``: the robot's (file's) [actuators] section, with
+    ``--regeneration`` if given; None for a robot without drive data (no electrical rows),
+    unless ``--regeneration`` asks for them."""
+    from .actuators import robot_actuators, shipped_actuator_config
+    from .errors import read_toml
+
+    section = None
+    if args.robot is not None and Path(args.robot).is_file():
+        raw = read_toml(args.robot, "robot file")
+        section = dict(raw.get("robot", raw)).get("actuators")
+    if not section and not shipped_actuator_config(robot.kind) and args.regeneration is None:
+        return None
+    over = {} if args.regeneration is None else {"regeneration": args.regeneration}
+    return robot_actuators(robot, section, over)
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
@@ -673,6 +750,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sp.add_argument(
         "--robot", metavar="KIND|FILE", help="capaman (default), delta, or a robot TOML"
+    )
+    sp.add_argument(
+        "--regeneration",
+        choices=("none", "bus", "full"),
+        help="regeneration mode of the drives (default: the robot TOML's [actuators])",
     )
     sp.set_defaults(func=_cmd_torques)
 

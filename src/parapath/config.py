@@ -16,7 +16,9 @@ the key names (deg, mm, s, N m) and converted to SI here::
 
     [objective]
     weights = [0.8, 0.2]              # (w1, w2), normalised to sum to one
-    energy_measure = "mean_absolute_power"
+    energy_measure = "mean_absolute_power"   # or "electrical", "mean_electrical_power"
+    # actuators = true                # the drive model and motor limits (docs/actuators.md);
+                                      # default: on with the electrical measures
 
     [time]
     guess_s = 2.0                     # T0 of the guess trajectory
@@ -52,6 +54,8 @@ the key names (deg, mm, s, N m) and converted to SI here::
     # kind = "mjcf"                   # a robot from an MJCF file (docs/mjcf.md):
     # file = "five_bar.xml"           #   the MJCF file (relative to this config),
     # actuated = ["j1", "j2"]         #   the actuated joints, platform = "<site/body>"
+    [robot.actuators]                 # overrides of the robot's drives (docs/actuators.md)
+    # regeneration = "bus"
 
     [optimizer]
     method = "hybrid"
@@ -71,6 +75,7 @@ from typing import Any, cast
 
 import numpy as np
 
+from .actuators import robot_actuators
 from .errors import ParapathInputError, read_toml
 from .path import PathLimits
 from .problem import EnergyMeasure, Limits, Task, TrajectoryProblem
@@ -179,7 +184,7 @@ _SCHEMA: dict[str, dict[str, tuple[type, ...]]] = {
         "orientation_start_deg": (list,),
         "orientation_end_deg": (list,),
     },
-    "objective": {"weights": (list,), "energy_measure": (str,)},
+    "objective": {"weights": (list,), "energy_measure": (str,), "actuators": (bool,)},
     "time": {"guess_s": (int, float), "min_s": (int, float), "max_s": (int, float)},
     "trajectory": {
         "n_ctrl": (int,),
@@ -595,6 +600,12 @@ def problem_from_config(
             f"config 'robot' must be a table of robot overrides, got {data['robot']!r}"
         )
     rob = dict(data.get("robot", {}))
+    act_over = rob.pop("actuators", None)
+    if act_over is not None and not isinstance(act_over, Mapping):
+        raise ParapathInputError(
+            f"config 'robot.actuators' must be a table of drive settings, got {act_over!r}"
+        )
+    act_file: Mapping[str, Any] = {}
     if rob.get("kind") == "mjcf":  # robot.file is the MJCF file, relative to the config
         rob.pop("kind")
         robot = _mjcf_model(rob, base_dir)
@@ -609,6 +620,10 @@ def problem_from_config(
         if set(rob) - {"kind"}:
             raise ParapathInputError("config 'robot' takes either 'file' or overrides, not both")
         robot = load_robot_model(path)
+        raw = read_toml(path, "robot file")
+        act_file = dict(raw.get("robot", raw)).get("actuators", {}) or {}
+        if not isinstance(act_file, Mapping):
+            raise ParapathInputError(f"robot file {path}: 'actuators' must be a table")
         if "kind" in rob and rob["kind"] != robot.kind:
             raise ParapathInputError(
                 f"config 'robot.kind' = {rob['kind']!r} but the robot file is a {robot.kind!r}"
@@ -621,6 +636,17 @@ def problem_from_config(
     obj = data["objective"]
     weights = _numbers("objective.weights", obj["weights"], n=2)
     measure = EnergyMeasure.parse(obj["energy_measure"])
+    actuators = None
+    if obj.get("actuators", measure.electrical):
+        try:
+            actuators = robot_actuators(robot, act_file, act_over)
+        except ParapathInputError as exc:
+            raise ParapathInputError(f"config 'robot.actuators': {exc}") from None
+    elif act_over:
+        raise ParapathInputError(
+            "config 'robot.actuators' is given but the drive model is off: set "
+            "objective.actuators = true or use an electrical energy measure"
+        )
 
     tm = data["time"]
     t_min, t_max, t_guess = (
@@ -647,6 +673,7 @@ def problem_from_config(
         zero_acceleration=bool(tr["zero_acceleration"]),
         guess_shape=check_real("config 'trajectory.guess_shape'", tr["guess_shape"]),
         path=path_limits,
+        actuators=actuators,
     )
     o = data["optimizer"]
     from .optimizers.api import METHODS
