@@ -57,6 +57,7 @@ __all__ = [
     "output_files",
     "scan_output_dir",
     "staged_output_dir",
+    "swap_after_signal",
     "write_manifest",
 ]
 
@@ -167,6 +168,21 @@ def interrupt_report(signum: int | None = None) -> str:
         left = ", ".join(f"'{p}'" for p in _STATE.leftover)
         msg += f"; left {left} (the next run removes it)"
     return msg
+
+
+@contextlib.contextmanager
+def swap_after_signal() -> Iterator[None]:
+    """Let :func:`staged_output_dir` swap an output in place although a signal was received.
+
+    Only for an output that is complete by construction whatever stopped the run, such as
+    a sweep's table of the runs that finished; the signal is remembered again afterwards.
+    """
+    received = _STATE.received
+    _STATE.received = None
+    try:
+        yield
+    finally:
+        _STATE.received = received
 
 
 def _check_not_interrupted() -> None:

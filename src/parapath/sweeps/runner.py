@@ -357,12 +357,8 @@ def _final_flush(flush: Callable[..., None]) -> None:
     """
     from ..reporting import folders
 
-    received = folders._STATE.received
-    folders._STATE.received = None
-    try:
+    with folders.swap_after_signal():
         flush(now=True)
-    finally:
-        folders._STATE.received = received
 
 
 # -------------------------------------------------------------------------------- sweep
