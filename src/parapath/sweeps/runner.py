@@ -263,13 +263,24 @@ def _client(scheduler: str | None, workers: int | None) -> Iterator[Any]:
             client.close()
         return
     n = workers if workers is not None else (os.cpu_count() or 1)
-    cluster = LocalCluster(
-        n_workers=n,
-        threads_per_worker=1,
-        processes=True,
-        dashboard_address=":0",  # a free port: never clashes with another cluster
-        silence_logs=logging.ERROR,
-    )
+    # One compiled-kernel thread per worker process (the workers already fill the cores;
+    # numba's threads would oversubscribe them). The worker processes are spawned and
+    # inherit this environment; the parallel driver gives the same bits on any thread count.
+    # A user's own NUMBA_NUM_THREADS is kept.
+    saved = os.environ.get("NUMBA_NUM_THREADS")
+    if saved is None:
+        os.environ["NUMBA_NUM_THREADS"] = "1"
+    try:
+        cluster = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=":0",  # a free port: never clashes with another cluster
+            silence_logs=logging.ERROR,
+        )
+    finally:
+        if saved is None:
+            os.environ.pop("NUMBA_NUM_THREADS", None)
     try:
         client = Client(cluster)
         try:
