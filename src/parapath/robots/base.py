@@ -26,9 +26,10 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from ..errors import ParapathInputError
 from .skeleton import Skeleton
 
-__all__ = ["Joint", "JointKind", "RobotModel", "RobotMotion"]
+__all__ = ["Joint", "JointKind", "RobotModel", "RobotMotion", "check_position_only"]
 
 
 class JointKind(StrEnum):
@@ -202,3 +203,13 @@ class RobotModel(Protocol):
         """Max |tau - tau_MuJoCo| / peak |tau| of an independent MuJoCo model of the robot
         on the reference move, random states and static states."""
         ...
+
+
+def check_position_only(robot_name: str, orientation: Any) -> None:
+    """Refuse an orientation for a robot whose platform orientation follows from its
+    position (3 degrees of freedom: CaPaMan, the Delta); ``None`` passes."""
+    if orientation is not None:
+        raise ParapathInputError(
+            f"the {robot_name} platform's orientation follows from its position: give "
+            f"only a position (orientation = {np.asarray(orientation).tolist()!r} refused)"
+        )

@@ -15,7 +15,7 @@ import numpy as np
 
 from ... import _chunks
 from ...errors import ParapathInputError
-from ..base import Joint, JointKind, RobotMotion
+from ..base import Joint, JointKind, RobotMotion, check_position_only
 from ..skeleton import Link, Skeleton
 from . import _kernel
 from .dynamics import mechanical_energy
@@ -129,11 +129,7 @@ class CapamanModel:
         ``orientation`` must be None: the platform's orientation follows from its position
         (3 degrees of freedom).
         """
-        if orientation is not None:
-            raise ParapathInputError(
-                f"the {self.name} platform's orientation follows from its position: give "
-                f"only a position (orientation = {np.asarray(orientation).tolist()!r} refused)"
-            )
+        check_position_only(self.name, orientation)
         sol = inverse_kinematics_position(self.data.geometry, position, reference=reference)
         return np.asarray(sol.alpha[0], dtype=float)
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from ..._chunks import run_chunked
 from ...errors import ParapathInputError
-from ..base import Joint, JointKind, RobotMotion
+from ..base import Joint, JointKind, RobotMotion, check_position_only
 from ..skeleton import Link, Skeleton
 from . import _kernel
 from .dynamics import ForearmModel, mechanical_energy
@@ -126,11 +126,7 @@ class DeltaModel:
         ``orientation`` must be None: the platform's orientation follows from its position
         (3 degrees of freedom).
         """
-        if orientation is not None:
-            raise ParapathInputError(
-                f"the {self.name} platform's orientation follows from its position: give "
-                f"only a position (orientation = {np.asarray(orientation).tolist()!r} refused)"
-            )
+        check_position_only(self.name, orientation)
         p = np.asarray(position, dtype=float)
         ik = inverse_kinematics(self.data.geometry, p)
         if not bool(np.all(ik.valid)):
