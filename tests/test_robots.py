@@ -182,3 +182,16 @@ def test_task_keys_must_fit_the_robot():
                 "task": {"alpha_start_deg": [1, 2, 3], "alpha_end_deg": [4, 5, 6]},
             }
         )
+
+
+@pytest.mark.parametrize("kind", ROBOT_KINDS)
+def test_three_dof_robots_refuse_an_orientation(kind):
+    # CaPaMan's and the Delta's platform orientation follows from its position: a task that
+    # names one is refused with the value, not silently ignored (robots.base).
+    robot = ROBOTS[kind]
+    start = robot.check_move[0]
+    position = robot.platform_pose(start)[0]
+    np.testing.assert_allclose(robot.inverse_kinematics(position, start), start, atol=1e-9)
+    refused = r"follows from its position.*\[0\.1, 0\.0, 0\.0\]"
+    with pytest.raises(ParapathInputError, match=refused):
+        robot.inverse_kinematics(position, start, orientation=np.array([0.1, 0.0, 0.0]))
