@@ -297,6 +297,22 @@ def test_guess_is_rebuilt_from_result_json(zero_acc):
     np.testing.assert_allclose(guess.q, st["q"].T, atol=1e-12)  # rad: the same spline
 
 
+def test_guess_of_a_prismatic_robot_is_rebuilt_from_result_json():
+    # result.json names a prismatic robot's SI task keys "_m" (reporting.outputs); the
+    # animation rebuilds its guess from them as from CaPaMan's "_rad" keys.
+    from _fake_robots import SixSliders
+    from parapath.problem import Task, TrajectoryProblem
+
+    problem = TrajectoryProblem(
+        robot=SixSliders(), task=Task(np.full(6, 0.42), np.linspace(0.40, 0.50, 6))
+    )
+    record = json.loads(json.dumps(problem_to_dict(problem), default=lambda a: a.tolist()))
+    assert "s_start_m" in record["task"]
+    guess = anim_mod._guess_motion(record, n=51)
+    st = problem.states(problem.x_guess, 51)
+    np.testing.assert_allclose(guess.q, st["q"].T, atol=1e-12)  # m: the same spline
+
+
 def test_result_motions(run_dir):
     robot, (guess, optimum) = result_motions(run_dir)
     assert robot.kind == "capaman"

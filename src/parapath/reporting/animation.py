@@ -593,8 +593,10 @@ def _read_result(folder: Path) -> dict[str, Any]:
 
 
 def _task_vector(task: dict[str, Any], which: str) -> np.ndarray:
+    """The task's SI joint vector: ``<group>_<which>_rad`` (revolute actuators), ``_m``
+    (prismatic) or ``_si`` (both kinds), as reporting.outputs.problem_to_dict names it."""
     for key, value in task.items():
-        if key.endswith(f"_{which}_rad") or key.endswith(f"_{which}_si"):
+        if any(key.endswith(f"_{which}_{unit}") for unit in ("rad", "m", "si")):
             return np.asarray(value, dtype=float)
     raise ParapathInputError(f"result.json: the task has no '{which}' joint values")
 
