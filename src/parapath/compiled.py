@@ -6,12 +6,13 @@ whole population in one fused pass: for each candidate and sample, the spline va
 the basis, the robot's kinematics and inverse dynamics, and the running energy quadrature,
 peak efforts and per-constraint maxima, without (P, N) temporaries. This module holds what
 every robot's driver shares: the jit decorator with its fallbacks, the per-sample spline,
-energy and constraint bookkeeping (:func:`candidate_block`, :func:`reduce_block`, the
-call-free :func:`sin_cos`), the constraint packing and the dispatch between the serial and
-the parallel driver. It never imports a robot package.
+drive model, energy and constraint bookkeeping (:func:`candidate_block`,
+:func:`drive_block`, :func:`reduce_block`, the call-free :func:`sin_cos`), the constraint
+and drive packing and the dispatch between the serial and the parallel driver. It never
+imports a robot package.
 
-The numpy kernels of the robots stay the reference: every compiled output is held to them
-to 1e-12 relative in ``tests/test_compiled.py``.
+The numpy kernels of the robots and :mod:`parapath.actuators` stay the reference: every
+compiled output is held to them to 1e-12 relative in ``tests/test_compiled.py``.
 
 Which path runs: ``PARAPATH_KERNEL=numpy`` (or ``TrajectoryProblem(kernel="numpy")``) forces
 numpy; ``auto`` (the default) takes the compiled kernel when numba imports and the robot has
@@ -50,6 +51,7 @@ __all__ = [
     "kernel_choice",
     "numba_available",
     "pack_constraints",
+    "pack_drive",
     "prange",
     "to_fixed_tuple",
 ]
@@ -64,7 +66,9 @@ KERNEL_CHOICES: tuple[str, ...] = ("auto", "numpy", "compiled")
 #: ``benchmarks/bench_compiled.py --threshold`` (docs/kernels.md).
 PARALLEL_MIN_CANDIDATES = 48
 
-#: Row keys of the per-sample state block ``s`` (7, kmax) the drivers fill.
+#: Codes of the constrained quantities (``Constraint.key``) in the drivers' work block:
+#: the state rows (q .. singularity, filled by the robot) and the motor rows (filled by
+#: :func:`drive_block`).
 KEY_ROWS = {
     "q": 0,
     "q_dot": 1,
@@ -73,12 +77,27 @@ KEY_ROWS = {
     "tau": 4,
     "passive": 5,
     "singularity": 6,
+    "motor_torque": 7,
+    "motor_current": 8,
+    "motor_speed": 9,
 }
-#: Values per sample in the drivers' state blocks (1-D, sample-major: a compile-time stride
-#: lets the state loops vectorise without run-time alias checks): q, q_dot, q_ddot, q_dddot,
-#: tau (n each), passive (n_p), ok, singularity; 5 n + n_p + 2 <= STRIDE.
+#: Rows of the robot's state in the drivers' work block (1-D, row r at r * BL: a
+#: compile-time row length lets the state loops vectorise without run-time alias checks):
+#: q, q_dot, q_ddot, q_dddot, tau (n each), passive (n_p), ok, singularity;
+#: 5 n + n_p + 2 <= STRIDE.
 STRIDE = 20
+#: Drives at most (the motor rows of the work block).
+MAX_DRIVES = 3
+#: Rows of the work block: the state rows, then motor torque, current and speed (n each,
+#: from row STRIDE, :func:`drive_block`).
+ROWS = STRIDE + 3 * MAX_DRIVES
 BL = 128
+#: Regeneration modes inside the drivers (``parapath.actuators.Regeneration`` values).
+REGENERATION_CODES = {"none": 0, "bus": 1, "full": 2}
+#: Scalars at the head of the packed drive vector (:func:`pack_drive`), then the 7
+#: per-joint parameters (ratio, efficiency, rotor inertia, torque constant, resistance,
+#: viscous, Coulomb), n each.
+_D_HEAD = 4
 #: Columns of the packed integer constraint table.
 _C_KEY, _C_K, _C_UPPER, _C_ABS, _C_NEEDS, _C_GRAD = range(6)
 
@@ -91,6 +110,8 @@ class MeasureCode:
     POSITIVE = 2
     TORQUE_SQUARED = 3
     NET = 4
+    ELECTRICAL = 5
+    MEAN_ELECTRICAL_POWER = 6
 
     BY_NAME: ClassVar[dict[str, int]] = {
         "absolute": 0,
@@ -98,6 +119,8 @@ class MeasureCode:
         "positive": 2,
         "torque_squared": 3,
         "net": 4,
+        "electrical": 5,
+        "mean_electrical_power": 6,
     }
 
 
@@ -413,29 +436,101 @@ def candidate_block(p, w, cp, T, basis_t, n, start, nb):  # pragma: no cover - c
                     w[o + i] = w[o + i] / tj
 
 
+@jit(inline=True)
+def _sign(x):  # pragma: no cover - compiled
+    """np.sign of a float (NaN stays NaN), as selects."""
+    return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else (0.0 if x == 0.0 else x))
+
+
+@jit()
+def drive_block(w, n, n_p, nb, drive):  # pragma: no cover - compiled
+    """Motor torque, current and speed of the block's samples 0 .. nb - 1 into the motor
+    rows (STRIDE + j, STRIDE + n + j, STRIDE + 2 n + j for joint j).
+
+    A transcription of ``parapath.actuators.ActuatorSet._motor`` and ``motor_states`` (the
+    reference), one sample at a time in the same order of operations; the effort is 0
+    where the sample is unassembled (as the problem's energy; the motor torque and current
+    constraints skip those samples). ``drive``: :func:`pack_drive`.
+    """
+    okr = (5 * n + n_p) * BL
+    ws = drive[3]
+    for j in range(n):
+        r = drive[_D_HEAD + j]
+        eta = drive[_D_HEAD + n + j]
+        rotor = drive[_D_HEAD + 2 * n + j]
+        kt = drive[_D_HEAD + 3 * n + j]
+        viscous = drive[_D_HEAD + 5 * n + j]
+        coulomb = drive[_D_HEAD + 6 * n + j]
+        o_tau, o_qd, o_qdd = (4 * n + j) * BL, (n + j) * BL, (2 * n + j) * BL
+        o_tm, o_i, o_w = (STRIDE + j) * BL, (STRIDE + n + j) * BL, (STRIDE + 2 * n + j) * BL
+        for i in range(nb):
+            tau = w[o_tau + i] if w[okr + i] != 0.0 else 0.0
+            omega = r * w[o_qd + i]
+            sign = omega / math.sqrt(omega * omega + ws * ws) if ws > 0.0 else _sign(omega)
+            # Power flows to the load (driving: 1) or back (back-driven: 0).
+            driving = 0.5 * (1.0 + _sign(tau) * sign)
+            tau_g = tau / r * (eta + (1.0 / eta - eta) * driving)
+            tau_m = tau_g + rotor * r * w[o_qdd + i] + viscous * omega
+            tau_m = tau_m + coulomb * sign
+            w[o_tm + i] = tau_m
+            w[o_i + i] = tau_m / kt
+            w[o_w + i] = omega
+
+
 @jit()
 def reduce_block(
-    p, w, n, n_p, start, nb, n_all, n_quad, wq, measure, eps, tables, want_g, out, g
+    p, w, n, n_p, start, nb, n_all, n_quad, wq, measure, eps, drive, tables, want_g, out, g
 ):  # pragma: no cover - compiled
     """Running energy sums, assembled count, peak efforts and constraint maxima of
     candidate p over the block's samples start .. start + nb - 1 (of n_all).
 
     w rows (at r * BL): q, q_dot, q_ddot, q_dddot, tau (n each), passive (n_p), ok (1.0 /
-    0.0), singularity. out = (energy, exact, peak, n_ok, cmax): energy, exact and n_ok hold
-    the running sums until :func:`finish_candidate`; peak starts at 0 and cmax at -inf. g
-    (P, n_g) is filled when want_g (1.0 where a constraint that needs the assembly is
-    unassembled).
+    0.0), singularity; from row STRIDE the motor rows, filled here by :func:`drive_block`
+    when the problem has a drive model (``drive[0]`` = n > 0). out = (energy, exact, peak,
+    n_ok, cmax): energy, exact and n_ok hold the running sums until
+    :func:`finish_candidate`; peak starts at 0 and cmax at -inf. g (P, n_g) is filled when
+    want_g (1.0 where a constraint that needs the assembly is unassembled).
     """
     energy, exact, peak, n_ok, cmax = out
     cint, cbound, cscale, goff = tables
     okr = (5 * n + n_p) * BL
+    if drive[0] > 0.0:
+        drive_block(w, n, n_p, nb, drive)
     cnt = n_ok[p]
     for i in range(nb):
         cnt += w[okr + i]
     n_ok[p] = cnt
     acc = energy[p]
     accx = exact[p]
-    for i in range(min(nb, n_quad - start)):
+    if measure >= 5:  # electrical: ActuatorSet.electrical_power and drawn_power
+        mode = int(drive[1])
+        eta_r = drive[2]
+        for i in range(min(nb, n_quad - start)):
+            integ = 0.0
+            ex = 0.0
+            for j in range(n):
+                tau_m = w[(STRIDE + j) * BL + i]
+                cur = w[(STRIDE + n + j) * BL + i]
+                omega = w[(STRIDE + 2 * n + j) * BL + i]
+                resistance = drive[_D_HEAD + 4 * n + j]
+                p_e = tau_m * omega + resistance * cur * cur
+                x = max(p_e, 0.0)
+                v = 0.5 * (p_e + math.sqrt(p_e * p_e + eps * eps) - eps) if eps > 0.0 else x
+                if mode != 0:  # p^+ + eta_r p^-
+                    v = v + eta_r * (p_e - v)
+                    x = x + eta_r * (p_e - x)
+                integ += v
+                ex += x
+            if mode == 1:  # a shared bus: a negative total is lost
+                ex = max(ex, 0.0)
+                integ = (
+                    0.5 * (integ + math.sqrt(integ * integ + eps * eps) - eps)
+                    if eps > 0.0
+                    else max(integ, 0.0)
+                )
+            acc += wq[start + i] * integ
+            accx += wq[start + i] * ex
+    for i in range(min(nb, n_quad - start) if measure < 5 else 0):
         ok = w[okr + i] != 0.0
         integ = 0.0
         ex = 0.0
@@ -470,7 +565,7 @@ def reduce_block(
         peak[p, j] = mx
     for c in range(cint.shape[0]):
         key = cint[c, 0]
-        base = key * n if key <= 5 else 5 * n + n_p + 1
+        base = key * n if key <= 5 else (5 * n + n_p + 1 if key == 6 else STRIDE + (key - 7) * n)
         upper = cint[c, 2] != 0
         absolute = cint[c, 3] != 0
         needs = cint[c, 4] != 0
@@ -501,10 +596,14 @@ def finish_candidate(p, T, n_quad, measure, out):  # pragma: no cover - compiled
     """Energy (smoothed and exact) of candidate p from its running sums."""
     energy, exact, _, _, _ = out
     t = T[p]
-    dt = t / (n_quad - 1)
-    e = energy[p] * dt
-    x = exact[p] * dt
-    if measure == 1:
+    if measure >= 5:  # TrajectoryProblem._energy: the sum times T / (N - 1)
+        e = energy[p] * t / (n_quad - 1)
+        x = exact[p] * t / (n_quad - 1)
+    else:  # energy_from_power: the sum times dt
+        dt = t / (n_quad - 1)
+        e = energy[p] * dt
+        x = exact[p] * dt
+    if measure == 1 or measure == 6:
         e = e / t
         x = x / t
     energy[p] = e
@@ -543,6 +642,47 @@ def pack_constraints(
     return cint, cbound, cscale, goff, col
 
 
+_DRIVE_PARAMS = (
+    "ratio",
+    "efficiency",
+    "rotor_inertia",
+    "torque_constant",
+    "resistance",
+    "viscous",
+    "coulomb",
+)
+
+
+def pack_drive(actuators: Any | None) -> np.ndarray:
+    """A drive model (``parapath.actuators.ActuatorSet``, or None) as the drivers' float
+    vector, so that every drive model shares one compiled signature.
+
+    Returns
+    -------
+    ndarray (4 + 7 n,)
+        n (0: no drive model), the regeneration mode (REGENERATION_CODES), the regeneration
+        efficiency, the regularisation speed omega_s (rad/s); then ratio, efficiency, rotor
+        inertia (kg m^2), torque constant (N m/A), resistance (ohm), viscous (N m s/rad) and
+        Coulomb friction (N m), n values each. The motor limits travel as constraint bounds
+        (:func:`pack_constraints`).
+    """
+    if actuators is None:
+        return np.zeros(_D_HEAD)
+    n = int(actuators.n_joints)
+    if n > MAX_DRIVES:
+        raise ValueError(
+            f"the compiled kernels take at most {MAX_DRIVES} drives, got {n}; use kernel='numpy'"
+        )
+    head = [
+        float(n),
+        float(REGENERATION_CODES[str(actuators.regeneration.value)]),
+        float(actuators.regeneration_efficiency),
+        float(actuators.coulomb_speed),
+    ]
+    params = [np.asarray(getattr(actuators, k), dtype=float) for k in _DRIVE_PARAMS]
+    return np.concatenate([np.array(head), *params])
+
+
 @dataclass(frozen=True, eq=False)
 class CompiledKernel:
     """A robot's compiled drivers and constants (what ``robot.compiled_kernel()`` returns).
@@ -554,10 +694,11 @@ class CompiledKernel:
     consts : ndarray (K,)
         The robot's packed constants (the robot's kernel module defines the layout).
     serial, parallel : callable
-        ``driver(consts, cp, T, basis_t, n_quad, wq, measure, eps, (cint, cbound, cscale,
-        goff), want_g, (energy, exact, peak, n_ok, cmax), g)``: one population,
+        ``driver(consts, cp, T, basis_t, n_quad, wq, measure, eps, drive, (cint, cbound,
+        cscale, goff), want_g, (energy, exact, peak, n_ok, cmax), g)``: one population,
         single-threaded or with ``prange`` over candidates (outputs filled in place), by
-        :func:`candidate_block`, the robot's state loop and :func:`reduce_block`.
+        :func:`candidate_block`, the robot's state loop and :func:`reduce_block` (with
+        :func:`drive_block`), on a work block of ROWS * BL floats.
     motion : callable
         ``motion(consts, q, qd, qdd, tau, passive, ok, singularity)``: batched inverse
         dynamics of joint-first (n, M) states into the given outputs (benchmarks, tests).
@@ -597,6 +738,7 @@ class CompiledKernel:
         eps: float,
         tables: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int],
         want_g: bool,
+        drive: np.ndarray | None = None,
     ) -> dict[str, Any]:
         """One fused pass over a population.
 
@@ -613,10 +755,13 @@ class CompiledKernel:
         measure : str
             An ``EnergyMeasure`` value.
         eps : float, W
-            Smoothing of |p| (0: exact).
+            Smoothing of |p| and max(p, 0) (0: exact).
         tables : the result of :func:`pack_constraints` for L samples.
         want_g : bool
             Also fill the per-sample constraints g (P, n_g).
+        drive : ndarray, optional
+            The drive model (:func:`pack_drive`): needed by the electrical measures and the
+            motor constraints; None: no drive model.
 
         Returns
         -------
@@ -624,6 +769,18 @@ class CompiledKernel:
         (P, C) (largest excess of each constraint, -inf if none counted) and ``g``.
         """
         cint, cbound, cscale, goff, n_g = tables
+        drive = pack_drive(None) if drive is None else np.ascontiguousarray(drive, dtype=float)
+        code = int(MeasureCode.BY_NAME[str(measure)])
+        uses_drive = code >= MeasureCode.ELECTRICAL or bool(
+            np.any(cint[:, _C_KEY] >= KEY_ROWS["motor_torque"])
+        )
+        if uses_drive and int(drive[0]) != self.n_joints:
+            raise ValueError(
+                f"measure {measure!r} or the motor constraints need a drive model of "
+                f"{self.n_joints} drives (pack_drive), got {int(drive[0])}"
+            )
+        if not uses_drive:  # no motor rows to fill
+            drive = pack_drive(None)
         n_pop = cp.shape[0]
         energy = np.zeros(n_pop)
         exact = np.zeros(n_pop)
@@ -641,8 +798,9 @@ class CompiledKernel:
             np.ascontiguousarray(np.swapaxes(basis, 1, 2), dtype=float),
             int(n_quad),
             np.ascontiguousarray(weights, dtype=float),
-            int(MeasureCode.BY_NAME[str(measure)]),
+            code,
             float(eps),
+            drive,
             (cint, cbound, cscale, goff),
             bool(want_g),
             (energy, exact, peak, n_ok, cmax),

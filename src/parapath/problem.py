@@ -25,11 +25,13 @@ from numpy.typing import ArrayLike
 from .actuators import ActuatorSet
 from .compiled import (
     KEY_ROWS,
+    MAX_DRIVES,
     CompiledKernel,
     KernelChoice,
     MeasureCode,
     kernel_choice,
     pack_constraints,
+    pack_drive,
 )
 from .continuous import (
     NEAR_ACTIVE,
@@ -639,7 +641,7 @@ class TrajectoryProblem:
         """The robot's compiled kernel when this problem can use it (docs/kernels.md):
         chosen (``kernel``), available (numba, ``robot.compiled_kernel()``), and every part
         of the problem has a compiled form (no Cartesian path constraints, known keys and
-        energy measure); else None (numpy)."""
+        energy measure, at most MAX_DRIVES drives); else None (numpy)."""
         try:
             choice = kernel_choice(self.kernel)
         except ValueError as exc:
@@ -654,6 +656,8 @@ class TrajectoryProblem:
             why = f"{self.robot.name} has no compiled kernel here (or numba is not installed)"
         elif self.path is not None:
             why = "Cartesian path constraints run on the numpy kernel"
+        elif self.actuators is not None and self.actuators.n_joints > MAX_DRIVES:
+            why = f"the compiled kernels take at most {MAX_DRIVES} drives"
         elif self.energy_measure.value not in MeasureCode.BY_NAME or any(
             c.key not in KEY_ROWS or c.over != "every"
             for c in self._constraints  # type: ignore[attr-defined]
@@ -1270,6 +1274,7 @@ class TrajectoryProblem:
             eps,
             pack_constraints(cons, basis.shape[1]),
             sample_constraints,
+            pack_drive(self.actuators),
         )
         w1, w2 = self.weights
         f = w1 * r["energy"] / self.energy_guess + w2 * T / self.time_guess

@@ -18,6 +18,7 @@ import numpy as np
 
 from ...compiled import (
     BL,
+    ROWS,
     CompiledKernel,
     candidate_block,
     expand_tuple_ops,
@@ -400,7 +401,7 @@ def _block(c, w, n_all):  # pragma: no cover - compiled
 
 @jit()
 def _candidate(
-    p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g
+    p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
 ):  # pragma: no cover
     """Every sample of candidate p, BL at a time: spline, states, reductions."""
     n_all = basis_t.shape[2]
@@ -409,30 +410,34 @@ def _candidate(
         candidate_block(p, w, cp, T, basis_t, 3, start, nb)
         _block(c, w, nb)
         reduce_block(
-            p, w, 3, 3, start, nb, n_all, n_quad, wq, measure, eps, tables, want_g, out, g
+            p, w, 3, 3, start, nb, n_all, n_quad, wq, measure, eps, drive, tables, want_g, out, g
         )
     finish_candidate(p, T, n_quad, measure, out)
 
 
 @jit()
 def _serial(
-    c, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g
+    c, cp, T, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
 ):  # pragma: no cover
-    w = np.zeros(20 * BL)
+    w = np.zeros(ROWS * BL)
     for p in range(cp.shape[0]):
-        _candidate(p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g)
+        _candidate(
+            p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
+        )
 
 
 @jit(parallel=True)
 def _parallel(
-    c, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g
+    c, cp, T, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
 ):  # pragma: no cover
     n_pop = cp.shape[0]
     n_chunks = (n_pop + 7) // 8
     for ch in prange(n_chunks):
-        w = np.zeros(20 * BL)
+        w = np.zeros(ROWS * BL)
         for p in range(ch * 8, min(n_pop, ch * 8 + 8)):
-            _candidate(p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, tables, want_g, out, g)
+            _candidate(
+                p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
+            )
 
 
 @jit(parallel=True)
@@ -441,7 +446,7 @@ def _motion(c, q, qd, qdd, tau, passive, ok, sing):  # pragma: no cover - compil
     m = q.shape[1]
     n_chunks = (m + BL - 1) // BL
     for ch in prange(n_chunks):
-        w = np.zeros(20 * BL)
+        w = np.zeros(ROWS * BL)
         lo = ch * BL
         nb = min(m, lo + BL) - lo
         for k in range(3):
