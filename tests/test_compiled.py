@@ -4,13 +4,16 @@ Every compiled output is held to the numpy kernels to 1e-12 relative (the issue'
 requirement; both evaluate the same equations in nearly the same order, so they agree to a
 few ulp, about 1e-15): inverse dynamics on random, boundary and unassembled states, and
 ``TrajectoryProblem.evaluate`` (f, E, violation vector, cv, peak efforts, g, f_exact) for
-every energy measure, with and without smoothing, with every constraint group active, for
-CaPaMan (plain and with an off-centre general-inertia payload) and the Delta (rigid and
-lumped forearms), through the serial and the parallel driver.
+every energy measure (the electrical ones in every regeneration mode of the drive model,
+parapath.actuators), with and without smoothing, with every constraint group active (the
+motor torque, current and speed limits too), for CaPaMan (plain and with an off-centre
+general-inertia payload) and the Delta (rigid and lumped forearms), through the serial and
+the parallel driver.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import subprocess
 import sys
@@ -20,7 +23,7 @@ import numpy as np
 import pytest
 
 from parapath import compiled
-from parapath.actuators import robot_actuators
+from parapath.actuators import RPM, ActuatorSet, Regeneration, robot_actuators
 from parapath.errors import ParapathInputError
 from parapath.problem import EnergyMeasure, Limits, Task, TrajectoryProblem
 from parapath.robots.capaman import CapamanModel, default_capaman
@@ -69,15 +72,18 @@ ROBOTS = {
 
 
 def close(ref, got, what: str, scale: float | None = None, rtol=RTOL) -> None:
-    """Same NaN pattern; elsewhere |got - ref| <= rtol * scale (default max(|ref|) of the
-    batch); ``rtol`` may be one value per row (design)."""
+    """Same NaN pattern and the same infinities (the g rows of an unlimited drive: -inf);
+    elsewhere |got - ref| <= rtol * scale (default max(|ref|) of the batch); ``rtol`` may
+    be one value per row (design)."""
     ref, got = np.asarray(ref, dtype=float), np.asarray(got, dtype=float)
     assert ref.shape == got.shape, what
     assert np.array_equal(np.isnan(ref), np.isnan(got)), what
+    inf = np.isinf(ref)
+    assert np.array_equal(ref[inf], got[inf]), what
     fin = np.isfinite(ref)
     if scale is None:
         scale = max(float(np.abs(ref[fin]).max(initial=0.0)), 1e-300)
-    diff = np.where(fin, np.abs(got - ref), 0.0) / scale
+    diff = np.abs(np.where(fin, got, 0.0) - np.where(fin, ref, 0.0)) / scale
     if diff.size == 0:
         return
     err = diff.reshape(diff.shape[0], -1).max(axis=1) if diff.ndim else diff
@@ -134,8 +140,38 @@ def test_inverse_dynamics_matches_numpy(name):
     close(ref.singularity[ok], got["singularity"][ok], "singularity")
 
 
-def problem_kwargs(name: str, measure: str = "absolute") -> dict:
-    """A problem on robot `name` with every constraint group active for some designs."""
+@pytest.mark.parametrize("coulomb_speed", [RPM, 0.0])
+def test_drive_block_matches_actuators(coulomb_speed):
+    # compiled.drive_block against ActuatorSet.motor_states (the reference) on random
+    # states with exact zeros of speed and effort (the switches of sign(omega) and of the
+    # power-flow direction), regularised (1 rpm) and exact (coulomb_speed = 0): exact
+    # switches are compared here on exact inputs, since in evaluate a speed of a few ulp at
+    # rest takes either sign in either kernel. Unassembled samples count with zero effort.
+    rng = np.random.default_rng(17)
+    n, n_p, nb = 3, 3, compiled.BL
+    act = dataclasses.replace(robot_actuators(default_capaman()), coulomb_speed=coulomb_speed)
+    qd = rng.normal(0.0, 1.0, (n, nb))
+    qdd = rng.normal(0.0, 10.0, (n, nb))
+    tau = rng.normal(0.0, 0.3, (n, nb))
+    qd[:, :20] = 0.0
+    tau[:, 10:30] = 0.0
+    qd[:, 30:40] = rng.normal(0.0, 1e-3, (n, 10))  # within omega_s of standstill
+    ok = rng.random(nb) > 0.1
+    w = np.zeros(compiled.ROWS * compiled.BL)
+    blk = w.reshape(compiled.ROWS, compiled.BL)
+    blk[n : 2 * n], blk[2 * n : 3 * n] = qd, qdd
+    blk[4 * n : 5 * n] = np.where(ok, tau, np.nan)
+    blk[5 * n + n_p] = ok
+    compiled.drive_block(w, n, n_p, nb, compiled.pack_drive(act))
+    ref = act.motor_states(*(a[:, None, :] for a in (np.where(ok, tau, 0.0), qd, qdd)))
+    s = compiled.STRIDE
+    for k, key in enumerate(("motor_torque", "motor_current", "motor_speed")):
+        close(ref[key][:, 0], blk[s + k * n : s + (k + 1) * n], key)
+
+
+def problem_kwargs(name: str, measure: str = "absolute", mode: str | None = None) -> dict:
+    """A problem on robot `name` with every constraint group active for some designs
+    (``mode``: the regeneration mode of an electrical measure)."""
     robot = ROBOTS[name]
     if name.startswith("capaman"):
         task = Task.from_degrees((60.0, 50.0, 80.0), (90.0, 120.0, 100.0))
@@ -149,7 +185,8 @@ def problem_kwargs(name: str, measure: str = "absolute") -> dict:
         )
     else:
         task = Task(*robot.check_move)
-        if measure == "net":  # the check move drops the platform: E0 < 0; lift it instead
+        if measure == "net" or mode == "full":  # the check move drops the platform: E0 < 0
+            # (full recovery: the drawn energy too); lift it instead
             task = Task(task.end, task.start)
         lim = Limits(
             torque_max=np.array([40.0]),
@@ -160,6 +197,32 @@ def problem_kwargs(name: str, measure: str = "absolute") -> dict:
             min_singularity=0.2,
         )
     return {"robot": robot, "task": task, "limits": lim, "constraint_points": (0.013, 0.5021)}
+
+
+# Motor limits (motor side: torque N m, current A, speed rad/s) that some designs of
+# test_evaluate_matches_numpy break and others hold: between the quartiles of the designs'
+# peaks with the shipped drives (measured with the numpy kernel; medians: CaPaMan 0.029 N m,
+# 0.80 A, 12 rad/s; loaded 0.034 N m, 0.94 A; the Delta 0.30 N m, 0.38 A, 14 rad/s), above
+# the holding torques of the tasks (CaPaMan 0.019 N m, loaded 0.024 N m, the Delta
+# 0.23 N m); the third drive's current is unlimited (an infinite bound in the constraint).
+MOTOR_LIMITS = {
+    "capaman": (0.03, 0.9, 20.0),
+    "capaman_loaded": (0.036, 1.0, 20.0),
+    "delta_rigid": (0.35, 0.5, 20.0),
+    "delta_lumped": (0.35, 0.5, 20.0),
+}
+
+
+def drives(name: str, mode: str) -> ActuatorSet:
+    """The robot's shipped drives in regeneration mode `mode`, with MOTOR_LIMITS."""
+    torque, current, speed = MOTOR_LIMITS[name]
+    return dataclasses.replace(
+        robot_actuators(ROBOTS[name]),
+        torque_max=np.full(3, torque),
+        current_max=np.array([current, current, np.inf]),
+        speed_max=np.full(3, speed),
+        regeneration=Regeneration(mode),
+    )
 
 
 def designs(problem: TrajectoryProblem, n_pop: int, rng) -> np.ndarray:
@@ -176,14 +239,33 @@ def designs(problem: TrajectoryProblem, n_pop: int, rng) -> np.ndarray:
 FIELDS = ("f", "energy", "time", "violation", "cv", "peak_torque", "g", "f_exact")
 
 
+ELECTRICAL = {m.value for m in EnergyMeasure if m.electrical}
+# Every measure with a compiled form; the electrical ones in each regeneration mode, with
+# the drives' motor limits (the mechanical ones without a drive model).
+CASES = [
+    (measure, mode)
+    for measure in compiled.MeasureCode.BY_NAME
+    for mode in ([m.value for m in Regeneration] if measure in ELECTRICAL else [None])
+]
+
+
+def test_cases_cover_every_measure():
+    assert set(compiled.MeasureCode.BY_NAME) == {m.value for m in EnergyMeasure}
+    assert {mode for m, mode in CASES if m == "electrical"} == {"none", "bus", "full"}
+
+
 @pytest.mark.parametrize("name", list(ROBOTS))
-@pytest.mark.parametrize("measure", list(compiled.MeasureCode.BY_NAME))
-def test_evaluate_matches_numpy(name, measure):
-    kw = problem_kwargs(name, measure)
+@pytest.mark.parametrize(("measure", "mode"), CASES)
+def test_evaluate_matches_numpy(name, measure, mode):
+    kw = problem_kwargs(name, measure, mode)
+    if mode is not None:
+        kw["actuators"] = drives(name, mode)
     ref = TrajectoryProblem(energy_measure=measure, kernel="numpy", **kw)
     cmp = TrajectoryProblem(energy_measure=measure, kernel="compiled", **kw)
     assert cmp._compiled is not None and ref._compiled is None
-    rng = np.random.default_rng(sum(map(ord, name + measure)))
+    if mode is not None:
+        assert {"motor_torque", "motor_current", "motor_speed"} < set(ref.constraint_names)
+    rng = np.random.default_rng(sum(map(ord, name + measure + (mode or ""))))
     # 12 designs: the serial driver; 60 >= PARALLEL_MIN_CANDIDATES: the parallel one.
     for n_pop in (12, 60):
         x = designs(ref, n_pop, rng)
@@ -191,14 +273,24 @@ def test_evaluate_matches_numpy(name, measure):
         # |p| (the absolute measure), which scales the tolerance of E and f there.
         absolute = TrajectoryProblem(energy_measure="absolute", kernel="numpy", **kw)
         e_abs = float(np.abs(absolute.evaluate(x).energy).max())
+        # The electrical ones with recovery (bus, full) sum signed powers likewise: their
+        # scale is the energy without recovery (regeneration none: sum of p_e^+).
+        e_pos = e_abs
+        if mode in ("bus", "full"):
+            act = dataclasses.replace(kw["actuators"], regeneration=Regeneration.NONE)
+            drawn = TrajectoryProblem(
+                energy_measure=measure, kernel="numpy", **{**kw, "actuators": act}
+            )
+            e_pos = float(np.abs(drawn.evaluate(x).energy).max())
         rtol = design_rtol(ref, x)
         assert (rtol == RTOL).mean() >= 0.7  # most designs are held to 1e-12
         for smoothing in (0.0, 0.05):
             a = ref.evaluate(x, sample_constraints=True, smoothing=smoothing)
             b = cmp.evaluate(x, sample_constraints=True, smoothing=smoothing)
             scales = {}
-            if measure == "net":
-                e_scale = max(e_abs, float(np.abs(a.energy).max()))
+            if measure == "net" or mode in ("bus", "full"):
+                e_ref = e_abs if measure == "net" else e_pos
+                e_scale = max(e_ref, float(np.abs(a.energy).max()))
                 f_scale = max(float(np.abs(a.f).max()), e_scale / abs(ref.energy_guess))
                 scales = {"energy": e_scale, "f": f_scale, "f_exact": f_scale}
             assert a.names == b.names
@@ -224,19 +316,43 @@ def test_evaluate_matches_numpy(name, measure):
                 assert np.all((v == 0).any(axis=0))
 
 
-def test_measures_without_a_compiled_form_run_numpy():
-    # The electrical measures and the motor limits (parapath.actuators) have no compiled form
-    # yet: "auto" falls back to the numpy reference, "compiled" refuses with the reason.
-    assert set(compiled.MeasureCode.BY_NAME) < {m.value for m in EnergyMeasure}
+def test_drive_model_runs_compiled():
+    # The electrical measures and the motor limits (parapath.actuators) have a compiled
+    # form: "auto" takes the compiled kernel, "compiled" accepts them.
     kw = problem_kwargs("capaman")
-    drives = robot_actuators(kw["robot"])
-    p = TrajectoryProblem(energy_measure="electrical", actuators=drives, **kw)
-    assert p._compiled is None
-    with pytest.raises(ParapathInputError, match="no compiled form"):
-        TrajectoryProblem(energy_measure="electrical", actuators=drives, kernel="compiled", **kw)
-    # The mechanical measure with the drives' limits as constraints: numpy as well.
-    p = TrajectoryProblem(actuators=drives, **kw)
-    assert p._compiled is None and "motor_torque" in p.constraint_names
+    act = robot_actuators(kw["robot"])
+    for measure in sorted(ELECTRICAL):
+        p = TrajectoryProblem(energy_measure=measure, actuators=act, **kw)
+        assert p._compiled is not None
+        TrajectoryProblem(energy_measure=measure, actuators=act, kernel="compiled", **kw)
+    # A mechanical measure with the drives' limits as constraints: compiled as well, and
+    # the same results as numpy (to RTOL, as above).
+    p = TrajectoryProblem(actuators=drives("capaman", "none"), **kw)
+    ref = dataclasses.replace(p, kernel="numpy")
+    assert p._compiled is not None and ref._compiled is None
+    assert "motor_torque" in p.constraint_names
+    x = designs(ref, 12, np.random.default_rng(11))
+    a, b = ref.evaluate(x, sample_constraints=True), p.evaluate(x, sample_constraints=True)
+    close(a.f, b.f, "f")
+    for j in range(a.violation.shape[1]):
+        close(a.violation[:, j], b.violation[:, j], f"violation[{j}]")
+    assert (a.violation[:, -3:] > 0).any() and (a.violation[:, -3:] == 0).any()
+    # Without a drive model the kernel refuses the electrical measures (not a silent 0).
+    kernel = p._compiled
+    basis = p._basis(p.n_grid, True)
+    cons = p._constraints
+    with pytest.raises(ValueError, match="drive model"):
+        kernel.evaluate(
+            p.rest_to_rest.control_points(x[:, :-1].reshape(-1, 3, p.n_free)),
+            x[:, -1],
+            basis,
+            p.n_grid,
+            np.ones(p.n_grid),
+            "electrical",
+            0.0,
+            compiled.pack_constraints(cons, basis.shape[1]),
+            False,
+        )
 
 
 def test_sample_constraints_and_other_grid():
