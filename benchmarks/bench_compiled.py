@@ -4,7 +4,9 @@ Run: ``python benchmarks/bench_compiled.py [--quick] [--json PATH] [--seed 0]``.
 
 1. Trajectory evaluations per second of ``TrajectoryProblem.evaluate`` at N = 101 samples,
    population P = 1000 (the paper problem, mean absolute power, weights (0.8, 0.2)): the
-   numpy kernel, and the compiled kernel on 1 and 2 numba threads. Target >= 150k/s.
+   numpy kernel, and the compiled kernel on 1 and 2 numba threads. Target >= 150k/s. The
+   same for the electrical CaPaMan problem of ``examples/electrical.toml`` (the drive model:
+   electrical energy on a shared DC bus, motor torque, current and speed limits).
 2. Inverse-dynamics states per second (CaPaMan, M = 200000 random states in the workspace):
    ``CapamanModel.motion`` (numpy) and ``CompiledKernel.inverse_dynamics``. Target >= 8M/s.
 3. The three paper cases (mean absolute power, the weightings of PAPER_WEIGHTS) by
@@ -48,7 +50,7 @@ from _common import (
     write_json,
 )
 from parapath import compiled
-from parapath.config import PAPER_WEIGHTS, paper_problem
+from parapath.config import PAPER_WEIGHTS, load_config, paper_problem
 from parapath.optimizers import minimize
 from parapath.robots.capaman import default_capaman
 
@@ -58,6 +60,7 @@ ID_TARGET = 8e6  # inverse-dynamics states/s
 PAPER_TARGET = 0.3  # s, hybrid on the three paper cases together
 F_TOL = 1e-3  # the same f* to 0.1 %
 REFERENCE = Path(__file__).resolve().parents[1] / "tests" / "reference_optima.json"
+ELECTRICAL = Path(__file__).resolve().parents[1] / "examples" / "electrical.toml"
 
 COMPILE_SCRIPT = """
 import dataclasses, time
@@ -76,6 +79,11 @@ def problem_on(kernel: str, weights=(0.8, 0.2)):
     return dataclasses.replace(paper_problem(weights=weights), kernel=kernel)
 
 
+def electrical_on(kernel: str):
+    """The CaPaMan problem of examples/electrical.toml on the given kernel."""
+    return dataclasses.replace(load_config(ELECTRICAL)[0], kernel=kernel)
+
+
 def population(problem, rng: np.random.Generator, size: int) -> np.ndarray:
     x = np.repeat(problem.x_guess[None, :], size, axis=0)
     x[:, :-1] += rng.normal(0.0, 0.05, (size, problem.n_var - 1))
@@ -83,9 +91,9 @@ def population(problem, rng: np.random.Generator, size: int) -> np.ndarray:
     return np.clip(x, problem.lower, problem.upper)
 
 
-def evals(args, rng) -> dict:
-    ref = problem_on("numpy")
-    fast = problem_on("compiled")
+def evals(args, rng, make=problem_on) -> dict:
+    ref = make("numpy")
+    fast = make("compiled")
     x = population(ref, rng, 1000)
     rep = 3 if args.quick else 5
     out = {"numpy": 1000.0 / time_call(lambda: ref.evaluate(x), repeat=rep)["best_s"]}
@@ -185,6 +193,7 @@ def main() -> None:
     con.print(machine_line(m), f"| numba {numba.__version__} | load {load_average()}")
     comp = compile_times()
     ev = evals(args, rng)
+    ev_el = evals(args, rng, electrical_on)
     idy = inverse_dynamics(args, rng)
     pc = paper_cases(args)
 
@@ -194,6 +203,7 @@ def main() -> None:
     t.add_column("target")
     for label, d, target in (
         ("evaluations/s, N = 101, P = 1000", ev, EVAL_TARGET),
+        ("the same, electrical (examples/electrical.toml)", ev_el, None),
         ("inverse-dynamics states/s", idy, ID_TARGET),
     ):
         t.add_row(
@@ -202,7 +212,7 @@ def main() -> None:
             si(d["compiled_1"]),
             si(d["compiled_2"]),
             f"{d['compiled_2'] / d['numpy']:.1f}",
-            f">= {si(target)}: {verdict(d['compiled_2'], target)}",
+            "" if target is None else f">= {si(target)}: {verdict(d['compiled_2'], target)}",
         )
     tn, tc = pc["numpy"]["total_wall_s"], pc["compiled"]["total_wall_s"]
     f_ok = all(abs(r["rel_error"]) <= F_TOL for r in pc["compiled"]["cases"])
@@ -237,6 +247,7 @@ def main() -> None:
     )
     payload = {
         "evaluations_per_s": ev,
+        "electrical_evaluations_per_s": ev_el,
         "inverse_dynamics_states_per_s": idy,
         "paper_cases_hybrid": pc,
         "compile_s": comp,

@@ -27,6 +27,12 @@ omega_s = 0 gives the exact switches. The power drawn from the supply
 follows the regeneration mode: ``none`` sum_k max(p_e,k, 0); ``bus`` (the drives share a DC
 bus) max(sum_k p_e,k^+ + eta_r p_e,k^-, 0); ``full`` sum_k (p_e,k^+ + eta_r p_e,k^-), with
 p^+ = max(p, 0), p^- = min(p, 0) and eta_r the regeneration efficiency.
+
+This numpy code is the reference of the compiled kernels' drive model
+(:func:`parapath.compiled.drive_block` and the electrical branch of
+:func:`parapath.compiled.reduce_block` transcribe :meth:`ActuatorSet._motor`,
+:meth:`ActuatorSet.electrical_power` and :meth:`ActuatorSet.drawn_power` line by line): a
+change of the formulas goes into both (``tests/test_compiled.py`` fails until they agree).
 """
 
 from __future__ import annotations
