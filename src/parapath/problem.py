@@ -636,6 +636,9 @@ class TrajectoryProblem:
             )
         object.__setattr__(self, "_e0", float(e0))
         object.__setattr__(self, "_compiled", self._compiled_kernel())
+        # The drive model as the compiled kernel's float vector (packed once).
+        compiled_path = self._compiled is not None  # type: ignore[attr-defined]
+        object.__setattr__(self, "_drive", pack_drive(self.actuators) if compiled_path else None)
 
     def _compiled_kernel(self) -> CompiledKernel | None:
         """The robot's compiled kernel when this problem can use it (docs/kernels.md):
@@ -1274,7 +1277,7 @@ class TrajectoryProblem:
             eps,
             pack_constraints(cons, basis.shape[1]),
             sample_constraints,
-            pack_drive(self.actuators),
+            self._drive,  # type: ignore[attr-defined]
         )
         w1, w2 = self.weights
         f = w1 * r["energy"] / self.energy_guess + w2 * T / self.time_guess
