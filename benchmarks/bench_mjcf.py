@@ -99,7 +99,7 @@ def main() -> None:
         r["slowdown"] = first["states_per_s"] / r["states_per_s"]
 
     solves = []
-    for label in ("closed form", f"mjcf, {threads} threads"):
+    for label in ("closed form", "mjcf, 1 thread"):
         prob = dataclasses.replace(problem, robot=models[label])
         t0 = time.perf_counter()
         res = minimize(prob, "hybrid", seed=args.seed, budget=budget)

@@ -131,7 +131,9 @@ class MjcfModel:
     name : str, optional
         Display name (default: the MJCF ``model`` attribute).
     threads : int, optional
-        Worker threads of :meth:`motion` (default: the number of CPUs, at most 4).
+        Worker threads of :meth:`motion` (default 1: the per-state Python work around the
+        MuJoCo calls holds the GIL, and on the idle 2-core VM two threads were 2.3x slower
+        than one, ``benchmarks/bench_mjcf.py``).
     """
 
     kind = "mjcf"
@@ -166,7 +168,7 @@ class MjcfModel:
         )
         self.model = m
         self.name = name or m.names[: m.names.index(b"\0")].decode() or self.file.stem
-        self._threads = max(1, min(4, os.cpu_count() or 1) if threads is None else int(threads))
+        self._threads = 1 if threads is None else max(1, int(threads))
         self._actuated = self._read_actuated(actuated)
         self._platform = self._read_platform(platform)
         self._platform_name = platform
