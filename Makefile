@@ -34,6 +34,9 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_optimizers.py
 	$(BIN)/python benchmarks/bench_time_optimal.py
 	$(BIN)/python benchmarks/bench_animation.py
+	$(BIN)/python benchmarks/bench_delta.py
+	$(BIN)/python benchmarks/bench_mjcf.py
+	$(BIN)/python benchmarks/bench_sweep.py
 
 clean:
 	rm -rf $(VENV) results build src/*.egg-info .pytest_cache .ruff_cache
