@@ -450,3 +450,28 @@ def test_expand_tuple_ops_is_the_helpers():
         args = (tuple(rng.normal(size=3)), tuple(rng.normal(size=3)), tuple(rng.normal(size=9)), s)
         assert g(*args) == f(*args)
     assert "_add" not in g.__code__.co_names  # expanded, not called
+
+
+def test_kernel_cache_folder_follows_every_kernel_source(monkeypatch, tmp_path):
+    # numba checks a cached function against its own file only; the drivers inline this
+    # module's blocks, so the cache folder is named by a hash of every kernel source: an
+    # edit of any of them gives a fresh folder (docs/kernels.md, "Fallbacks").
+    a, b = tmp_path / "compiled.py", tmp_path / "_compiled.py"
+    a.write_text("x = 1\n")
+    b.write_text("y = 2\n")
+    monkeypatch.setattr(compiled, "KERNEL_SOURCES", (a, b))
+    monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    first = compiled.kernel_cache_dir()
+    assert first is not None and first.is_dir()
+    assert first.parent == tmp_path / "cache" / "parapath"
+    assert compiled.kernel_cache_dir() == first  # same sources, same folder
+    b.write_text("y = 3\n")  # a driver edited, compiled.py unchanged
+    second = compiled.kernel_cache_dir()
+    assert second is not None and second != first
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "mine"))
+    assert compiled.kernel_cache_dir() is None  # the user's choice is left to numba
+    monkeypatch.delenv("NUMBA_CACHE_DIR")
+    (tmp_path / "file").write_text("")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "file"))  # not a folder
+    assert compiled.kernel_cache_dir() is None

@@ -23,13 +23,16 @@ numpy, with the same results.
 from __future__ import annotations
 
 import ast
+import hashlib
 import inspect
 import math
 import os
+import tempfile
 import textwrap
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, ClassVar, Literal
 
 import numpy as np
@@ -40,14 +43,54 @@ try:  # numba is a dependency, but a missing wheel must not break parapath
 except ImportError:  # pragma: no cover - exercised by a subprocess test
     _nb = None
 
+#: The files whose jitted functions make up the kernels (this one and the robots' drivers).
+KERNEL_SOURCES: tuple[Path, ...] = (
+    Path(__file__).resolve(),
+    *sorted(Path(__file__).resolve().parent.glob("robots/*/_compiled.py")),
+)
+
+
+def kernel_cache_dir() -> Path | None:
+    """The numba cache folder of this version of the kernels, or None (numba's own).
+
+    numba checks a cached function against the modification stamp of its own file only,
+    but the robots' drivers compile this module's blocks into their own cache entries: an
+    edit of this file alone would leave them loading the old machine code. So, unless the
+    user sets ``NUMBA_CACHE_DIR``, the cache lives in a folder named by a hash of every
+    kernel source, ``$XDG_CACHE_HOME/parapath/numba-<hash>`` (default ``~/.cache``): a
+    changed source gets a fresh folder. None when that folder cannot be written (numba then
+    uses ``__pycache__`` beside the sources, or compiles in every process).
+    """
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return None
+    digest = hashlib.sha256()
+    for path in KERNEL_SOURCES:
+        digest.update(path.read_bytes())
+    root = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    folder = root / "parapath" / f"numba-{digest.hexdigest()[:16]}"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        tempfile.TemporaryFile(dir=folder).close()
+    except OSError:
+        return None
+    return folder
+
+
+if _nb is not None:
+    _cache = kernel_cache_dir()
+    if _cache is not None:  # read by numba when a function is decorated (cache=True)
+        _nb.config.CACHE_DIR = str(_cache)
+
 __all__ = [
     "KERNEL_CHOICES",
+    "KERNEL_SOURCES",
     "PARALLEL_MIN_CANDIDATES",
     "CompiledKernel",
     "KernelChoice",
     "MeasureCode",
     "expand_tuple_ops",
     "jit",
+    "kernel_cache_dir",
     "kernel_choice",
     "numba_available",
     "pack_constraints",
