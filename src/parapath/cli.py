@@ -457,11 +457,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
             f"--method {method!r} is not known; use one of: {', '.join(METHODS)}"
         )
     seed = cfg.seed if args.seed is None else args.seed
-    options = {
-        k: v
-        for k, v in (("pop_size", cfg.pop_size), ("generations", cfg.generations))
-        if v is not None
-    }
+    options = cfg.options
     for key in options:
         try:
             check_options(method, {key: options[key]})

@@ -232,6 +232,12 @@ class OptimizerConfig:
     pop_size: int | None = None
     generations: int | None = None
 
+    @property
+    def options(self) -> dict[str, int]:
+        """The method options the config sets (``pop_size``, ``generations``)."""
+        given = (("pop_size", self.pop_size), ("generations", self.generations))
+        return {k: v for k, v in given if v is not None}
+
 
 #: Joint-coordinate task keys of any robot: ``<joint_group>_(start|end)_(deg|mm)``.
 _JOINT_KEY = re.compile(r"[a-z][a-z0-9]*_(start|end)_(deg|mm)")

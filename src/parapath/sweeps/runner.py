@@ -127,11 +127,7 @@ def run_task(config: Mapping[str, Any]) -> dict[str, Any]:
             warnings.simplefilter("ignore", RuntimeWarning)  # as the CLI: results are checked
             problem, cfg = problem_from_config(config)
             row.update(seed=cfg.seed, method=cfg.method)
-            options = {
-                k: v
-                for k, v in (("pop_size", cfg.pop_size), ("generations", cfg.generations))
-                if v is not None
-            }
+            options = cfg.options
             res = minimize(
                 problem,
                 cfg.method,  # type: ignore[arg-type]

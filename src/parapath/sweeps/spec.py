@@ -326,13 +326,18 @@ def _read_csv(where: str, path: Path, columns: Sequence[str] | None) -> list[Any
     return values
 
 
+def _check_table(where: str, raw: Any, allowed: Sequence[str], shape: str) -> None:
+    """``raw`` is a table whose keys are all ``allowed``; else the one-line error."""
+    if not isinstance(raw, Mapping):
+        raise _err(where, f"must be a table ({shape})")
+    unknown = [k for k in raw if k not in allowed]
+    if unknown:
+        raise _err(where, f"unknown key {unknown[0]!r}; allowed: {', '.join(allowed)}")
+
+
 def _parse_axis(i: int, raw: Any, base_dir: Path) -> AxisSpec:
     where = f"axis {i + 1}"
-    if not isinstance(raw, Mapping):
-        raise _err(where, "must be a table ([[axis]] with key = ... and values = ...)")
-    unknown = [k for k in raw if k not in _AXIS_KEYS]
-    if unknown:
-        raise _err(where, f"unknown key {unknown[0]!r}; allowed: {', '.join(_AXIS_KEYS)}")
+    _check_table(where, raw, _AXIS_KEYS, "[[axis]] with key = ... and values = ...")
     key = raw.get("key")
     if not isinstance(key, str):
         raise _err(where, 'needs key = "section.name" (a dotted config key)')
@@ -397,11 +402,7 @@ def _parse_axis(i: int, raw: Any, base_dir: Path) -> AxisSpec:
 
 def _parse_figure(i: int, raw: Any) -> FigureSpec:
     where = f"figure {i + 1}"
-    if not isinstance(raw, Mapping):
-        raise _err(where, "must be a table ([[figure]] with kind = ...)")
-    unknown = [k for k in raw if k not in _FIGURE_KEYS]
-    if unknown:
-        raise _err(where, f"unknown key {unknown[0]!r}; allowed: {', '.join(_FIGURE_KEYS)}")
+    _check_table(where, raw, _FIGURE_KEYS, "[[figure]] with kind = ...")
     kind = raw.get("kind")
     if kind not in ("heatmap", "line"):
         raise _err(where, f"kind = {kind!r} must be 'heatmap' or 'line'")
