@@ -426,3 +426,27 @@ def test_cli_bad_sweep_file_one_line(tmp_path):
         "parapath: error: sweep axis 1 (time.max_s): the axis is empty: give at least one value"
     )
     assert not (tmp_path / "o").exists()
+
+
+def test_a_run_stopped_by_sigterm_reports_sigterm(tmp_path, monkeypatch):
+    # A signal that arrives while an optimisation runs stops it early (res.interrupted);
+    # the run must then raise the signal received, so the CLI exits 143 for SIGTERM, not
+    # 130 (the race test_interrupt_keeps_the_table_of_the_finished_runs hit now and then).
+    import types
+
+    import parapath.optimizers as optimizers
+    from parapath.reporting import folders
+    from parapath.sweeps import run_task
+
+    run = resolve_runs(load_sweep(_sweep_file(tmp_path)))[0]
+    monkeypatch.setattr(folders._STATE, "received", None)
+
+    def stopped_by_sigterm(*args, **kwargs):
+        folders._STATE.received = signal.SIGTERM  # as the handler does
+        return types.SimpleNamespace(interrupted=True)
+
+    monkeypatch.setattr(optimizers, "minimize", stopped_by_sigterm)
+    with pytest.raises(KeyboardInterrupt) as info:  # a bare one would mean "SIGINT"
+        run_task(run.config)
+    assert isinstance(info.value, folders.Interrupted)
+    assert info.value.signum == signal.SIGTERM

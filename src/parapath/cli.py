@@ -427,17 +427,10 @@ _OPTIMIZE_FILES = ("trajectory.csv", "result.json")
 _PARETO_FILES = ("pareto.csv", "pareto.json", "pareto.png")
 
 
-def _check_interrupted() -> None:
-    """A run an optimizer stopped early on SIGINT/SIGTERM is an interrupted run."""
-    from .reporting.folders import _STATE, Interrupted
-
-    if _STATE.received is not None:
-        raise Interrupted(_STATE.received)
-
-
 def _cmd_optimize(args: argparse.Namespace) -> int:
     from .config import load_config
     from .optimizers import METHODS, minimize
+    from .reporting.folders import check_not_interrupted
     from .reporting.html import check_output_dir, staged_output_dir
     from .reporting.outputs import result_to_dict, write_json, write_trajectory_csv
     from .validation import METHOD_OPTIONS, check_options
@@ -477,7 +470,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         progress=_interactive(args),
         options=options or None,
     )
-    _check_interrupted()
+    check_not_interrupted()
     if res.interrupted:
         raise KeyboardInterrupt
     with staged_output_dir(out, force=args.force, keep=keep) as tmp:
@@ -541,6 +534,7 @@ def _cmd_pareto(args: argparse.Namespace) -> int:
     from .config import load_config
     from .optimizers import pareto
     from .reporting.figures import pareto_figure, save_figure
+    from .reporting.folders import check_not_interrupted
     from .reporting.html import check_output_dir, staged_output_dir
     from .reporting.outputs import write_json
 
@@ -556,7 +550,7 @@ def _cmd_pareto(args: argparse.Namespace) -> int:
         generations=args.generations,
         progress=_interactive(args),
     )
-    _check_interrupted()
+    check_not_interrupted()
     if len(front.energy) == 0:
         raise _Infeasible(
             "NSGA-II found no feasible design (nothing was written): relax the limits in the "

@@ -48,6 +48,7 @@ __all__ = [
     "STAGING_MARKER",
     "Interrupted",
     "add_to_manifest",
+    "check_not_interrupted",
     "check_output_dir",
     "clean_stale_staging",
     "deferred_signals",
@@ -185,7 +186,9 @@ def swap_after_signal() -> Iterator[None]:
         _STATE.received = received
 
 
-def _check_not_interrupted() -> None:
+def check_not_interrupted() -> None:
+    """Raise :class:`Interrupted` with the signal received, if any (a run an optimizer
+    stopped early on SIGINT/SIGTERM is an interrupted run)."""
     if _STATE.received is not None:
         raise Interrupted(_STATE.received)
 
@@ -525,7 +528,7 @@ def staged_output_dir(
     """
     keep = tuple(keep)
     out = check_output_dir(out_dir, force=force, keep=keep)
-    _check_not_interrupted()
+    check_not_interrupted()
     parent = out.parent
     parent.mkdir(parents=True, exist_ok=True)
     clean_stale_staging(out)
@@ -535,7 +538,7 @@ def staged_output_dir(
     try:
         yield tmp
         with deferred_signals():
-            _check_not_interrupted()  # an optimizer swallowed a Ctrl-C: do not replace
+            check_not_interrupted()  # an optimizer swallowed a Ctrl-C: do not replace
             (tmp / STAGING_MARKER).unlink()
             write_manifest(tmp)
             _mark(tmp, "partial")

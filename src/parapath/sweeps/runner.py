@@ -115,6 +115,7 @@ def run_task(config: Mapping[str, Any]) -> dict[str, Any]:
 
     from ..config import problem_from_config
     from ..optimizers import minimize
+    from ..reporting.folders import check_not_interrupted
     from ..reporting.outputs import result_to_dict, write_json, write_trajectory_csv
 
     worker = f"{socket.gethostname()}:{os.getpid()}"
@@ -135,6 +136,7 @@ def run_task(config: Mapping[str, Any]) -> dict[str, Any]:
                 budget=cfg.budget,
                 options=options or None,
             )
+            check_not_interrupted()  # the signal received, SIGINT or SIGTERM
             if res.interrupted:
                 raise KeyboardInterrupt
             with tempfile.TemporaryDirectory(prefix="parapath-run-") as tmp:
