@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 import parapath.reporting.outputs as outputs_mod
+import parapath.studies.common as common_mod
 import parapath.studies.delta.pipeline as pipeline_mod
 import parapath.studies.delta.report as report_mod
 from parapath.cli import main
@@ -40,7 +41,7 @@ from parapath.studies.delta import (
     settings_command,
     study_problem,
 )
-from parapath.studies.delta.pipeline import PARETO_COLUMNS
+from parapath.studies.delta.cases import PARETO_COLUMNS
 from parapath.studies.delta.report import ANIMATION_FILE, FIGURE_FILES
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "delta_pick_place.toml"
@@ -337,7 +338,7 @@ def replay(monkeypatch, study):
                         return res
         raise AssertionError("unexpected case")
 
-    monkeypatch.setattr(pipeline_mod, "minimize", minimize)
+    monkeypatch.setattr(common_mod, "minimize", minimize)
     monkeypatch.setattr(pipeline_mod, "pareto", lambda *a, **k: run.pareto)
     return run
 
@@ -377,7 +378,7 @@ def test_refuses_a_foreign_folder_before_any_work(tmp_path, monkeypatch):
     def no_work(*args, **kwargs):
         raise AssertionError("optimisation started")
 
-    monkeypatch.setattr(pipeline_mod, "minimize", no_work)
+    monkeypatch.setattr(common_mod, "minimize", no_work)
     out = tmp_path / "mine"
     out.mkdir()
     (out / "important.txt").write_text("keep me")

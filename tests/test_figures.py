@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from parapath.reporting import html as report_html
+from parapath.reporting import files as report_files
 from parapath.reporting.figures import (
     QUANTITY_LABELS,
     convergence_figure,
@@ -21,14 +21,8 @@ from parapath.reporting.figures import (
     save_figure,
     time_series_figure,
 )
-from parapath.reporting.html import (
-    FigureRef,
-    ReportSection,
-    Table,
-    atomic_write_bytes,
-    atomic_write_text,
-    render_report,
-)
+from parapath.reporting.files import atomic_write_bytes, atomic_write_text
+from parapath.reporting.html import FigureRef, ReportSection, Table, render_report
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -223,7 +217,7 @@ def test_atomic_write_replace_failure_leaves_original(
     def boom(src: object, dst: object) -> None:
         raise OSError("simulated replace failure")
 
-    monkeypatch.setattr(report_html.os, "replace", boom)
+    monkeypatch.setattr(report_files.os, "replace", boom)
     with pytest.raises(OSError, match="simulated"):
         atomic_write_bytes(target, b"new content")
     assert target.read_bytes() == b"original"

@@ -19,14 +19,14 @@ import numpy as np
 import pytest
 
 import parapath.reporting.outputs as outputs_mod
+import parapath.studies.common as common_mod
+import parapath.studies.paper.pipeline as paper_mod
 import parapath.studies.paper.report as report_mod
-import parapath.studies.paper.reproduce as paper_mod
 from parapath.cli import main
 from parapath.config import PAPER_WEIGHTS
 from parapath.core.errors import ParapathInputError
 from parapath.reporting.browser_check import check_media
-from parapath.reporting.folders import MANIFEST_NAME, write_manifest
-from parapath.reporting.html import staged_output_dir
+from parapath.reporting.folders import MANIFEST_NAME, staged_output_dir, write_manifest
 from parapath.reporting.outputs import TRAJECTORY_COLUMNS, sample_count
 from parapath.studies.paper import (
     TABLE2_COLUMNS,
@@ -410,6 +410,7 @@ def test_bad_settings_raise_before_any_work(tmp_path, monkeypatch):
         raise AssertionError("optimisation started")
 
     monkeypatch.setattr(paper_mod, "minimize", no_work)
+    monkeypatch.setattr(common_mod, "minimize", no_work)
     with pytest.raises(ParapathInputError):
         reproduce_paper(tmp_path / "p", PaperSettings(method="nope"))
     assert list(tmp_path.iterdir()) == []
@@ -429,6 +430,7 @@ def replay(monkeypatch, paper_run):
         raise AssertionError("unexpected case")
 
     monkeypatch.setattr(paper_mod, "minimize", minimize)
+    monkeypatch.setattr(common_mod, "minimize", minimize)
     monkeypatch.setattr(paper_mod, "pareto", lambda *a, **k: run.pareto)
     monkeypatch.setattr(paper_mod, "run_checks", lambda *a, **k: run.checks)
     return run

@@ -62,7 +62,7 @@ def __dir__() -> list[str]:
     return sorted([*globals(), *_LAZY])
 
 
-__version__ = "0.1.0"
+from .core.version import __version__ as __version__  # noqa: E402
 
 __all__ = [
     "PAPER_WEIGHTS",

@@ -366,7 +366,7 @@ def _cli_actuators(robot, args: argparse.Namespace):
     ``--regeneration`` if given; None for a robot without drive data (no electrical rows),
     unless ``--regeneration`` asks for them."""
     from .actuators import robot_actuators, shipped_actuator_config
-    from .core.errors import read_toml
+    from .core.validation import read_toml
 
     section = None
     if args.robot is not None and Path(args.robot).is_file():
@@ -431,8 +431,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     from .config import load_config
     from .core.validation import METHOD_OPTIONS, check_options
     from .optimizers import METHODS, minimize
-    from .reporting.folders import check_not_interrupted
-    from .reporting.html import check_output_dir, staged_output_dir
+    from .reporting.folders import check_not_interrupted, check_output_dir, staged_output_dir
     from .reporting.outputs import result_to_dict, write_json, write_trajectory_csv
 
     problem, cfg = load_config(args.config)
@@ -534,8 +533,7 @@ def _cmd_pareto(args: argparse.Namespace) -> int:
     from .config import load_config
     from .optimizers import pareto
     from .reporting.figures import pareto_figure, save_figure
-    from .reporting.folders import check_not_interrupted
-    from .reporting.html import check_output_dir, staged_output_dir
+    from .reporting.folders import check_not_interrupted, check_output_dir, staged_output_dir
     from .reporting.outputs import write_json
 
     problem, cfg = load_config(args.config)
@@ -598,14 +596,14 @@ def _cmd_pareto(args: argparse.Namespace) -> int:
 
 
 def _cmd_paper(args: argparse.Namespace) -> int:
-    from .studies.paper import reproduce
+    from .studies.paper import pipeline
     from .studies.paper.settings import QUICK_SETTINGS, PaperSettings
 
     quick: dict[str, Any] = dict(QUICK_SETTINGS) if args.quick else {}
     st = PaperSettings(seed=args.seed, method=args.method, budget=args.budget, **quick)
     con = _console()
     log = None if args.quiet else (lambda msg: con.print(msg, soft_wrap=True))
-    run = reproduce.reproduce_paper(
+    run = pipeline.reproduce_paper(
         args.out, st, progress=_interactive(args), log=log, force=args.force
     )
     con.print(

@@ -76,7 +76,7 @@ from typing import Any, cast
 import numpy as np
 
 from .actuators import robot_actuators
-from .core.errors import ParapathInputError, read_toml
+from .core.errors import ParapathInputError
 from .core.validation import (
     LIMITS,
     check_budget,
@@ -85,6 +85,7 @@ from .core.validation import (
     check_real,
     check_seed,
     check_weights,
+    read_toml,
 )
 from .path import PathLimits
 from .problem import EnergyMeasure, Limits, Task, TrajectoryProblem

@@ -14,6 +14,7 @@ import math
 import numbers
 import os
 import stat
+import tomllib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -387,3 +388,17 @@ def check_input_file(path: str | os.PathLike[str], what: str) -> str:
         raise ParapathInputError(
             f"{what} '{p}' is not UTF-8 text (byte {exc.start}): save it as UTF-8"
         ) from None
+
+
+def read_toml(path: str | Path, what: str) -> dict[str, Any]:
+    """Parse a TOML file; a missing, unreadable, binary, huge or invalid file is a
+    ParapathInputError (see :func:`parapath.core.validation.check_input_file`).
+
+    ``what`` names the file in the message (e.g. ``"robot file"``).
+    """
+    p = Path(path)
+    text = check_input_file(p, what)
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParapathInputError(f"{what} '{p}' is not valid TOML: {exc}") from None

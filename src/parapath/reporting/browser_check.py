@@ -383,7 +383,7 @@ def screenshot(
     ``width_px`` (small, for the docs); written atomically."""
     from PIL import Image
 
-    from .html import atomic_write_bytes
+    from .files import atomic_write_bytes
 
     path = _report_path(report)
     with tempfile.TemporaryDirectory(prefix="parapath-screenshot-") as tmp:

@@ -33,7 +33,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike, NDArray
 
-from parapath.reporting.html import atomic_write_bytes
+from parapath.reporting.files import atomic_write_bytes
 from parapath.robots.base import Joint, JointKind
 
 __all__ = [

@@ -39,9 +39,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from parapath import __version__
-
 from ..core.errors import ParapathInputError
+from ..core.version import __version__
+from .files import atomic_write_text
 
 __all__ = [
     "MANIFEST_NAME",
@@ -253,8 +253,6 @@ def write_manifest(folder: str | os.PathLike[str]) -> Path:
         "note": "files parapath wrote here; parapath replaces only these, and only unchanged",
         "files": files,
     }
-    from .html import atomic_write_text
-
     return atomic_write_text(root / MANIFEST_NAME, json.dumps(data, indent=2) + "\n")
 
 
@@ -289,8 +287,6 @@ def add_to_manifest(folder: str | os.PathLike[str], files: Iterable[str | os.Pat
             "size": p.stat().st_size,
             "sha256": _sha256(p),
         }
-    from .html import atomic_write_text
-
     return atomic_write_text(root / MANIFEST_NAME, json.dumps(data, indent=2) + "\n")
 
 

@@ -3,9 +3,9 @@
 Each function returns an :class:`~parapath.reporting.html.InteractiveFigure`: the plotly
 figure as JSON, which :func:`~parapath.reporting.html.render_report` embeds in a
 ``<script type="application/json">`` element, with plotly.js inlined once per report
-(:func:`plotly_js`), so the page works offline and the figure data can be checked without
-a browser (:mod:`parapath.reporting.browser_check`). Units as in the static figures: SI
-converted for display only, and every axis title names its unit.
+(:func:`parapath.reporting.html.plotly_js`), so the page works offline and the figure
+data can be checked without a browser (:mod:`parapath.reporting.browser_check`). Units as
+in the static figures: SI converted for display only, and every axis title names its unit.
 
 Figures: :func:`time_series_interactive` (joint curves and torques, guess vs optimum, one
 panel per joint) and :func:`pareto_interactive` (the energy-time front with each point's
@@ -15,7 +15,6 @@ travel time and energy on hover, the weighted optima and the guess).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from functools import cache
 
 import numpy as np
 import plotly.graph_objects as go
@@ -23,17 +22,9 @@ from plotly.subplots import make_subplots
 
 from .html import InteractiveFigure
 
-__all__ = ["pareto_interactive", "plotly_js", "time_series_interactive"]
+__all__ = ["pareto_interactive", "time_series_interactive"]
 
 _COLOURS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
-
-
-@cache
-def plotly_js() -> str:
-    """The plotly.js bundle shipped with the plotly package (inlined once per report)."""
-    from plotly.offline import get_plotlyjs
-
-    return str(get_plotlyjs())
 
 
 def _figure(fig: go.Figure, caption: str, height_px: int) -> InteractiveFigure:

@@ -17,7 +17,7 @@ import numpy as np
 from ..optimizers.base import Result, package_versions
 from ..problem import TrajectoryProblem
 from ..robots.base import JointKind, RobotModel
-from .html import atomic_write_text
+from .files import atomic_write_text
 
 __all__ = [
     "TRAJECTORY_COLUMNS",

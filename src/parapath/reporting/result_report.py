@@ -15,7 +15,8 @@ from ..optimizers.base import Result
 from ..problem import TrajectoryProblem
 from ..robots.base import JointKind
 from .figures import Quantity, save_figure, time_series_figure
-from .html import FigureRef, ReportSection, Table, atomic_write_text, render_report
+from .files import atomic_write_text
+from .html import FigureRef, ReportSection, Table, render_report
 
 __all__ = ["REPORT_FILES", "write_result_report"]
 

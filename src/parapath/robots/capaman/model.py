@@ -19,13 +19,14 @@ from typing import Any
 
 import numpy as np
 
-from ...core.errors import ParapathInputError, read_toml
+from ...core.errors import ParapathInputError
 from ...core.validation import (
     check_com,
     check_gravity,
     check_inertia_scale,
     check_length,
     check_mass,
+    read_toml,
 )
 from .._toml import config_number, config_vector, merge_config
 from ..bodies import RigidBody, combine_bodies, frozen_vector3, leg_frames

@@ -25,7 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from parapath.core.errors import ParapathInputError, read_toml
+from parapath.core.errors import ParapathInputError
+from parapath.core.validation import read_toml
 from parapath.robots._toml import config_number, config_vector, merge_config
 from parapath.robots.bodies import RigidBody, combine_bodies, leg_frames
 

@@ -3,20 +3,20 @@
 The Adept cycle of ``examples/delta_pick_place.toml`` (out and back over a keep-out box)
 solved for a range of weightings, with the energy-versus-cycle-time front, written as one
 folder like ``parapath paper``. Modules: :mod:`.settings` (:class:`DeltaStudySettings`, the
-cycle's config, the weightings), :mod:`.pipeline` (the solves, the time-reversal symmetry,
-the table, the folder), :mod:`.report` (figures and ``report.html``). Output formats:
-``docs/outputs.md``; the study: ``docs/delta.md``.
+cycle's config, the weightings), :mod:`.cases` (one weighting's case, the time-reversal
+symmetry, the tables), :mod:`.pipeline` (the solves, the folder), :mod:`.report` (figures and
+``report.html``). Output formats: ``docs/outputs.md``; the study: ``docs/delta.md``.
 """
 
-from .pipeline import (
+from .cases import (
     CYCLE_COLUMNS,
     DeltaCase,
     DeltaStudyRun,
     case_folder,
     reverse_design,
     reversed_result,
-    run_delta_study,
 )
+from .pipeline import run_delta_study
 from .settings import (
     DELTA_CYCLE_CONFIG,
     QUICK_SETTINGS,

@@ -16,12 +16,13 @@ from ...pick_place import return_problem
 from ...problem import TrajectoryProblem
 from ...reporting.animation import Motion, write_animation
 from ...reporting.figures import _new_figure, save_figure
-from ...reporting.html import FigureRef, ReportSection, Table, atomic_write_text, render_report
+from ...reporting.files import atomic_write_text
+from ...reporting.html import FigureRef, ReportSection, Table, render_report
 from ...reporting.interactive import pareto_interactive, time_series_interactive
 from .settings import DeltaStudySettings, settings_command, study_problem
 
 if TYPE_CHECKING:
-    from .pipeline import DeltaCase
+    from .cases import DeltaCase
 
 __all__ = [
     "ANIMATION_FILE",
@@ -222,7 +223,7 @@ def write_figures_and_report(
     wall_time: float,
 ) -> list[Path]:
     """Write the four figures and report.html into ``out``; returns the figure paths."""
-    from .pipeline import CYCLE_COLUMNS, case_folder, case_label
+    from .cases import CYCLE_COLUMNS, case_folder, case_label
 
     guess_out = study_problem()
     guess_back = return_problem(guess_out)

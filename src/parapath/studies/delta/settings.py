@@ -7,9 +7,8 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from ...core.errors import ParapathInputError
-from ...optimizers.api import METHODS
 from ...problem import TrajectoryProblem
+from ..common import StudySettings
 
 __all__ = [
     "DELTA_CYCLE_CONFIG",
@@ -55,39 +54,17 @@ def study_problem(weights: tuple[float, float] = (0.2, 0.8)) -> TrajectoryProble
 
 
 @dataclass(frozen=True)
-class DeltaStudySettings:
-    """Settings of a cycle-study run.
+class DeltaStudySettings(StudySettings):
+    """Settings of a cycle-study run: :class:`~parapath.studies.common.StudySettings`, with
 
     Attributes
     ----------
-    seed : int
-    method : str
-        Optimizer of every move (default ``hybrid``).
     budget : int or None
         Evaluation budget per move (default 2000; None: the method's own, about 3000-8000
         evaluations and 2-4 times the run time).
-    pareto_pop, pareto_generations : int
-        NSGA-II settings of the energy-time front of the outbound move.
     """
 
-    seed: int = 0
-    method: str = "hybrid"
     budget: int | None = 2000
-    pareto_pop: int = 60
-    pareto_generations: int = 80
-
-    def __post_init__(self) -> None:
-        if self.method not in METHODS:
-            raise ParapathInputError(
-                f"method = {self.method!r} is not known; use one of: {', '.join(METHODS)}"
-            )
-        from ...core.validation import LIMITS, check_budget, check_int, check_seed
-
-        check_seed(self.seed)
-        check_budget(self.budget)
-        for name, key in (("pareto_pop", "pop_size"), ("pareto_generations", "generations")):
-            lo, hi, why = LIMITS[key]
-            check_int(name, getattr(self, name), int(lo), int(hi), why)
 
 
 #: Settings ``parapath delta --quick`` changes (for tests and smoke runs: a few seconds).

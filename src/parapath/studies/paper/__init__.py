@@ -1,12 +1,12 @@
 """The reproduction of the paper: Table 2, Figures 5-10, the Pareto front and a report.
 
 ``parapath paper`` runs :func:`reproduce_paper`. Modules: :mod:`.published` (the paper's own
-numbers), :mod:`.settings` (:class:`PaperSettings`), :mod:`.reproduce` (the pipeline and
+numbers), :mod:`.settings` (:class:`PaperSettings`), :mod:`.pipeline` (the pipeline and
 Table 2), :mod:`.report` (figures and ``report.html``). Output formats: ``docs/outputs.md``.
 """
 
+from .pipeline import TABLE2_COLUMNS, PaperRun, case_folder, reproduce_paper
 from .published import PAPER_E0, PAPER_T0, PAPER_TABLE2
-from .reproduce import TABLE2_COLUMNS, PaperRun, case_folder, reproduce_paper
 from .settings import QUICK_SETTINGS, PaperSettings, settings_command
 
 __all__ = [

@@ -22,7 +22,8 @@ from ...reporting.figures import (
     save_figure,
     time_series_figure,
 )
-from ...reporting.html import FigureRef, ReportSection, Table, atomic_write_text, render_report
+from ...reporting.files import atomic_write_text
+from ...reporting.html import FigureRef, ReportSection, Table, render_report
 from ...reporting.interactive import pareto_interactive, time_series_interactive
 from ...verification.physics import CheckResult
 from .published import PAPER_E0, PAPER_T0, PAPER_TABLE2

@@ -3,56 +3,33 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
-from ...core.errors import ParapathInputError
-from ...optimizers.api import METHODS
+from ..common import StudySettings
 
 __all__ = ["QUICK_SETTINGS", "PaperSettings", "settings_command"]
 
 
 @dataclass(frozen=True)
-class PaperSettings:
-    """Settings of the reproduction run.
+class PaperSettings(StudySettings):
+    """Settings of the reproduction run: :class:`~parapath.studies.common.StudySettings`
+    (seed, method, budget per case, NSGA-II front) and
 
     Attributes
     ----------
-    seed : int
-    method : str
-        Optimizer for the six weighted cases (default ``hybrid``).
-    budget : int or None
-        Evaluation budget per case.
-    pareto_pop, pareto_generations : int
-        NSGA-II settings of the energy-time front.
     gaot_generations : int
         Generations of the comparison run of the paper's GAOT (population 80).
     mujoco : bool
         Include the MuJoCo agreement figure in the report.
     """
 
-    seed: int = 0
-    method: str = "hybrid"
-    budget: int | None = None
-    pareto_pop: int = 60
-    pareto_generations: int = 80
+    INT_FIELDS: ClassVar[tuple[tuple[str, str], ...]] = (
+        *StudySettings.INT_FIELDS,
+        ("gaot_generations", "generations"),
+    )
+
     gaot_generations: int = 100
     mujoco: bool = True
-
-    def __post_init__(self) -> None:
-        if self.method not in METHODS:
-            raise ParapathInputError(
-                f"method = {self.method!r} is not known; use one of: {', '.join(METHODS)}"
-            )
-        from ...core.validation import LIMITS, check_budget, check_int, check_seed
-
-        check_seed(self.seed)
-        check_budget(self.budget)
-        for name, key in (
-            ("pareto_pop", "pop_size"),
-            ("pareto_generations", "generations"),
-            ("gaot_generations", "generations"),
-        ):
-            lo, hi, why = LIMITS[key]
-            check_int(name, getattr(self, name), int(lo), int(hi), why)
 
 
 #: Settings ``parapath paper --quick`` changes (for tests and smoke runs).

@@ -49,7 +49,8 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ...core.errors import ParapathInputError, read_toml
+from ...core.errors import ParapathInputError
+from ...core.validation import read_toml
 
 __all__ = [
     "AxisSpec",

@@ -15,16 +15,15 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
 from ...config import PAPER_WEIGHTS, paper_problem
 from ...optimizers import ParetoResult, Result, minimize, pareto
-from ...optimizers.api import Method
-from ...optimizers.base import package_versions
 from ...problem import EnergyMeasure, TrajectoryProblem
 from ...verification.physics import CheckResult, run_checks
+from ..common import run_record, solve, write_guess_folder, write_result_folder
 from .published import PAPER_E0, PAPER_T0, PAPER_TABLE2
 from .settings import PaperSettings
 
@@ -187,8 +186,8 @@ def reproduce_paper(
         Write into a folder that holds files parapath did not write, keeping them
         (``docs/outputs.md``, "Output folders").
     """
-    from ...reporting.html import check_output_dir
-    from ...reporting.outputs import result_to_dict, write_json, write_trajectory_csv
+    from ...reporting.folders import check_output_dir
+    from ...reporting.outputs import result_to_dict, write_json
     from .report import write_figures_and_report
 
     st = settings or PaperSettings()
@@ -200,15 +199,7 @@ def reproduce_paper(
     for measure in MEASURES:
         for w in PAPER_WEIGHTS:
             problem = paper_problem(w, measure)
-            res = minimize(
-                problem,
-                cast(Method, st.method),
-                seed=st.seed,
-                budget=st.budget,
-                progress=progress,
-            )
-            if res.interrupted:  # a Ctrl-C in one optimisation stops the whole run
-                raise KeyboardInterrupt
+            res = solve(problem, st, progress=progress)
             results[(measure.value, w)] = res
             rows.append(_row(problem, res))
             say(
@@ -246,37 +237,32 @@ def reproduce_paper(
     checks = run_checks(main_problem.robot, seed=st.seed, mujoco=st.mujoco)
     say("verification: " + ", ".join(f"{c.name} {c.value:.1e}" for c in checks))
 
-    from ...reporting.folders import output_files
-    from ...reporting.html import atomic_write_text, staged_output_dir
+    from ...reporting.files import atomic_write_text
+    from ...reporting.folders import output_files, staged_output_dir
 
     files: list[Path] = []
     with staged_output_dir(out_dir, force=force) as tmp:
         atomic_write_text(tmp / "table2.csv", table2_csv(rows))
         atomic_write_text(tmp / "table2.md", table2_markdown(rows))
         for (measure_name, w), res in results.items():
-            folder = tmp / case_folder(measure_name, w)
-            folder.mkdir()
-            write_trajectory_csv(folder / "trajectory.csv", res.problem, res.x)
-            write_json(folder / "result.json", result_to_dict(res))
-        (tmp / "guess").mkdir()
-        write_trajectory_csv(tmp / "guess" / "trajectory.csv", main_problem, main_problem.x_guess)
+            write_result_folder(tmp / case_folder(measure_name, w), res)
+        write_guess_folder(tmp / "guess", main_problem)
         write_json(
             tmp / "run.json",
-            {
-                "command": "parapath paper",
-                "settings": st.__dict__,
-                "versions": package_versions(),
-                "gaot": result_to_dict(gaot)["result"] | {"n_evaluations": gaot.n_evaluations},
-                "pareto": {
+            run_record(
+                "parapath paper",
+                st,
+                gaot=result_to_dict(gaot)["result"] | {"n_evaluations": gaot.n_evaluations},
+                pareto={
                     "energy": front.energy,
                     "time_s": front.time,
                     "settings": front.settings,
                     "n_evaluations": front.n_evaluations,
                 },
-                "checks": [
+                checks=[
                     {"name": c.name, "value": c.value, "tolerance": c.tolerance} for c in checks
                 ],
-            },
+            ),
         )
         wall = time.perf_counter() - t0
         write_figures_and_report(

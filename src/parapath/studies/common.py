@@ -1,0 +1,105 @@
+"""What the studies share: their settings, one solve, one result folder, the run record.
+
+Each study (:mod:`.paper`, :mod:`.delta`, :mod:`.sweeps`) has the same shape: ``settings``
+(what to run, validated up front), ``pipeline`` (solve, then write one folder, assembled
+under a temporary name and swapped into place: ``docs/outputs.md``) and ``report`` (figures
+and ``report.html``). This module holds the parts that are the same in each.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, ClassVar, cast
+
+from ..core.errors import ParapathInputError
+from ..optimizers import Result, minimize
+from ..optimizers.api import METHODS, Method
+from ..optimizers.base import package_versions
+from ..problem import TrajectoryProblem
+
+__all__ = ["StudySettings", "run_record", "solve", "write_guess_folder", "write_result_folder"]
+
+
+@dataclass(frozen=True)
+class StudySettings:
+    """Settings every study has; a study's own settings class adds its fields.
+
+    Attributes
+    ----------
+    seed : int
+        Seed of every optimiser run (same seed, same result).
+    method : str
+        Optimiser of every weighted case (default ``hybrid``).
+    budget : int or None
+        Evaluation budget per case (None: the method's own).
+    pareto_pop, pareto_generations : int
+        NSGA-II settings of the energy-time front.
+    """
+
+    #: (field, key of :data:`parapath.core.validation.LIMITS`) of the integer settings.
+    INT_FIELDS: ClassVar[tuple[tuple[str, str], ...]] = (
+        ("pareto_pop", "pop_size"),
+        ("pareto_generations", "generations"),
+    )
+
+    seed: int = 0
+    method: str = "hybrid"
+    budget: int | None = None
+    pareto_pop: int = 60
+    pareto_generations: int = 80
+
+    def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ParapathInputError(
+                f"method = {self.method!r} is not known; use one of: {', '.join(METHODS)}"
+            )
+        from ..core.validation import LIMITS, check_budget, check_int, check_seed
+
+        check_seed(self.seed)
+        check_budget(self.budget)
+        for name, key in self.INT_FIELDS:
+            lo, hi, why = LIMITS[key]
+            check_int(name, getattr(self, name), int(lo), int(hi), why)
+
+
+def solve(problem: TrajectoryProblem, st: StudySettings, *, progress: bool = False) -> Result:
+    """One weighted case with the study's method, seed and budget.
+
+    A Ctrl-C inside the optimisation stops the whole study (KeyboardInterrupt), so that no
+    folder is written from a partial run.
+    """
+    res = minimize(
+        problem, cast(Method, st.method), seed=st.seed, budget=st.budget, progress=progress
+    )
+    if res.interrupted:
+        raise KeyboardInterrupt
+    return res
+
+
+def write_result_folder(folder: Path, result: Result) -> None:
+    """``trajectory.csv`` and ``result.json`` of one result, in a new folder."""
+    from ..reporting.outputs import result_to_dict, write_json, write_trajectory_csv
+
+    folder.mkdir(parents=True)
+    write_trajectory_csv(folder / "trajectory.csv", result.problem, result.x)
+    write_json(folder / "result.json", result_to_dict(result))
+
+
+def write_guess_folder(folder: Path, problem: TrajectoryProblem) -> None:
+    """``trajectory.csv`` of the problem's initial guess, in a new folder."""
+    from ..reporting.outputs import write_trajectory_csv
+
+    folder.mkdir(parents=True)
+    write_trajectory_csv(folder / "trajectory.csv", problem, problem.x_guess)
+
+
+def run_record(command: str, st: StudySettings, **extra: Any) -> dict[str, Any]:
+    """The head of a study's ``run.json``: the command, the settings, the package versions."""
+    return {
+        "command": command,
+        "settings": dataclasses.asdict(st),
+        "versions": package_versions(),
+        **extra,
+    }
