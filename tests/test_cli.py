@@ -23,7 +23,8 @@ from parapath.cli import main
 from parapath.problem import EnergyMeasure, Limits, Task, TrajectoryProblem
 from parapath.reporting.folders import MANIFEST_NAME, write_manifest
 from parapath.reporting.outputs import TRAJECTORY_COLUMNS, sample_count
-from parapath.robots.capaman.kinematics import forward_kinematics, inverse_kinematics_position
+from parapath.robots.capaman.inverse_kinematics import inverse_kinematics_position
+from parapath.robots.capaman.kinematics import forward_kinematics
 from parapath.robots.capaman.model import default_robot
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -14,13 +14,15 @@ import pytest
 from scipy.optimize import fsolve
 
 from parapath.core.errors import ParapathInputError
+from parapath.robots.capaman.inverse_kinematics import (
+    inverse_kinematics_plane,
+    inverse_kinematics_position,
+)
 from parapath.robots.capaman.kinematics import (
     check_alpha,
     check_configuration,
     euler_zyx_from_matrix,
     forward_kinematics,
-    inverse_kinematics_plane,
-    inverse_kinematics_position,
     matrix_from_euler_zyx,
     motion_kinematics,
 )

@@ -169,7 +169,8 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     import numpy as np
 
     from .core.validation import check_real
-    from .robots.capaman.kinematics import forward_kinematics, inverse_kinematics_position
+    from .robots.capaman.inverse_kinematics import inverse_kinematics_position
+    from .robots.capaman.kinematics import forward_kinematics
 
     robot = _robot(args.robot)
     args.position_mm = _three(args.position_mm, "coordinates in millimetres (X Y Z)")

@@ -19,7 +19,8 @@ from ..base import Joint, JointKind, RobotMotion, check_position_only
 from ..skeleton import Link, Skeleton
 from . import _kernel
 from .dynamics import mechanical_energy
-from .kinematics import forward_kinematics, inverse_kinematics_position
+from .inverse_kinematics import inverse_kinematics_position
+from .kinematics import forward_kinematics
 
 if TYPE_CHECKING:
     from ...compiled import CompiledKernel

@@ -28,10 +28,10 @@ import numpy as np
 
 from ...core.errors import ParapathInputError
 from ...trajectory import polynomial_trajectory
-from .._mjcf import inertial, num, vec
 from .dynamics import inverse_dynamics
 from .kinematics import check_alpha, motion_kinematics
-from .model import PAPER_ALPHA_END, PAPER_ALPHA_START, PAPER_DURATION, RigidBody, Robot
+from .mjcf_builder import build_mjcf
+from .model import PAPER_ALPHA_END, PAPER_ALPHA_START, PAPER_DURATION, Robot
 
 __all__ = [
     "PAPER_ALPHA_END",
@@ -49,150 +49,6 @@ __all__ = [
 ]
 
 #: The paper's test move: crank angles at the start and end (rad) and its duration (s).
-
-#: Platform ball joint carried by the tree (the other two are ``connect`` closures).
-_TREE_LEG = 0
-#: Closure softness used in forward simulation: time constant (s) and impedance.
-_EQ_TIMECONST = 1e-3
-_EQ_SOLIMP = (0.999, 0.9999, 0.001, 0.5, 2.0)
-#: Smallest mass (kg) and principal inertia (kg m^2) written into the MJCF.
-
-
-# ----------------------------------------------------------------------------- MJCF text
-
-
-def _inertial(body: RigidBody) -> str:
-    """``<inertial>`` element of a body (mass, centre of mass, full inertia; floored)."""
-    return inertial(body.com, body.mass, body.inertia)
-
-
-def build_mjcf(robot: Robot, *, timestep: float = 1e-4) -> str:
-    """MJCF model of CaPaMan generated from a parapath robot.
-
-    Parameters
-    ----------
-    robot : Robot
-        Geometry, mass properties and gravity (SI).
-    timestep : float, s
-        Simulation time step written into ``<option>`` (only forward simulation uses it).
-
-    Returns
-    -------
-    str
-        MJCF XML. Bodies (k = 0, 1, 2): ``crank{k}`` (hinge ``crank{k}`` about r_k at A_k),
-        its child ``coupler{k}`` (hinge ``coupler{k}`` about r_k at the crank tip, angle
-        -alpha_k in an assembled state), its child ``bar{k}`` (slide ``bar{k}`` along r_k,
-        the stroke s_k), ``follower{k}`` (hinge ``follower{k}`` about r_k at D_k) and
-        ``platform``, child of ``bar0`` through the ball joint ``platform``. Equality
-        constraints ``parallelogram{k}`` (follower tip to coupler end) and ``ball{k}``,
-        k = 1, 2 (bar top to the platform's ball-joint centre) close the loops. Motors
-        ``motor{k}`` (gear 1, N m) drive the crank hinges. No contacts, armature, damping,
-        springs or joint limits. The closures are stiff for forward simulation (solref
-        time constant 1e-3 s, solimp 0.999-0.9999); inverse dynamics does not use them.
-        Zero masses and singular inertias are floored at 1e-9 kg and 1e-12 kg m^2.
-
-    Raises
-    ------
-    ParapathInputError
-        If ``timestep`` is not finite and positive.
-    """
-    if not (np.isfinite(timestep) and timestep > 0.0):
-        raise ParapathInputError(f"timestep = {timestep!r} s must be finite and > 0")
-    geo = robot.geometry
-    ms = robot.masses
-    a, b, h = geo.frame_link, geo.crank, geo.bar
-    rad, tan = geo.radial, geo.tangential
-    ez = np.array([0.0, 0.0, 1.0])
-    platform = ms.moving_platform
-    pts = geo.platform_points
-
-    lines = [
-        '<mujoco model="capaman">',
-        '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>',
-        f'  <option timestep="{num(timestep)}" gravity="{vec(robot.gravity)}" '
-        'jacobian="dense" integrator="Euler">',
-        '    <flag contact="disable"/>',
-        "  </option>",
-        "  <default>",
-        '    <geom contype="0" conaffinity="0" group="1"/>',
-        # Stiff closures for forward simulation (inverse dynamics does not use them);
-        # MuJoCo raises the time constant to 2 timesteps if it is smaller.
-        f'    <equality solref="{num(_EQ_TIMECONST)} 1" solimp="{vec(_EQ_SOLIMP)}"/>',
-        "  </default>",
-        "  <worldbody>",
-    ]
-    for k in range(3):
-        base = geo.base_radius * rad[k]
-        crank_pivot = base - 0.5 * a * tan[k]
-        follower_pivot = base + 0.5 * a * tan[k]
-        # Crank and follower frames at alpha = 0: x = u = t_k, y = w = z, z = r_k.
-        link_axes = f"{vec(tan[k])} {vec(ez)}"
-        lines += [
-            f'    <body name="crank{k}" pos="{vec(crank_pivot)}" xyaxes="{link_axes}">',
-            f'      <joint name="crank{k}" type="hinge" axis="0 0 1"/>',
-            f"      {_inertial(ms.crank)}",
-            f'      <geom type="capsule" size="0.005" fromto="0 0 0 {num(b)} 0 0"/>',
-            # Coupler frame (r_k, t_k, z) = crank (z, x, y) at alpha = 0; origin at the
-            # coupler midpoint, hinge at the crank tip (coupler frame y = -a/2).
-            f'      <body name="coupler{k}" pos="{num(b + 0.5 * a)} 0 0" xyaxes="0 0 1 1 0 0">',
-            f'        <joint name="coupler{k}" type="hinge" axis="1 0 0" '
-            f'pos="0 {num(-0.5 * a)} 0"/>',
-            f"        {_inertial(ms.coupler)}",
-            f'        <geom type="capsule" size="0.005" '
-            f'fromto="0 {num(-0.5 * a)} 0 0 {num(0.5 * a)} 0"/>',
-            f'        <site name="coupler{k}_end" pos="0 {num(0.5 * a)} 0"/>',
-            f'        <body name="bar{k}">',
-            f'          <joint name="bar{k}" type="slide" axis="1 0 0"/>',
-            f"          {_inertial(ms.bar)}",
-            f'          <geom type="capsule" size="0.004" fromto="0 0 0 0 0 {num(h)}"/>',
-            f'          <site name="bar{k}_top" pos="0 0 {num(h)}"/>',
-        ]
-        if k == _TREE_LEG:
-            # Platform frame = world axes at the identity ball quaternion: its orientation
-            # relative to the bar frame (r_k, t_k, z) is the transpose of that frame.
-            px = np.array([rad[k, 0], tan[k, 0], 0.0])
-            py = np.array([rad[k, 1], tan[k, 1], 0.0])
-            origin = np.array([0.0, 0.0, h]) - np.array([geo.platform_radius, 0.0, 0.0])
-            lines += [
-                f'          <body name="platform" pos="{vec(origin)}" '
-                f'xyaxes="{vec(px)} {vec(py)}">',
-                f'            <joint name="platform" type="ball" pos="{vec(pts[k])}"/>',
-                f"            {_inertial(platform)}",
-                '            <geom type="cylinder" size="0.1 0.005"/>',
-            ]
-            lines += [
-                f'            <site name="platform_ball{j}" pos="{vec(pts[j])}"/>'
-                for j in range(3)
-            ]
-            lines.append("          </body>")
-        lines += [
-            "        </body>",
-            "      </body>",
-            "    </body>",
-            f'    <body name="follower{k}" pos="{vec(follower_pivot)}" xyaxes="{link_axes}">',
-            f'      <joint name="follower{k}" type="hinge" axis="0 0 1"/>',
-            f"      {_inertial(ms.follower)}",
-            f'      <geom type="capsule" size="0.005" fromto="0 0 0 {num(b)} 0 0"/>',
-            f'      <site name="follower{k}_tip" pos="{num(b)} 0 0"/>',
-            "    </body>",
-        ]
-    lines += ["  </worldbody>", "  <equality>"]
-    lines += [
-        f'    <connect name="parallelogram{k}" site1="follower{k}_tip" site2="coupler{k}_end"/>'
-        for k in range(3)
-    ]
-    lines += [
-        f'    <connect name="ball{k}" site1="bar{k}_top" site2="platform_ball{k}"/>'
-        for k in range(3)
-        if k != _TREE_LEG
-    ]
-    lines += ["  </equality>", "  <actuator>"]
-    lines += [f'    <motor name="motor{k}" joint="crank{k}" gear="1"/>' for k in range(3)]
-    lines += ["  </actuator>", "</mujoco>", ""]
-    return "\n".join(lines)
-
-
-# ------------------------------------------------------------------------ state mapping
 
 
 @dataclass(frozen=True)

@@ -73,20 +73,20 @@ def capaman_xml(tree_leg: int = 0) -> str:
         two are closed by ``connect`` constraints): another spanning tree of the same
         mechanism, for the tree-independence test.
     """
-    from ..capaman import default_capaman
-    from ..capaman import mujoco_model as gen
+    from ..capaman import default_capaman, mjcf_builder
+    from ..capaman.mujoco_model import MujocoModel
 
     robot = default_capaman()
     g = robot.data.geometry
-    old = gen._TREE_LEG
-    gen._TREE_LEG = tree_leg
+    old = mjcf_builder._TREE_LEG
+    mjcf_builder._TREE_LEG = tree_leg
     try:
-        model = gen.MujocoModel(robot.data)
+        model = MujocoModel(robot.data)
         start, end = robot.check_move
         state = model.tree_state(start, np.zeros(3), np.zeros(3))
         xml = model.xml
     finally:
-        gen._TREE_LEG = old
+        mjcf_builder._TREE_LEG = old
     assert state is not None  # the paper's start pose assembles (tested in test_mujoco)
     ranges = {f"crank{k}": (g.alpha_min, g.alpha_max) for k in range(3)}
     ranges |= {f"bar{k}": (g.stroke_min, g.stroke_max) for k in range(3)}
