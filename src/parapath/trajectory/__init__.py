@@ -27,6 +27,8 @@ See ``docs/trajectory.md`` for the derivations.
 
 from .basis import (
     DEGREE,
+    BandedBasis,
+    banded_basis,
     basis_matrices,
     knot_vector,
     uniform_basis_matrices,
@@ -44,9 +46,11 @@ from .spline import SplineTrajectory, TrajectorySamples
 
 __all__ = [
     "DEGREE",
+    "BandedBasis",
     "RestToRest",
     "SplineTrajectory",
     "TrajectorySamples",
+    "banded_basis",
     "basis_matrices",
     "control_point_bounds_hold",
     "knot_vector",

@@ -8,9 +8,11 @@ from __future__ import annotations
 import functools
 import math
 import operator
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BSpline
 
@@ -234,3 +236,122 @@ def uniform_segment_coefficients() -> FloatArray:
     zero = np.zeros(1)
     columns = [_uniform_segment_spline(j)(zero)[0] / math.factorial(j) for j in range(_ORDER)]
     return np.stack(columns, axis=1)
+
+
+# --------------------------------------------------------------------------------------------
+# Banded basis
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class BandedBasis:
+    """The non-zero part of the basis: at each sample the ``DEGREE + 1`` functions of its span.
+
+    A degree-4 B-spline has at most 5 non-zero basis functions at any ``u``: those of the
+    control points ``start[n] .. start[n] + 4``. So a sampled joint angle is
+    ``alpha(u_n) = sum_k values[0, n, k] p[start[n] + k]``, whatever the number of control
+    points: the cost per sample does not grow with ``n_ctrl``, and a control point moves only
+    the samples of the 5 spans it supports (the sparsity of the exact derivatives).
+
+    Attributes
+    ----------
+    n_ctrl : int
+        Number of control points ``m`` of the spline.
+    start : ndarray of int, shape (N,)
+        Index of the first non-zero basis function at each sample, in ``[0, m - 5]``.
+    values : ndarray, shape (max_derivative + 1, N, 5)
+        ``values[j, n, k] = d^j N_{start[n] + k, 4} / du^j (u[n])``.
+    """
+
+    n_ctrl: int
+    start: npt.NDArray[np.intp]
+    values: FloatArray
+
+    def dense(self) -> FloatArray:
+        """The same basis as a dense array of shape (max_derivative + 1, N, m)."""
+        d, n, w = self.values.shape
+        out = np.zeros((d, n, self.n_ctrl))
+        cols = self.start[:, None] + np.arange(w)
+        np.put_along_axis(out, np.broadcast_to(cols, (d, n, w)), self.values, axis=2)
+        return out
+
+
+def banded_basis(n_ctrl: int, u: ArrayLike, max_derivative: int = 3) -> BandedBasis:
+    """The B-spline basis at ``u`` in banded form (see :class:`BandedBasis`).
+
+    The non-zero basis functions of each sample's knot span and their derivatives, by the
+    triangular Cox-de Boor table of Piegl & Tiller (*The NURBS Book*, 2nd ed., algorithm
+    A2.3), vectorised over the samples: O(N) work and memory for any ``n_ctrl``. It agrees
+    with :func:`basis_matrices` (same span convention at the knots: an interior knot belongs to
+    the span on its right, ``u = 1`` to the last span) to rounding (``tests/test_trajectory.py``).
+
+    Parameters
+    ----------
+    n_ctrl : int
+        Number of control points ``m`` (``m >= 5``).
+    u : array_like, shape (N,)
+        Normalised times in ``[0, 1]`` (dimensionless).
+    max_derivative : int, optional
+        Highest derivative order, ``0 <= max_derivative <= 4``. Default 3 (jerk).
+
+    Returns
+    -------
+    BandedBasis
+    """
+    m = _as_int(n_ctrl, "n_ctrl", _MIN_CTRL)
+    dmax = _check_derivative(max_derivative)
+    uu = _check_unit_interval(u)
+    if uu.ndim != 1:
+        raise ValueError(f"u must be 1-D, got shape {uu.shape}")
+    p = DEGREE
+    knots = knot_vector(m)
+    n_spans = m - p
+    # Knot span: the interior knots are breaks[i] = i / n_spans, so span index floor(u * n);
+    # searchsorted on the knots keeps the convention exact at a knot (right span; u = 1: last).
+    span = np.searchsorted(knots, uu, side="right") - 1
+    span = np.clip(span, p, n_spans + p - 1)  # knot-vector index of the span's left knot
+    n = uu.size
+    left = np.empty((p + 1, n))
+    right = np.empty((p + 1, n))
+    ndu = np.empty((p + 1, p + 1, n))
+    ndu[0, 0] = 1.0
+    for j in range(1, p + 1):
+        left[j] = uu - knots[span + 1 - j]
+        right[j] = knots[span + j] - uu
+        saved = np.zeros(n)
+        for r in range(j):
+            ndu[j, r] = right[r + 1] + left[j - r]  # lower triangle: knot differences
+            temp = ndu[r, j - 1] / ndu[j, r]
+            ndu[r, j] = saved + right[r + 1] * temp  # upper triangle: basis values
+            saved = left[j - r] * temp
+        ndu[j, j] = saved
+    ders = np.zeros((dmax + 1, p + 1, n))
+    ders[0] = ndu[:, p]
+    for r in range(p + 1):
+        a = np.zeros((2, p + 1, n))
+        s1, s2 = 0, 1
+        a[0, 0] = 1.0
+        for k in range(1, dmax + 1):
+            d = np.zeros(n)
+            rk, pk = r - k, p - k
+            if r >= k:
+                a[s2, 0] = a[s1, 0] / ndu[pk + 1, rk]
+                d = a[s2, 0] * ndu[rk, pk]
+            j1 = 1 if rk >= -1 else -rk
+            j2 = k - 1 if r - 1 <= pk else p - r
+            for j in range(j1, j2 + 1):
+                a[s2, j] = (a[s1, j] - a[s1, j - 1]) / ndu[pk + 1, rk + j]
+                d = d + a[s2, j] * ndu[rk + j, pk]
+            if r <= pk:
+                a[s2, k] = -a[s1, k - 1] / ndu[pk + 1, r]
+                d = d + a[s2, k] * ndu[r, pk]
+            ders[k, r] = d
+            s1, s2 = s2, s1
+    factor = float(p)
+    for k in range(1, dmax + 1):
+        ders[k] *= factor
+        factor *= p - k
+    start = (span - p).astype(np.intp)
+    return BandedBasis(
+        n_ctrl=m,
+        start=_readonly(start),
+        values=_readonly(np.ascontiguousarray(ders.transpose(0, 2, 1))),
+    )
