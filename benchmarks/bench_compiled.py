@@ -17,7 +17,7 @@ Run: ``python benchmarks/bench_compiled.py [--quick] [--json PATH] [--seed 0]``.
    load), each timed from start to the first evaluations done.
 
 With ``--threshold`` it also times the serial and the parallel driver at small
-populations (the choice of ``parapath.compiled.PARALLEL_MIN_CANDIDATES``).
+populations (the choice of ``parapath.kernels.kernel.PARALLEL_MIN_CANDIDATES``).
 
 Other processes share the CPUs on a busy machine: the load average is recorded, and the
 numpy / compiled ratios (measured in the same run) are the figures to compare.
@@ -49,8 +49,8 @@ from _common import (
     verdict,
     write_json,
 )
-from parapath import compiled
 from parapath.config import PAPER_WEIGHTS, load_config, paper_problem
+from parapath.kernels import kernel as compiled
 from parapath.optimizers import minimize
 from parapath.robots.capaman import default_capaman
 

@@ -22,13 +22,11 @@ import types
 import numpy as np
 import pytest
 
-from parapath import compiled
+from parapath import kernels as compiled
 from parapath.actuators import RPM, ActuatorSet, Regeneration, robot_actuators
 from parapath.core.errors import ParapathInputError
-from parapath.problem import EnergyMeasure, Limits, Task, TrajectoryProblem
-from parapath.robots.capaman import CapamanModel, default_capaman
-from parapath.robots.capaman import _compiled as cc
-from parapath.robots.capaman._compiled import (
+from parapath.kernels import ast_tools, fused, numba_jit
+from parapath.kernels.ast_tools import (
     _add,
     _cross,
     _dot,
@@ -42,6 +40,8 @@ from parapath.robots.capaman._compiled import (
     _sub,
     _sum,
 )
+from parapath.problem import EnergyMeasure, Limits, Task, TrajectoryProblem
+from parapath.robots.capaman import CapamanModel, default_capaman
 from parapath.robots.capaman.model import robot_from_config
 from parapath.robots.delta.model import default_delta
 from parapath.robots.delta.robot import DeltaModel
@@ -162,7 +162,7 @@ def test_drive_block_matches_actuators(coulomb_speed):
     blk[n : 2 * n], blk[2 * n : 3 * n] = qd, qdd
     blk[4 * n : 5 * n] = np.where(ok, tau, np.nan)
     blk[5 * n + n_p] = ok
-    compiled.drive_block(w, n, n_p, nb, compiled.pack_drive(act))
+    fused.drive_block(w, n, n_p, nb, compiled.pack_drive(act))
     ref = act.motor_states(*(a[:, None, :] for a in (np.where(ok, tau, 0.0), qd, qdd)))
     s = compiled.STRIDE
     for k, key in enumerate(("motor_torque", "motor_current", "motor_speed")):
@@ -403,14 +403,14 @@ def test_robot_without_kernel_runs_numpy():
 
 
 def test_jit_without_cache_location_compiles_anyway(monkeypatch):
-    real = compiled._nb.njit
+    real = numba_jit._nb.njit
 
     def refusing(*args, **kw):
         if kw.get("cache"):
             raise RuntimeError("cannot cache function 'f': no locator available for file")
         return real(*args, **kw)
 
-    monkeypatch.setattr(compiled._nb, "njit", refusing)
+    monkeypatch.setattr(numba_jit._nb, "njit", refusing)
     with pytest.warns(UserWarning, match="NUMBA_CACHE_DIR"):
         f = compiled.jit()(lambda a, b: a / b)
     assert f(1.0, 0.0) == np.inf  # error_model = "numpy": no ZeroDivisionError
@@ -420,7 +420,7 @@ def test_without_numba_parapath_runs_numpy():
     # numba not importable (e.g. no wheel for the Python version): same results on numpy.
     code = (
         "import sys; sys.modules['numba'] = None\n"
-        "from parapath import compiled; assert not compiled.numba_available()\n"
+        "from parapath import kernels; assert not kernels.numba_available()\n"
         "from parapath.problem import TrajectoryProblem\n"
         "p = TrajectoryProblem(); assert p._compiled is None\n"
         "print(repr(float(p.evaluate(p.x_starts).f[1])))\n"
@@ -443,7 +443,7 @@ def test_expand_tuple_ops_is_the_helpers():
     # same order: equal to the last bit), checked in plain Python.
     g = compiled.expand_tuple_ops(_tuple_ops_example)
     names = ("_add", "_sub", "_mul", "_sm", "_r", "_rb", "_cross", "_solve", "_solve_t")
-    plain = {n: getattr(cc, n).py_func for n in (*names, "_dot", "_sum", "_pick")}
+    plain = {n: getattr(ast_tools, n).py_func for n in (*names, "_dot", "_sum", "_pick")}
     f = types.FunctionType(_tuple_ops_example.__code__, {**globals(), **plain})
     rng = np.random.default_rng(7)
     for s in (0.3, -0.3):
@@ -459,7 +459,7 @@ def test_kernel_cache_folder_follows_every_kernel_source(monkeypatch, tmp_path):
     a, b = tmp_path / "compiled.py", tmp_path / "_compiled.py"
     a.write_text("x = 1\n")
     b.write_text("y = 2\n")
-    monkeypatch.setattr(compiled, "KERNEL_SOURCES", (a, b))
+    monkeypatch.setattr(numba_jit, "KERNEL_SOURCES", (a, b))
     monkeypatch.delenv("NUMBA_CACHE_DIR", raising=False)
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
     first = compiled.kernel_cache_dir()

@@ -29,8 +29,8 @@ bus) max(sum_k p_e,k^+ + eta_r p_e,k^-, 0); ``full`` sum_k (p_e,k^+ + eta_r p_e,
 p^+ = max(p, 0), p^- = min(p, 0) and eta_r the regeneration efficiency.
 
 This numpy code is the reference of the compiled kernels' drive model
-(:func:`parapath.compiled.drive_block` and the electrical branch of
-:func:`parapath.compiled.reduce_block` transcribe :meth:`ActuatorSet._motor`,
+(:func:`parapath.kernels.fused.drive_block` and the electrical branch of
+:func:`parapath.kernels.fused.reduce_block` transcribe :meth:`ActuatorSet._motor`,
 :meth:`ActuatorSet.electrical_power` and :meth:`ActuatorSet.drawn_power` line by line): a
 change of the formulas goes into both (``tests/test_compiled.py`` fails until they agree).
 """

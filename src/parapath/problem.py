@@ -23,16 +23,6 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .actuators import ActuatorSet
-from .compiled import (
-    KEY_ROWS,
-    MAX_DRIVES,
-    CompiledKernel,
-    KernelChoice,
-    MeasureCode,
-    kernel_choice,
-    pack_constraints,
-    pack_drive,
-)
 from .continuous import (
     NEAR_ACTIVE,
     DenseCheck,
@@ -54,6 +44,16 @@ from .core.validation import (
     check_n_samples,
     check_travel_time,
     check_weights,
+)
+from .kernels import (
+    KEY_ROWS,
+    MAX_DRIVES,
+    CompiledKernel,
+    KernelChoice,
+    MeasureCode,
+    kernel_choice,
+    pack_constraints,
+    pack_drive,
 )
 from .path import PATH_SCALE, PathLimits, box_signed_distance, via_distance
 from .robots.base import JointKind, RobotModel

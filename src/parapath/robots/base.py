@@ -8,7 +8,7 @@ mechanical energy (for the physics checks) and its own config section. The probl
 toppra's constraints take an inverse-dynamics callable. How to add a robot:
 ``docs/robots.md``.
 
-Optional: ``compiled_kernel()`` returning a :class:`parapath.compiled.CompiledKernel` (or
+Optional: ``compiled_kernel()`` returning a :class:`parapath.kernels.CompiledKernel` (or
 None), the robot's numba kernel for :meth:`TrajectoryProblem.evaluate`
 (``docs/kernels.md``). It is not part of the protocol class, so robots without it (user
 robots, MJCF robots) still satisfy ``isinstance(robot, RobotModel)`` and run on numpy.

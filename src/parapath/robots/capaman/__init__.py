@@ -23,7 +23,7 @@ from .inverse_kinematics import inverse_kinematics_position
 from .kinematics import forward_kinematics
 
 if TYPE_CHECKING:
-    from ...compiled import CompiledKernel
+    from ...kernels import CompiledKernel
 from .model import (
     PAPER_ALPHA_END,
     PAPER_ALPHA_START,

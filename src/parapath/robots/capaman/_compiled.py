@@ -6,8 +6,8 @@ transcription of :func:`._kernel.position_chunk`, :func:`._kernel.motion_chunk` 
 the same order of operations, held to it to 1e-12 in ``tests/test_compiled.py``. A change
 of the equations goes into both (``docs/kernels.md``).
 
-The drivers (:func:`_serial`, :func:`_parallel`) evaluate a population of trajectories in
-one fused pass with the shared per-sample code of :mod:`parapath.compiled`.
+The drivers (:data:`DRIVERS`) are made from :func:`_state` by the one driver of
+:mod:`parapath.kernels.driver`.
 """
 
 from __future__ import annotations
@@ -16,23 +16,24 @@ import math
 
 import numpy as np
 
-from ...compiled import (
-    BL,
-    ROWS,
-    CompiledKernel,
-    candidate_block,
-    expand_tuple_ops,
-    finish_candidate,
-    jit,
-    numba_available,
-    prange,
-    reduce_block,
-    sin_cos,
-    to_fixed_tuple,
+from ...kernels import CompiledKernel, expand_tuple_ops, jit, robot_drivers, sin_cos
+from ...kernels.ast_tools import (
+    _add,
+    _cross,
+    _mul,
+    _pick,
+    _r,
+    _rb,
+    _sm,
+    _solve,
+    _solve_t,
+    _sub,
+    _sum,
+    _t3,
 )
 from ._kernel import GeometryConstants, MassConstants
 
-__all__ = ["capaman_kernel", "pack"]
+__all__ = ["DRIVERS", "capaman_kernel", "pack"]
 
 # Offsets in the packed constants.
 _B, _H, _RP, _RF = 0, 1, 2, 3
@@ -63,83 +64,7 @@ def pack(c: GeometryConstants, m: MassConstants) -> np.ndarray:
     return out
 
 
-# ---------------------------------------------------------------- 3-tuple arithmetic
-
-
-@jit(inline=True)
-def _t3(c, off):  # pragma: no cover - compiled
-    return (c[off], c[off + 1], c[off + 2])
-
-
-@jit(inline=True)
-def _r(x):  # pragma: no cover - compiled
-    """Roll to the second leg of each pair (numpy kernel: x[_J])."""
-    return (x[1], x[2], x[0])
-
-
-@jit(inline=True)
-def _rb(x):  # pragma: no cover - compiled
-    """Roll back (x[_JB])."""
-    return (x[2], x[0], x[1])
-
-
-@jit(inline=True)
-def _add(a, b):  # pragma: no cover - compiled
-    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
-
-
-@jit(inline=True)
-def _sub(a, b):  # pragma: no cover - compiled
-    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
-
-
-@jit(inline=True)
-def _mul(a, b):  # pragma: no cover - compiled
-    return (a[0] * b[0], a[1] * b[1], a[2] * b[2])
-
-
-@jit(inline=True)
-def _sm(s, a):  # pragma: no cover - compiled
-    return (s * a[0], s * a[1], s * a[2])
-
-
-@jit(inline=True)
-def _sum(a):  # pragma: no cover - compiled
-    return a[0] + a[1] + a[2]
-
-
-@jit(inline=True)
-def _dot(a, b):  # pragma: no cover - compiled
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-@jit(inline=True)
-def _cross(a, b):  # pragma: no cover - compiled
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-@jit(inline=True)
-def _solve(m, y):  # pragma: no cover - compiled
-    return (
-        m[0] * y[0] + m[1] * y[1] + m[2] * y[2],
-        m[3] * y[0] + m[4] * y[1] + m[5] * y[2],
-        m[6] * y[0] + m[7] * y[1] + m[8] * y[2],
-    )
-
-
-@jit(inline=True)
-def _solve_t(m, y):  # pragma: no cover - compiled
-    return (
-        m[0] * y[0] + m[3] * y[1] + m[6] * y[2],
-        m[1] * y[0] + m[4] * y[1] + m[7] * y[2],
-        m[2] * y[0] + m[5] * y[1] + m[8] * y[2],
-    )
-
-
-@jit(inline=True)
-def _pick(flag, a, b):  # pragma: no cover - compiled
-    """a if flag else b, entry by entry (selects, not a branch)."""
-    return (a[0] if flag else b[0], a[1] if flag else b[1], a[2] if flag else b[2])
+# ---------------------------------------------------------------- helpers
 
 
 @jit(inline=True)
@@ -369,102 +294,10 @@ def _state(c, q0, q1, q2, qd0, qd1, qd2, qdd0, qdd1, qdd2):  # pragma: no cover 
 
 # ---------------------------------------------------------------- drivers
 
-
-@jit()
-@expand_tuple_ops(inline=(_state, _ginv, _rho_cross, _apply_inertia))
-def _block(c, w, n_all):  # pragma: no cover - compiled
-    """The states of the block w (STRIDE values per sample: q, q_dot, q_ddot, q_dddot,
-    tau, stroke (3 each), ok, singularity), samples 0..n_all - 1 (a vectorisable loop)."""
-    k = to_fixed_tuple(c, _SIZE)  # scalars, not the array: no reference counts in the loop
-    for i in range(n_all):
-        t0, t1, t2, s0, s1, s2, ok, ratio = _state(
-            k,
-            w[i],
-            w[BL + i],
-            w[2 * BL + i],
-            w[3 * BL + i],
-            w[4 * BL + i],
-            w[5 * BL + i],
-            w[6 * BL + i],
-            w[7 * BL + i],
-            w[8 * BL + i],
-        )
-        w[12 * BL + i] = t0
-        w[13 * BL + i] = t1
-        w[14 * BL + i] = t2
-        w[15 * BL + i] = s0
-        w[16 * BL + i] = s1
-        w[17 * BL + i] = s2
-        w[18 * BL + i] = ok
-        w[19 * BL + i] = ratio
-
-
-@jit()
-def _candidate(
-    p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
-):  # pragma: no cover
-    """Every sample of candidate p, BL at a time: spline, states, reductions."""
-    n_all = basis_t.shape[2]
-    for start in range(0, n_all, BL):
-        nb = min(BL, n_all - start)
-        candidate_block(p, w, cp, T, basis_t, 3, start, nb)
-        _block(c, w, nb)
-        reduce_block(
-            p, w, 3, 3, start, nb, n_all, n_quad, wq, measure, eps, drive, tables, want_g, out, g
-        )
-    finish_candidate(p, T, n_quad, measure, out)
-
-
-@jit()
-def _serial(
-    c, cp, T, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
-):  # pragma: no cover
-    w = np.zeros(ROWS * BL)
-    for p in range(cp.shape[0]):
-        _candidate(
-            p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
-        )
-
-
-@jit(parallel=True)
-def _parallel(
-    c, cp, T, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
-):  # pragma: no cover
-    n_pop = cp.shape[0]
-    n_chunks = (n_pop + 7) // 8
-    for ch in prange(n_chunks):
-        w = np.zeros(ROWS * BL)
-        for p in range(ch * 8, min(n_pop, ch * 8 + 8)):
-            _candidate(
-                p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
-            )
-
-
-@jit(parallel=True)
-def _motion(c, q, qd, qdd, tau, passive, ok, sing):  # pragma: no cover - compiled
-    """Batched inverse dynamics of joint-first (3, M) states (blocks of BL)."""
-    m = q.shape[1]
-    n_chunks = (m + BL - 1) // BL
-    for ch in prange(n_chunks):
-        w = np.zeros(ROWS * BL)
-        lo = ch * BL
-        nb = min(m, lo + BL) - lo
-        for k in range(3):
-            for i in range(nb):
-                w[k * BL + i] = q[k, lo + i]
-                w[(3 + k) * BL + i] = qd[k, lo + i]
-                w[(6 + k) * BL + i] = qdd[k, lo + i]
-        _block(c, w, nb)
-        for i in range(nb):
-            for k in range(3):
-                tau[k, lo + i] = w[(12 + k) * BL + i]
-                passive[k, lo + i] = w[(15 + k) * BL + i]
-            ok[lo + i] = w[18 * BL + i] != 0.0
-            sing[lo + i] = w[(18 + 1) * BL + i]
+#: CaPaMan's state loop and drivers (:func:`parapath.kernels.robot_drivers`).
+DRIVERS = robot_drivers("capaman", _state, 3, 3, _SIZE, inline=(_ginv, _rho_cross, _apply_inertia))
 
 
 def capaman_kernel(c: GeometryConstants, m: MassConstants) -> CompiledKernel | None:
     """The compiled kernel of a CaPaMan (None without numba)."""
-    if not numba_available():
-        return None
-    return CompiledKernel("capaman", pack(c, m), _serial, _parallel, _motion, 3, 3)
+    return DRIVERS.kernel(pack(c, m))

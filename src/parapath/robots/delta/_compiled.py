@@ -13,24 +13,11 @@ import math
 
 import numpy as np
 
-from ...compiled import (
-    BL,
-    ROWS,
-    CompiledKernel,
-    candidate_block,
-    expand_tuple_ops,
-    finish_candidate,
-    jit,
-    numba_available,
-    prange,
-    reduce_block,
-    sin_cos,
-    to_fixed_tuple,
-)
-from ..capaman._compiled import _add, _cross, _dot, _mul, _pick, _r, _rb, _sm, _sub, _sum, _t3
+from ...kernels import CompiledKernel, robot_drivers, sin_cos
+from ...kernels.ast_tools import _add, _cross, _dot, _mul, _pick, _r, _rb, _sm, _sub, _sum, _t3
 from ._kernel import DeltaConstants
 
-__all__ = ["delta_kernel", "pack"]
+__all__ = ["DRIVERS", "delta_kernel", "pack"]
 
 _L, _ELL, _OFF, _RX, _RY, _G, _GR = 0, 1, 2, 3, 6, 9, 12
 _IARM, _MCX, _MCZ, _MP, _MF, _LAM, _IROD, _EF, _RIGID = 15, 16, 17, 18, 19, 20, 21, 22, 23
@@ -194,97 +181,10 @@ def _state(c, q0, q1, q2, qd0, qd1, qd2, qdd0, qdd1, qdd2):  # pragma: no cover 
     return tau[0], tau[1], tau[2], 1.0 if fin else 0.0, mu
 
 
-@jit()
-@expand_tuple_ops(inline=(_state,))
-def _block(c, w, n_all):  # pragma: no cover - compiled
-    """The states of the block w (row r at r * BL: q, q_dot, q_ddot, q_dddot, tau (3
-    each), ok, singularity), samples 0..n_all - 1 (a vectorised loop)."""
-    k = to_fixed_tuple(c, _SIZE)  # scalars, not the array: no reference counts in the loop
-    for i in range(n_all):
-        t0, t1, t2, ok, mu = _state(
-            k,
-            w[i],
-            w[BL + i],
-            w[2 * BL + i],
-            w[3 * BL + i],
-            w[4 * BL + i],
-            w[5 * BL + i],
-            w[6 * BL + i],
-            w[7 * BL + i],
-            w[8 * BL + i],
-        )
-        w[12 * BL + i] = t0
-        w[13 * BL + i] = t1
-        w[14 * BL + i] = t2
-        w[15 * BL + i] = ok
-        w[16 * BL + i] = mu
-
-
-@jit()
-def _candidate(
-    p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
-):  # pragma: no cover
-    """Every sample of candidate p, BL at a time: spline, states, reductions."""
-    n_all = basis_t.shape[2]
-    for start in range(0, n_all, BL):
-        nb = min(BL, n_all - start)
-        candidate_block(p, w, cp, T, basis_t, 3, start, nb)
-        _block(c, w, nb)
-        reduce_block(
-            p, w, 3, 0, start, nb, n_all, n_quad, wq, measure, eps, drive, tables, want_g, out, g
-        )
-    finish_candidate(p, T, n_quad, measure, out)
-
-
-@jit()
-def _serial(
-    c, cp, T, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
-):  # pragma: no cover
-    w = np.zeros(ROWS * BL)
-    for p in range(cp.shape[0]):
-        _candidate(
-            p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
-        )
-
-
-@jit(parallel=True)
-def _parallel(
-    c, cp, T, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
-):  # pragma: no cover
-    n_pop = cp.shape[0]
-    n_chunks = (n_pop + 7) // 8
-    for ch in prange(n_chunks):
-        w = np.zeros(ROWS * BL)
-        for p in range(ch * 8, min(n_pop, ch * 8 + 8)):
-            _candidate(
-                p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
-            )
-
-
-@jit(parallel=True)
-def _motion(c, q, qd, qdd, tau, passive, ok, sing):  # pragma: no cover - compiled
-    """Batched inverse dynamics of joint-first (3, M) states (blocks of BL)."""
-    m = q.shape[1]
-    n_chunks = (m + BL - 1) // BL
-    for ch in prange(n_chunks):
-        w = np.zeros(ROWS * BL)
-        lo = ch * BL
-        nb = min(m, lo + BL) - lo
-        for k in range(3):
-            for i in range(nb):
-                w[k * BL + i] = q[k, lo + i]
-                w[(3 + k) * BL + i] = qd[k, lo + i]
-                w[(6 + k) * BL + i] = qdd[k, lo + i]
-        _block(c, w, nb)
-        for i in range(nb):
-            for k in range(3):
-                tau[k, lo + i] = w[(12 + k) * BL + i]
-            ok[lo + i] = w[15 * BL + i] != 0.0
-            sing[lo + i] = w[(15 + 1) * BL + i]
+#: The Delta's state loop and drivers (:func:`parapath.kernels.robot_drivers`).
+DRIVERS = robot_drivers("delta", _state, 3, 0, _SIZE)
 
 
 def delta_kernel(c: DeltaConstants, rigid: bool) -> CompiledKernel | None:
     """The compiled kernel of a Delta robot (None without numba)."""
-    if not numba_available():
-        return None
-    return CompiledKernel("delta", pack(c, rigid), _serial, _parallel, _motion, 3, 0)
+    return DRIVERS.kernel(pack(c, rigid))

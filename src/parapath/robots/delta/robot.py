@@ -21,7 +21,7 @@ from .dynamics import ForearmModel, mechanical_energy
 from .kinematics import forward_kinematics, inverse_kinematics, singularity_measure
 
 if TYPE_CHECKING:
-    from ...compiled import CompiledKernel
+    from ...kernels import CompiledKernel
 from .model import DeltaRobot, default_delta, delta_to_config
 
 __all__ = ["DeltaModel", "default_delta_model"]
