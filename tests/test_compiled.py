@@ -475,3 +475,62 @@ def test_kernel_cache_folder_follows_every_kernel_source(monkeypatch, tmp_path):
     (tmp_path / "file").write_text("")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "file"))  # not a folder
     assert compiled.kernel_cache_dir() is None
+
+
+_CACHE_SCRIPT = """
+import warnings
+import numpy as np
+from parapath.kernels.fused import finish_candidate
+warnings.simplefilter("always")
+out = (np.ones(1), np.ones(1), np.zeros((1, 3)), np.zeros(1), np.zeros((1, 2)))
+finish_candidate(0, np.full(1, 2.0), 11, 0, out)
+print(repr(float(out[0][0])))
+"""
+
+
+def _spoil(folder, how: str) -> dict:
+    """Truncate or garble every .nbi / .nbc file under folder; their new bytes by path."""
+    spoiled = {}
+    for path in sorted([*folder.rglob("*.nbi"), *folder.rglob("*.nbc")]):
+        data = path.read_bytes()
+        new = data[: len(data) // 2] if how == "truncate" else bytes(b ^ 0x5A for b in data)
+        path.write_bytes(new)
+        spoiled[path] = new
+    assert spoiled, f"no cache files under {folder}"
+    return spoiled
+
+
+@pytest.mark.parametrize("how", ["truncate", "garble"])
+@pytest.mark.parametrize("whose", ["parapath", "NUMBA_CACHE_DIR"])
+def test_a_corrupted_cache_is_compiled_again(tmp_path, how, whose):
+    # A cache entry that cannot be read (issue 22, item 6: "internal error: UnpicklingError"
+    # on every run): a warning naming the folder, a compile into a fresh folder, the run
+    # goes on; the next run loads cleanly. A NUMBA_CACHE_DIR of the user's is not touched.
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env["XDG_CACHE_HOME"] = str(tmp_path / "xdg")
+    if whose == "NUMBA_CACHE_DIR":
+        env["NUMBA_CACHE_DIR"] = str(tmp_path / "mine")
+
+    def run():
+        res = subprocess.run(
+            [sys.executable, "-c", _CACHE_SCRIPT], capture_output=True, text=True, env=env
+        )
+        assert res.returncode == 0, res.stderr
+        assert float(res.stdout.strip()) == 0.2  # energy 1 * dt = 2 / 10: the right code
+        return res.stderr
+
+    assert "cannot be read" not in run()  # fills the cache
+    own = tmp_path / "xdg" / "parapath"
+    (bad,) = [tmp_path / "mine"] if whose == "NUMBA_CACHE_DIR" else list(own.iterdir())
+    spoiled = _spoil(bad, how)
+    err = run()
+    assert "cannot be read" in err and str(bad) in err, err
+    assert "Traceback" not in err
+    if whose == "NUMBA_CACHE_DIR":  # the user's folder as it was; the code went to ours
+        assert all(p.read_bytes() == b for p, b in spoiled.items())
+        assert any(own.rglob("*.nbc"))
+        assert "cannot be read" in run()  # said again (the folder is still bad), loaded
+    else:  # ours moved aside (for the user to look at), a fresh one in its place
+        assert any(p.name.startswith(bad.name + ".corrupt-") for p in own.iterdir())
+        assert any(bad.rglob("*.nbc"))
+        assert "cannot be read" not in run()  # the next run loads cleanly

@@ -29,6 +29,7 @@ except ImportError:  # pragma: no cover - exercised by a subprocess test
 
 __all__ = [
     "KERNEL_SOURCES",
+    "KernelCacheWarning",
     "jit",
     "kernel_cache_dir",
     "kernel_digest",
@@ -124,6 +125,13 @@ def _fresh_cache(bad: str) -> str:
     return f"compiling again into {fresh}"
 
 
+class KernelCacheWarning(UserWarning):
+    """A numba cache folder could not be read (the code is compiled again elsewhere).
+
+    A UserWarning, not a RuntimeWarning: the command line hides numpy's RuntimeWarnings.
+    """
+
+
 class _GuardedCache:
     """numba's per-function cache, but an entry that cannot be read is a cache miss.
 
@@ -158,7 +166,7 @@ class _GuardedCache:
             warnings.warn(
                 f"the numba cache in {folder} cannot be read ({type(exc).__name__}: "
                 f"{exc}); {where} (this run pays the compile time once)",
-                RuntimeWarning,
+                KernelCacheWarning,
                 stacklevel=2,
             )
         self._follow()
