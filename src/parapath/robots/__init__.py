@@ -38,7 +38,7 @@ __all__ = [
 ROBOT_KINDS: tuple[str, ...] = ("capaman", "delta")
 #: Every registry key: the shipped robots and ``"mjcf"`` (a robot from the user's file).
 MODEL_KINDS: tuple[str, ...] = (*ROBOT_KINDS, "mjcf")
-_MJCF_KEYS = ("file", "actuated", "platform", "name")
+_MJCF_KEYS = ("file", "actuated", "platform", "name", "threads")
 
 
 def _check_kind(kind: Any) -> str:
@@ -51,7 +51,7 @@ def _check_kind(kind: Any) -> str:
 
 def _mjcf_model(over: Mapping[str, Any], base_dir: Path | None = None) -> RobotModel:
     """``kind = "mjcf"``: ``file`` (relative to ``base_dir``), ``actuated``, optional
-    ``platform`` and ``name``."""
+    ``platform``, ``name`` and ``threads`` (of :meth:`MjcfModel.motion`, default 1)."""
     from .mjcf import MjcfModel
 
     unknown = sorted(set(over) - set(_MJCF_KEYS))
@@ -79,7 +79,13 @@ def _mjcf_model(over: Mapping[str, Any], base_dir: Path | None = None) -> RobotM
     for key in ("platform", "name"):
         if key in over and not isinstance(over[key], str):
             raise ParapathInputError(f"mjcf robot '{key}' = {over[key]!r} must be a string")
-    return MjcfModel.from_file(path, list(actuated), over.get("platform"), over.get("name"))
+    threads = over.get("threads", 1)
+    if isinstance(threads, bool) or not isinstance(threads, int) or not 1 <= threads <= 1024:
+        raise ParapathInputError(
+            f"mjcf robot 'threads' = {threads!r} must be a whole number in [1, 1024] (worker "
+            "threads of the inverse dynamics; 1 is the default)"
+        )
+    return MjcfModel(path, list(actuated), over.get("platform"), over.get("name"), threads=threads)
 
 
 def robot_model(kind: str = "capaman", overrides: Mapping[str, Any] | None = None) -> RobotModel:
@@ -91,8 +97,9 @@ def robot_model(kind: str = "capaman", overrides: Mapping[str, Any] | None = Non
     overrides : mapping, optional
         The robot's config section without ``kind``: any subset of its TOML keys
         (``docs/robots.md``); for the Delta also ``forearm_model = "rigid" | "lumped"``;
-        for ``"mjcf"`` ``file``, ``actuated`` and optionally ``platform``, ``name``
-        (``docs/mjcf.md``).
+        for ``"mjcf"`` ``file``, ``actuated`` and optionally ``platform``, ``name``,
+        ``threads`` (``docs/mjcf.md``). ``robot_model(robot.kind, robot.to_config())``
+        rebuilds any robot.
     """
     kind = _check_kind(kind)
     over = dict(overrides or {})

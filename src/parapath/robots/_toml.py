@@ -14,7 +14,7 @@ import numpy as np
 
 from ..core.errors import ParapathInputError
 
-__all__ = ["config_number", "config_vector", "merge_config"]
+__all__ = ["config_number", "config_vector", "exact_display", "merge_config"]
 
 
 def config_number(where: str, value: Any) -> float:
@@ -35,6 +35,18 @@ def config_vector(where: str, value: Any, n: int) -> np.ndarray:
     if not ok:
         raise ParapathInputError(f"{where} = {value!r} must be a list of {n} numbers")
     return np.array([config_number(f"{where}[{i}]", v) for i, v in enumerate(value)])
+
+
+def exact_display(value: float, factor: float, back: Any) -> float:
+    """``value * factor`` (SI to display units, e.g. m to mm), nudged by a few ulps so that
+    ``back(result) == value`` exactly: a record in display units rebuilds the same robot
+    bit for bit (``to_config``)."""
+    edge = value * factor
+    for _ in range(8):
+        if back(edge) == value:
+            return edge
+        edge = float(np.nextafter(edge, np.inf if back(edge) < value else -np.inf))
+    return value * factor
 
 
 def merge_config(

@@ -28,7 +28,7 @@ from ...core.validation import (
     check_mass,
     read_toml,
 )
-from .._toml import config_number, config_vector, merge_config
+from .._toml import config_number, config_vector, exact_display, merge_config
 from ..bodies import RigidBody, combine_bodies, frozen_vector3, leg_frames
 
 __all__ = [
@@ -305,16 +305,6 @@ def default_robot() -> Robot:
     return robot_from_config(None)
 
 
-def _exact_edge(value: float, factor: float, back: Any) -> float:
-    """value * factor, nudged by a few ulps so that back(result) == value exactly."""
-    edge = value * factor
-    for _ in range(8):
-        if back(edge) == value:
-            return edge
-        edge = float(np.nextafter(edge, np.inf if back(edge) < value else -np.inf))
-    return value * factor
-
-
 def robot_to_config(robot: Robot) -> dict[str, Any]:
     """The robot as a config mapping (mm, deg, kg) that :func:`robot_from_config` reloads."""
     geo = robot.geometry
@@ -322,9 +312,9 @@ def robot_to_config(robot: Robot) -> dict[str, Any]:
     for key, attr in _GEOMETRY_KEYS.items():
         value = float(getattr(geo, attr))
         if key.endswith("_mm"):
-            edge = _exact_edge(value, 1e3, lambda v: v * 1e-3)
+            edge = exact_display(value, 1e3, lambda v: v * 1e-3)
         elif key.endswith("_deg"):
-            edge = _exact_edge(value, 180.0 / math.pi, math.radians)
+            edge = exact_display(value, 180.0 / math.pi, math.radians)
         else:
             edge = value
         out["geometry"][key] = edge
@@ -333,7 +323,7 @@ def robot_to_config(robot: Robot) -> dict[str, Any]:
         body: RigidBody = getattr(robot.masses, name)
         out[name] = {
             "mass_kg": float(body.mass),
-            "com_mm": [_exact_edge(float(v), 1e3, lambda e: e * 1e-3) for v in body.com],
+            "com_mm": [exact_display(float(v), 1e3, lambda e: e * 1e-3) for v in body.com],
             "inertia_kg_m2": [float(v) for v in body.inertia.ravel()],
         }
     return out

@@ -27,7 +27,7 @@ import numpy as np
 
 from parapath.core.errors import ParapathInputError
 from parapath.core.validation import read_toml
-from parapath.robots._toml import config_number, config_vector, merge_config
+from parapath.robots._toml import config_number, config_vector, exact_display, merge_config
 from parapath.robots.bodies import RigidBody, combine_bodies, leg_frames
 
 __all__ = [
@@ -349,27 +349,28 @@ def default_delta() -> DeltaRobot:
 def delta_to_config(robot: DeltaRobot) -> dict[str, Any]:
     """The robot as a config mapping (mm, deg, kg) that :func:`delta_from_config` reloads.
 
-    Values round-trip to within a few ulps (mm/deg conversions).
+    Values round-trip exactly (the mm and deg values are nudged by a few ulps where needed).
     """
     geo = robot.geometry
     out: dict[str, Any] = {"geometry": {}}
     for key, attr in _GEOMETRY_KEYS.items():
         value = float(getattr(geo, attr))
         if key.endswith("_mm"):
-            value *= 1e3
+            value = exact_display(value, 1e3, lambda v: v * 1e-3)
         elif key.endswith("_deg"):
-            value = math.degrees(value)
+            value = exact_display(value, 180.0 / math.pi, math.radians)
         out["geometry"][key] = value
     out["gravity"] = {"vector_m_s2": [float(v) for v in robot.gravity]}
     for name in _RIGID_BODIES:
         body: RigidBody = getattr(robot.masses, name)
         out[name] = {
             "mass_kg": float(body.mass),
-            "com_mm": [float(v) * 1e3 for v in body.com],
+            "com_mm": [exact_display(float(v), 1e3, lambda e: e * 1e-3) for v in body.com],
             "inertia_kg_m2": [float(v) for v in body.inertia.ravel()],
         }
     fa = robot.masses.forearm
     out["forearm"] = {
-        key: float(getattr(fa, attr)) / scale for key, (attr, scale) in _FOREARM_KEYS.items()
+        key: exact_display(float(getattr(fa, attr)), 1.0 / scale, lambda v, s=scale: v * s)
+        for key, (attr, scale) in _FOREARM_KEYS.items()
     }
     return out

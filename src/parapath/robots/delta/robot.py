@@ -196,8 +196,9 @@ class DeltaModel:
         )
 
     def to_config(self) -> dict[str, Any]:
-        """The ``delta.toml`` layout (mm, deg)."""
-        return delta_to_config(self.data)
+        """The ``delta.toml`` layout (mm, deg) and ``forearm_model``: what
+        ``robot_model("delta", ...)`` rebuilds this robot from."""
+        return {**delta_to_config(self.data), "forearm_model": self.forearm_model}
 
     @property
     def check_move(self) -> tuple[np.ndarray, np.ndarray]:

@@ -442,11 +442,13 @@ class MjcfModel:
         return f"MjcfModel({str(self.file)!r}, actuated={names!r}, name={self.name!r})"
 
     def to_config(self) -> dict[str, Any]:
-        """``{"file": <absolute path>, "actuated": [...], "platform": ..., "name": ...}``."""
+        """``{"file": <absolute path>, "actuated": [...], "platform": ..., "name": ...,
+        "threads": ...}``."""
         out: dict[str, Any] = {"file": str(self.file), "actuated": [j.name for j in self.actuated]}
         if self._platform_name is not None:
             out["platform"] = self._platform_name
         out["name"] = self.name
+        out["threads"] = self._threads
         return out
 
     # -- per-state machinery ----------------------------------------------------------
