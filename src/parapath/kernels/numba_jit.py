@@ -111,10 +111,13 @@ def _fresh_cache(bad: str) -> str:
     """
     own = _own_cache_dir()
     fresh: Path | None = None
+    moved = ""
     if own is not None and bad == str(own):
+        aside = own.with_name(f"{own.name}.corrupt-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}")
         try:
-            own.rename(own.with_name(f"{own.name}.corrupt-{time.strftime('%Y%m%d-%H%M%S')}"))
+            own.rename(aside)
             fresh = _own_cache_dir()
+            moved = f"moved it to {aside} (delete it when you like); "
         except OSError:
             fresh = None
     elif own is not None:
@@ -122,7 +125,7 @@ def _fresh_cache(bad: str) -> str:
     if fresh is None:
         fresh = Path(tempfile.mkdtemp(prefix="parapath-numba-"))
     _nb.config.CACHE_DIR = str(fresh)
-    return f"compiling again into {fresh}"
+    return f"{moved}compiling again into a fresh {fresh}"
 
 
 class KernelCacheWarning(UserWarning):
@@ -163,11 +166,14 @@ class _GuardedCache:
             where = _fresh_cache(bad)
             _GuardedCache.generation += 1
             folder = bad or "__pycache__ beside the kernel sources"
-            warnings.warn(
+            # One line (no source line under it), also from the command line.
+            warnings.warn_explicit(
                 f"the numba cache in {folder} cannot be read ({type(exc).__name__}: "
                 f"{exc}); {where} (this run pays the compile time once)",
                 KernelCacheWarning,
-                stacklevel=2,
+                filename="parapath",
+                lineno=0,
+                module="parapath.kernels",
             )
         self._follow()
 
