@@ -198,7 +198,7 @@ def test_delta_record_keeps_the_lumped_forearms():
 
 @pytest.mark.parametrize("threads", [0, 1.5, "2", True])
 def test_mjcf_threads_are_checked(threads):
-    from parapath.errors import ParapathInputError
+    from parapath.core.errors import ParapathInputError
 
     with pytest.raises(ParapathInputError, match="threads"):
         robot_model("mjcf", {**_MJCF_BASE, "threads": threads})
