@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 import parapath as pp
+from _xml_compare import xml_differences
 from parapath.config import problem_from_config
 from parapath.errors import ParapathInputError
 from parapath.problem import TrajectoryProblem
@@ -59,9 +60,10 @@ def rel_error(ref: np.ndarray, got: np.ndarray) -> float:
 
 def test_shipped_files_are_the_generated_ones():
     """The data files cannot drift from the generators (regenerate: python -m
-    parapath.robots.mjcf.shipped)."""
-    assert shipped_file("capaman.xml").read_text() == capaman_xml()
-    assert shipped_file("delta.xml").read_text() == delta_xml()
+    parapath.robots.mjcf.shipped). Parsed numbers within tests/_xml_compare's stated
+    tolerance, not the text: the last digits of generated floats depend on the CPU."""
+    assert xml_differences(capaman_xml(), shipped_file("capaman.xml").read_text()) == []
+    assert xml_differences(delta_xml(), shipped_file("delta.xml").read_text()) == []
 
 
 def test_capaman_agrees_with_the_closed_form(capaman):

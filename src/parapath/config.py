@@ -584,6 +584,9 @@ def problem_from_config(
         Unknown keys, wrong types, inverted bounds, bad weights, too few control points,
         endpoints outside the limits: a one-line message naming key, value and range.
     """
+    from .validation import check_nesting
+
+    check_nesting(config, "config")
     config = dict(config or {})
     rob_in = config.get("robot", {})
     kind = rob_in.get("kind", "capaman") if isinstance(rob_in, Mapping) else "capaman"

@@ -19,16 +19,23 @@ class ParapathInputError(ValueError):
 
 
 def read_toml(path: str | Path, what: str) -> dict[str, Any]:
-    """Parse a TOML file; a missing, unreadable, binary, huge or invalid file is a
-    ParapathInputError (see :func:`parapath.validation.check_input_file`).
+    """Parse a TOML file; a missing, unreadable, binary, huge, too deeply nested or invalid
+    file is a ParapathInputError (see :func:`parapath.validation.check_input_file`).
 
     ``what`` names the file in the message (e.g. ``"robot file"``).
     """
-    from .validation import check_input_file
+    from .validation import MAX_NESTING, check_input_file, check_nesting
 
     p = Path(path)
     text = check_input_file(p, what)
     try:
-        return tomllib.loads(text)
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ParapathInputError(f"{what} '{p}' is not valid TOML: {exc}") from None
+    except RecursionError:  # tomllib recurses once per level of nesting
+        raise ParapathInputError(
+            f"{what} '{p}' nests tables or arrays over {MAX_NESTING} levels deep: is it the "
+            "right file?"
+        ) from None
+    check_nesting(data, f"{what} '{p}'")
+    return data

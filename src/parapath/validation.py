@@ -37,6 +37,7 @@ __all__ = [
     "check_mass",
     "check_n_ctrl",
     "check_n_samples",
+    "check_nesting",
     "check_options",
     "check_path_length",
     "check_real",
@@ -47,6 +48,11 @@ __all__ = [
 
 #: Largest config or robot file read, bytes (the shipped files are about 2 KB).
 MAX_INPUT_FILE_BYTES = 1 << 20
+
+#: Deepest nesting of tables and arrays in a config, robot or sweep file, or a config
+#: mapping (the layouts nest at most 4 levels; Python's parsers recurse once per level, so a
+#: 1 kB file nested 500 deep would exhaust the interpreter's stack).
+MAX_NESTING = 32
 
 #: (lowest, highest, reason) of every bounded setting.
 LIMITS: dict[str, tuple[float, float, str]] = {
@@ -342,6 +348,26 @@ def check_design_array(x: Any, n_var: int, name: str = "design array") -> np.nda
             f"{name} has travel time T = {t:g} s (last column): T must be > 0"
         )
     return arr
+
+
+def check_nesting(data: Any, what: str, limit: int = MAX_NESTING) -> None:
+    """Refuse tables and arrays nested deeper than ``limit`` levels (one line naming
+    ``what``); walks the data without recursion."""
+    stack: list[tuple[Any, int]] = [(data, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if isinstance(node, Mapping):
+            children: Any = node.values()
+        elif isinstance(node, list | tuple):
+            children = node
+        else:
+            continue
+        if depth >= limit:
+            raise ParapathInputError(
+                f"{what} nests tables or arrays over {limit} levels deep (a config nests 4): "
+                "is it the right file?"
+            )
+        stack.extend((c, depth + 1) for c in children)
 
 
 def check_input_file(path: str | os.PathLike[str], what: str) -> str:

@@ -587,6 +587,8 @@ def _read_result(folder: Path) -> dict[str, Any]:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, ValueError) as exc:
         raise ParapathInputError(f"'{path}' is not readable JSON ({exc})") from None
+    except RecursionError:
+        raise ParapathInputError(f"'{path}' nests arrays or objects too deeply") from None
     if not isinstance(data, dict) or data.get("format") != "parapath-result/1":
         raise ParapathInputError(f"'{path}' is not a parapath result (format parapath-result/1)")
     return data

@@ -209,7 +209,7 @@ def _read_json(path: Path) -> dict | None:
         if path.is_symlink() or not path.is_file() or path.stat().st_size > (16 << 20):
             return None
         data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):  # RecursionError: nested 10^5 deep
         return None
     return data if isinstance(data, dict) else None
 

@@ -211,7 +211,7 @@ def _finished(run_dir: Path, key: str, force: bool) -> dict[str, Any] | None:
         return None
     try:
         data = json.loads((run_dir / "row.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError):
         return None
     if not isinstance(data, dict) or data.get("key") != key or data.get("status") != "done":
         return None

@@ -452,7 +452,9 @@ def parse_sweep(data: Mapping[str, Any], base_dir: str | Path = ".") -> SweepSpe
         One line naming the key or axis and what is wrong with it.
     """
     from ..config import _SCHEMA
+    from ..validation import check_nesting
 
+    check_nesting(data, "sweep")
     base_dir = Path(base_dir)
     unknown = [k for k in data if k not in _TOP_KEYS]
     if unknown:
