@@ -8,6 +8,7 @@ its own process (a file-size limit, a signal).
 
 from __future__ import annotations
 
+import contextlib
 import re
 from pathlib import Path
 
@@ -111,3 +112,123 @@ def test_deeply_nested_json_of_a_result_or_manifest(tmp_path, capsys):
     code, _, err = run_cli(["optimize", EXAMPLES / "paper.toml", "--out", out], capsys)
     # Not parapath's manifest: a foreign file, refused as such.
     one_line_error(err, code, 2, r"holds files parapath did not write")
+
+
+# ------------------------------------------------- 1. a scheduler that never answers
+
+GOALS = [[8.0, -6.0, 168.0], [10.0, 10.0, 170.0]]
+
+
+def small_sweep(folder: Path, goals=GOALS, extra: str = "", budget: int = 200) -> Path:
+    """Two small CaPaMan runs (examples/cartesian.toml, hybrid with 200 evaluations)."""
+    import json
+
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "small.toml"
+    path.write_text(
+        f'base = "{CARTESIAN.as_posix()}"\n[set]\n"optimizer.budget" = {budget}\n'
+        f'"optimizer.seed" = 3\n{extra}[[axis]]\nkey = "task.position_end_mm"\n'
+        f'values = {json.dumps(goals)}\ncolumns = ["x_mm", "y_mm", "z_mm"]\n',
+        encoding="utf-8",
+    )
+    return path
+
+
+@pytest.fixture
+def silent_port():
+    """A port on 127.0.0.1 that accepts connections and never answers; the server thread
+    stops by itself after 60 s at the latest (or when the test ends)."""
+    import socket
+    import threading
+    import time
+
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(16)
+    srv.settimeout(0.1)
+    stop = threading.Event()
+    held = []
+
+    def serve() -> None:
+        end = time.monotonic() + 60.0
+        while not stop.is_set() and time.monotonic() < end:
+            with contextlib.suppress(OSError):  # the 0.1 s accept timeout
+                held.append(srv.accept()[0])
+        for c in held:
+            c.close()
+        srv.close()
+
+    t = threading.Thread(target=serve, daemon=True)
+    t.start()
+    yield srv.getsockname()[1]
+    stop.set()
+    t.join(5)
+
+
+def test_a_scheduler_that_accepts_and_never_answers_times_out(tmp_path, capsys, silent_port):
+    import parapath as pp
+
+    path = small_sweep(tmp_path)
+    address = f"tcp://127.0.0.1:{silent_port}"
+    out = tmp_path / "out"
+    code, _, err = run_cli(
+        ["sweep", path, "--out", out, "--scheduler", address, "--scheduler-timeout", "1"], capsys
+    )
+    one_line_error(
+        err, code, 2, r"accepts connections but no Dask scheduler answers there \(waited 1 s;"
+    )
+    assert not out.exists()
+    # The API, with the timeout from the environment.
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("PARAPATH_SCHEDULER_TIMEOUT", "0.5")
+        with pytest.raises(ParapathInputError, match=r"waited 0.5 s"):
+            pp.sweep(path, out, scheduler=address)
+    assert not out.exists()
+
+
+def test_a_closed_port_is_no_scheduler(tmp_path):
+    import socket
+
+    import parapath as pp
+
+    with socket.socket() as s:  # a free port, closed again: nothing listens there
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    path = small_sweep(tmp_path)
+    with pytest.raises(ParapathInputError, match=r"no Dask scheduler answers there"):
+        pp.sweep(path, tmp_path / "out", scheduler=f"tcp://127.0.0.1:{port}", scheduler_timeout=1)
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize(
+    ("address", "why"),
+    [
+        ("tcp://127.0.0.1:99999", r"the port '99999' is not an integer in \[1, 65535\]"),
+        ("tcp://127.0.0.1:0", r"the port '0'"),
+        ("tcp://256.300.1.1:8786", r"the host '256.300.1.1' is not an IPv4 address"),
+        ("tcp://1.2.3:8786", r"'1.2.3' is not an IPv4 address"),
+        ("tcp://[::g]:8786", r"'::g' is not an IPv6 address"),
+        ("tcp://bad_host:8786", r"'bad_host' is not a valid host name"),
+        ("tcp://" + "a" * 64 + ":8786", r"is not a valid host name"),
+        ("udp://127.0.0.1:8786", r"the scheme 'udp' is not one of tcp, tls"),
+        ("tcp://127.0.0.1", r"no port"),
+        ("localhost:x", r"the port 'x'"),
+    ],
+)
+def test_addresses_that_cannot_be_valid_are_refused_at_once(tmp_path, capsys, address, why):
+    """Before the sweep file is read (here a file that does not exist) and without a
+    network access."""
+    code, _, err = run_cli(["sweep", tmp_path / "nope.toml", "--scheduler", address], capsys)
+    one_line_error(err, code, 2, why)
+
+
+def test_valid_addresses_pass_the_check():
+    from parapath.sweeps.runner import check_scheduler_address, check_scheduler_timeout
+
+    assert check_scheduler_address("localhost:8786") == "tcp://localhost:8786"
+    assert check_scheduler_address("tls://head-1.cluster.example:8786")
+    assert check_scheduler_address("tcp://[::1]:8786") == "tcp://[::1]:8786"
+    assert check_scheduler_timeout(None) == 20.0
+    for bad in (0, -1, float("nan"), 1e9, "10"):
+        with pytest.raises(ParapathInputError, match="scheduler_timeout"):
+            check_scheduler_timeout(bad)

@@ -663,15 +663,19 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             force=args.force,
             progress=_interactive(args),
             log=log,
+            scheduler_timeout=args.scheduler_timeout,
         )
     except KeyboardInterrupt as exc:
         name = _signal_name(exc)
         out = args.out or Path("results") / Path(args.sweep).stem
-        print(
-            f"parapath: interrupted ({name}): the finished runs and their table are kept in "
-            f"'{out}'; run the same command again to resume",
-            file=sys.stderr,
-        )
+        if (Path(out) / "table" / "results.csv").is_file():
+            what = (
+                f"the finished runs and their table are kept in '{out}'; run the same "
+                "command again to resume"
+            )
+        else:  # while reading the sweep or connecting: nothing was written
+            what = "before any run was written: nothing was written"
+        print(f"parapath: interrupted ({name}): {what}", file=sys.stderr)
         return EXIT_TERMINATED if name == "SIGTERM" else EXIT_INTERRUPTED
     for fig in res.figures:
         con.print(f"figure: {fig}", markup=False)
@@ -840,6 +844,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="ADDRESS",
         help="a Dask scheduler (tcp://HOST:PORT), or 'sequential' (in this process); "
         "default: a local cluster",
+    )
+    sp.add_argument(
+        "--scheduler-timeout",
+        type=_number,
+        metavar="S",
+        help="longest wait for the --scheduler to answer (connection and handshake), s "
+        "(default $PARAPATH_SCHEDULER_TIMEOUT, else 20)",
     )
     sp.add_argument(
         "--workers", type=_count, metavar="N", help="local cluster size (default: one per core)"

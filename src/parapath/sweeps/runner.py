@@ -48,6 +48,14 @@ _OWN_ENTRIES = ("table", "runs", "figures")
 #: Least time between two rewrites of the table while runs finish, s (the run folders are
 #: written at once; the table is rebuilt from them on resume).
 _TABLE_INTERVAL_S = 1.0
+#: Longest wait for a Dask scheduler to answer, s: the connection, Dask's handshake and its
+#: reply to an identity request, together. ``sweep(scheduler_timeout=...)``, ``parapath
+#: sweep --scheduler-timeout S`` or the environment variable ``PARAPATH_SCHEDULER_TIMEOUT``
+#: override it (docs/sweeps.md). Dask's own connect timeout does not cover the handshake: a
+#: port that accepts and never answers would be waited on for ever.
+SCHEDULER_TIMEOUT_S = 20.0
+_SCHEDULER_TIMEOUT_ENV = "PARAPATH_SCHEDULER_TIMEOUT"
+_SCHEDULER_SCHEMES = ("tcp", "tls")
 
 
 @dataclass(frozen=True)
@@ -233,6 +241,124 @@ def _write_run(run_dir: Path, run: RunSpec, result: Mapping[str, Any], force: bo
 # --------------------------------------------------------------------------- schedulers
 
 
+def check_scheduler_timeout(value: float | None = None) -> float:
+    """The scheduler timeout, s: ``value``, else ``$PARAPATH_SCHEDULER_TIMEOUT``, else
+    :data:`SCHEDULER_TIMEOUT_S`; in (0, 3600] (ParapathInputError otherwise)."""
+    from ..validation import check_real
+
+    name = "scheduler_timeout"
+    if value is None:
+        env = os.environ.get(_SCHEDULER_TIMEOUT_ENV)
+        if env is None:
+            return SCHEDULER_TIMEOUT_S
+        name = _SCHEDULER_TIMEOUT_ENV
+        try:
+            value = float(env)
+        except ValueError:
+            raise ParapathInputError(
+                f"{_SCHEDULER_TIMEOUT_ENV} = {env!r} must be a number of seconds in (0, 3600]"
+            ) from None
+    return check_real(name, value, 0.0, 3600.0, lo_open=True, unit="s", reason="an hour")
+
+
+def check_scheduler_address(address: Any) -> str:
+    """A Dask scheduler address ``tcp://HOST:PORT`` (or ``tls://``, or ``HOST:PORT``),
+    checked without a network access: the scheme, a port in [1, 65535], a host that is an
+    IPv4 or IPv6 address or a valid host name. Returns the address with its scheme.
+
+    Raises
+    ------
+    ParapathInputError
+        One line naming the address and what is wrong with it.
+    """
+    import ipaddress
+    import re
+
+    def bad(why: str) -> ParapathInputError:
+        return ParapathInputError(
+            f"--scheduler {address!r}: {why}; give a Dask scheduler's address as "
+            "tcp://HOST:PORT, or 'sequential'"
+        )
+
+    if not isinstance(address, str) or not address:
+        raise bad("not an address")
+    scheme, sep, rest = address.partition("://")
+    if not sep:
+        scheme, rest = "tcp", address
+    if scheme not in _SCHEDULER_SCHEMES:
+        raise bad(f"the scheme {scheme!r} is not one of {', '.join(_SCHEDULER_SCHEMES)}")
+    if rest.startswith("["):  # [IPv6]:PORT
+        host, close, port_text = rest[1:].partition("]")
+        if not close or not port_text.startswith(":"):
+            raise bad("an IPv6 host is written [ADDRESS]:PORT")
+        port_text = port_text[1:]
+    else:
+        host, colon, port_text = rest.rpartition(":")
+        if not colon:
+            raise bad("no port (HOST:PORT)")
+    if not port_text.isdigit() or not 1 <= int(port_text) <= 65535:
+        raise bad(f"the port {port_text!r} is not an integer in [1, 65535]")
+    if rest.startswith("["):
+        try:
+            ipaddress.IPv6Address(host)
+        except ValueError:
+            raise bad(f"{host!r} is not an IPv6 address") from None
+    elif re.fullmatch(r"[0-9.]+", host):
+        try:
+            ipaddress.IPv4Address(host)
+        except ValueError:
+            raise bad(f"the host {host!r} is not an IPv4 address (4 numbers 0-255)") from None
+    else:
+        label = r"(?!-)[A-Za-z0-9-]{1,63}(?<!-)"
+        if len(host) > 253 or not re.fullmatch(rf"{label}(\.{label})*\.?", host):
+            raise bad(f"the host {host!r} is not a valid host name")
+    return f"{scheme}://{rest}"
+
+
+def _probe_scheduler(address: str, timeout: float) -> None:
+    """Connect, handshake and ask the scheduler who it is, all within ``timeout`` s (in a
+    thread of its own: the caller may run an event loop, as Jupyter does)."""
+    import asyncio
+    import concurrent.futures
+
+    from distributed.comm import connect
+
+    async def ask() -> Any:
+        comm = await connect(address, timeout=timeout)
+        try:
+            await comm.write({"op": "identity"})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    def run() -> Any:
+        return asyncio.run(asyncio.wait_for(ask(), timeout))
+
+    hint = (
+        f"(waited {timeout:g} s; wait longer with --scheduler-timeout S or "
+        f"{_SCHEDULER_TIMEOUT_ENV})"
+    )
+    with concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="parapath-probe") as ex:
+        try:
+            reply = ex.submit(run).result()
+        except TimeoutError:
+            raise ParapathInputError(
+                f"--scheduler {address}: the port accepts connections but no Dask scheduler "
+                f"answers there {hint}; nothing was written"
+            ) from None
+        except (OSError, ValueError, EOFError) as exc:
+            raise ParapathInputError(
+                f"--scheduler {address}: no Dask scheduler answers there ({_one_line(exc)}) "
+                f"{hint}; start one (`dask scheduler`); nothing was written"
+            ) from None
+    if not isinstance(reply, Mapping) or reply.get("type") != "Scheduler":
+        what = reply.get("type") if isinstance(reply, Mapping) else type(reply).__name__
+        raise ParapathInputError(
+            f"--scheduler {address}: this is not a Dask scheduler (it says it is a {what!r}); "
+            "give the scheduler's address, not a worker's; nothing was written"
+        )
+
+
 def _has_dashboard() -> bool:
     import importlib.util
 
@@ -240,16 +366,17 @@ def _has_dashboard() -> bool:
 
 
 @contextlib.contextmanager
-def _client(scheduler: str | None, workers: int | None) -> Iterator[Any]:
+def _client(scheduler: str | None, workers: int | None, timeout: float) -> Iterator[Any]:
     """A dask.distributed Client: a LocalCluster (processes, one thread each) or a
-    scheduler's address."""
+    scheduler's address (which must answer within ``timeout`` s)."""
     import logging
 
     from distributed import Client, LocalCluster
 
     if scheduler is not None:
+        _probe_scheduler(scheduler, timeout)
         try:
-            client = Client(scheduler, timeout="20s")
+            client = Client(scheduler, timeout=f"{timeout}s")
         except (OSError, TimeoutError, ValueError) as exc:
             raise ParapathInputError(
                 f"--scheduler {scheduler}: no Dask scheduler answers there ({_one_line(exc)}); "
@@ -383,6 +510,7 @@ def sweep(
     figures: bool = True,
     progress: bool = False,
     log: Callable[[str], None] | None = None,
+    scheduler_timeout: float | None = None,
 ) -> SweepResult:
     """Run every optimisation of a sweep; resume one that was interrupted.
 
@@ -408,6 +536,10 @@ def sweep(
         Show a progress bar (rich, on stderr).
     log : callable, optional
         Called with one-line messages (dashboard address, summary).
+    scheduler_timeout : float, optional
+        Longest wait, s, for the scheduler at ``scheduler`` to answer (connection and
+        handshake); default ``$PARAPATH_SCHEDULER_TIMEOUT``, else
+        :data:`SCHEDULER_TIMEOUT_S`.
 
     Returns
     -------
@@ -423,6 +555,11 @@ def sweep(
     """
     t0 = time.perf_counter()
     say = log or (lambda msg: None)
+    timeout = 0.0
+    if scheduler is not None and scheduler != "sequential":
+        # Before anything is read: an address that cannot be valid is refused at once.
+        scheduler = check_scheduler_address(scheduler)
+        timeout = check_scheduler_timeout(scheduler_timeout)
     if isinstance(spec, SweepSpec):
         sp = spec
     elif isinstance(spec, Mapping):
@@ -508,7 +645,7 @@ def sweep(
         client = None
         if scheduler != "sequential" and todo:
             # Connect (or start the local cluster) before writing anything.
-            client = stack.enter_context(_client(scheduler, workers))
+            client = stack.enter_context(_client(scheduler, workers, timeout))
             dashboard = _dashboard(client)
             if dashboard:
                 say(f"dask dashboard: {dashboard}")
