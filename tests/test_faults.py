@@ -232,3 +232,53 @@ def test_valid_addresses_pass_the_check():
     for bad in (0, -1, float("nan"), 1e9, "10"):
         with pytest.raises(ParapathInputError, match="scheduler_timeout"):
             check_scheduler_timeout(bad)
+
+
+# ------------------------------------------ 3. a sweep row is what optimize gives
+
+
+def test_sweep_row_is_bit_for_bit_parapath_optimize(tmp_path, capsys):
+    """Same config, same machine: the sweep's f, energy, T, the whole trajectory.csv and
+    the design vector equal `parapath optimize`'s exactly (both with one BLAS thread; with
+    the machine's default thread count optimize differed by ~6e-10 relative in f)."""
+    import json
+
+    import parapath as pp
+
+    config = tmp_path / "c.toml"
+    config.write_text(CARTESIAN.read_text() + "\n[optimizer]\nbudget = 300\nseed = 3\n")
+    code, _, err = run_cli(["optimize", config, "--out", tmp_path / "opt", "--quiet"], capsys)
+    assert code == 0, err
+    sweep_file = tmp_path / "s.toml"
+    sweep_file.write_text('base = "c.toml"\n[[axis]]\nkey = "optimizer.seed"\nvalues = [3]\n')
+    res = pp.sweep(sweep_file, tmp_path / "sw", scheduler="sequential")
+    (row,) = res.rows
+    run_dir = res.out / row["run_dir"]
+    opt = json.loads((tmp_path / "opt" / "result.json").read_text())["result"]
+    swept = json.loads((run_dir / "result.json").read_text())["result"]
+    assert row["f"] == opt["f"] and row["energy"] == opt["energy"]
+    assert row["time_s"] == opt["time_s"]
+    assert swept["design_vector"] == opt["design_vector"]
+    assert (run_dir / "trajectory.csv").read_bytes() == (
+        tmp_path / "opt" / "trajectory.csv"
+    ).read_bytes()
+
+
+def test_minimize_and_pareto_run_with_one_blas_thread(monkeypatch):
+    """The API gives the CLI's bits: minimize and pareto limit BLAS to one thread."""
+    from threadpoolctl import threadpool_info
+
+    import parapath as pp
+    from parapath.optimizers import api
+
+    seen = []
+    real = api._run
+
+    def spy(*args, **kw):
+        seen.append(max((i["num_threads"] for i in threadpool_info()), default=1))
+        return real(*args, **kw)
+
+    monkeypatch.setattr(api, "_run", spy)
+    problem = pp.paper_problem()
+    pp.minimize(problem, "slsqp", budget=20)
+    assert seen == [1]

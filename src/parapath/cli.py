@@ -427,6 +427,20 @@ _OPTIMIZE_FILES = ("trajectory.csv", "result.json")
 _PARETO_FILES = ("pareto.csv", "pareto.json", "pareto.png")
 
 
+def _one_blas_thread(command):
+    """The command with one BLAS thread (:func:`parapath.optimizers.api.one_blas_thread`):
+    the bits of a sweep's run of the same config."""
+
+    def run(args: argparse.Namespace) -> int:
+        from .optimizers.api import one_blas_thread
+
+        with one_blas_thread():
+            return int(command(args))
+
+    return run
+
+
+@_one_blas_thread
 def _cmd_optimize(args: argparse.Namespace) -> int:
     from .config import load_config
     from .optimizers import METHODS, minimize
@@ -530,6 +544,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     return 0
 
 
+@_one_blas_thread
 def _cmd_pareto(args: argparse.Namespace) -> int:
     from .config import load_config
     from .optimizers import pareto

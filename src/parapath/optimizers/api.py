@@ -48,6 +48,23 @@ MAX_REFINE_ROUNDS = 8
 
 
 @contextlib.contextmanager
+def one_blas_thread() -> Iterator[None]:
+    """BLAS (and OpenMP) pools limited to one thread (threadpoolctl), as a context manager
+    or a decorator.
+
+    A multi-threaded BLAS sums in another order: values differ in the 8th to 10th digit
+    and the optimiser's path may then part, so a result would depend on the machine's
+    thread settings. :func:`minimize`, :func:`pareto`, ``parapath optimize`` and every run
+    of a sweep use it, so a sweep row is bit for bit what ``parapath optimize`` gives on
+    the same config and machine (docs/sweeps.md).
+    """
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        yield
+
+
+@contextlib.contextmanager
 def _progress_display(enabled: bool, description: str) -> Iterator[Callable | None]:
     """A rich progress line (generation, evaluations, best f, violation), or nothing."""
     if not enabled:
@@ -83,6 +100,7 @@ def _progress_display(enabled: bool, description: str) -> Iterator[Callable | No
         yield update
 
 
+@one_blas_thread()
 def minimize(
     problem: OptimizationProblem,
     method: Method = "hybrid",
@@ -439,6 +457,7 @@ def _dense_front(
     }
 
 
+@one_blas_thread()
 def pareto(
     problem: OptimizationProblem,
     *,

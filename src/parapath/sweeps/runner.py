@@ -119,20 +119,18 @@ def run_task(config: Mapping[str, Any]) -> dict[str, Any]:
         ``row``: the metric columns (``status`` "done" or "failed" with ``error``);
         ``files``: file name -> bytes of ``trajectory.csv`` and ``result.json`` (done only).
     """
-    from threadpoolctl import threadpool_limits
-
     from ..config import problem_from_config
     from ..optimizers import minimize
+    from ..optimizers.api import one_blas_thread
     from ..reporting.folders import check_not_interrupted
     from ..reporting.outputs import result_to_dict, write_json, write_trajectory_csv
 
     worker = f"{socket.gethostname()}:{os.getpid()}"
     row: dict[str, Any] = {"worker": worker}
     try:
-        # One BLAS thread: a multi-threaded BLAS sums in another order (results differing
-        # in the 8th digit, and then optimiser paths that part), so without this the result
-        # would depend on the machine and on the worker's thread settings.
-        with warnings.catch_warnings(), threadpool_limits(limits=1):
+        # One BLAS thread, as `parapath optimize`: a multi-threaded BLAS sums in another
+        # order (results differing in the 8th digit, and then optimiser paths that part).
+        with warnings.catch_warnings(), one_blas_thread():
             warnings.simplefilter("ignore", RuntimeWarning)  # as the CLI: results are checked
             problem, cfg = problem_from_config(config)
             row.update(seed=cfg.seed, method=cfg.method)
