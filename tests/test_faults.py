@@ -282,3 +282,84 @@ def test_minimize_and_pareto_run_with_one_blas_thread(monkeypatch):
     problem = pp.paper_problem()
     pp.minimize(problem, "slsqp", budget=20)
     assert seen == [1]
+
+
+# ------------------------------------------------------ 5. a full disk, failed runs
+
+
+@pytest.mark.parametrize("code_name", ["ENOSPC", "EFBIG"])
+def test_runs_failing_for_an_os_reason_exit_4(tmp_path, capsys, monkeypatch, code_name):
+    import errno
+    import os
+
+    from parapath.reporting import outputs
+
+    def full(path, *args, **kw):
+        n = getattr(errno, code_name)
+        raise OSError(n, os.strerror(n), str(path))
+
+    monkeypatch.setattr(outputs, "write_trajectory_csv", full)
+    path = small_sweep(tmp_path)
+    why = os.strerror(getattr(errno, code_name))
+    for quiet in ([], ["--quiet"]):
+        code, _, err = run_cli(
+            ["sweep", path, "--out", tmp_path / "out", "--scheduler", "sequential", *quiet],
+            capsys,
+        )
+        one_line_error(
+            err,
+            code,
+            4,
+            rf"operating system: 2 of 2 runs failed \(OSError: .*{why}",
+        )
+
+
+def test_a_file_size_limit_in_a_real_process_exits_4(tmp_path):
+    """`ulimit -f 20` (20 KiB): every trajectory.csv is larger, so every run fails."""
+    import os
+    import resource
+    import subprocess
+    import sys
+
+    path = small_sweep(tmp_path)
+
+    def limit() -> None:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (20 * 1024, 20 * 1024))
+
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "parapath.cli",
+            "sweep",
+            str(path),
+            "--out",
+            str(tmp_path / "o"),
+            "--scheduler",
+            "sequential",
+            "--quiet",
+        ],
+        capture_output=True,
+        text=True,
+        preexec_fn=limit,
+        env={**os.environ, "PARAPATH_TRACEBACK": ""},
+        timeout=300,
+    )
+    assert r.returncode == 4, r.stderr
+    assert r.stderr.count("\n") == 1 and "File too large" in r.stderr, r.stderr
+
+
+def test_some_failed_runs_exit_5_and_refused_runs_exit_0(tmp_path, capsys):
+    # pop_size is not an option of hybrid: every run fails in the optimiser.
+    path = small_sweep(tmp_path, extra='"optimizer.pop_size" = 8\n')
+    code, _, err = run_cli(
+        ["sweep", path, "--out", tmp_path / "a", "--scheduler", "sequential", "--quiet"], capsys
+    )
+    one_line_error(err, code, 5, r"2 of 2 runs failed: their errors are in the 'error' column")
+    # One goal out of reach: refused before it starts, the other one done: success.
+    path = small_sweep(tmp_path / "b", goals=[GOALS[0], [500.0, 0.0, 170.0]])
+    code, out, err = run_cli(
+        ["sweep", path, "--out", tmp_path / "b" / "out", "--scheduler", "sequential"], capsys
+    )
+    assert code == 0 and err == "", err
+    assert "1 run(s) refused before they started" in out

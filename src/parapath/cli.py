@@ -4,8 +4,9 @@ delta | animate | sweep``.
 Angles and lengths are in degrees and millimetres here; bad input gives a one-line error
 (exit code 2) naming the value and the allowed range, never a traceback. Exit codes
 (README, "Command line"): 0 success, 1 a verification check failed, 2 bad input, 3 the
-result is infeasible, 4 an operating-system error (reading or writing files, memory), 70
-an internal error, 130 interrupted (SIGINT, Ctrl-C), 143 terminated (SIGTERM).
+result is infeasible, 4 an operating-system error (reading or writing files, memory), 5 a
+sweep finished but some of its runs failed, 70 an internal error, 130 interrupted
+(SIGINT, Ctrl-C), 143 terminated (SIGTERM).
 
 Only the standard library is imported at start-up, so that Ctrl-C while numpy loads is
 one line too.
@@ -33,6 +34,7 @@ __all__ = [
     "EXIT_INTERRUPTED",
     "EXIT_OK",
     "EXIT_OS_ERROR",
+    "EXIT_RUNS_FAILED",
     "EXIT_TERMINATED",
     "main",
 ]
@@ -42,6 +44,7 @@ EXIT_FAILED_CHECK = 1
 EXIT_INPUT = 2
 EXIT_INFEASIBLE = 3
 EXIT_OS_ERROR = 4
+EXIT_RUNS_FAILED = 5
 EXIT_INTERNAL = 70
 EXIT_INTERRUPTED = 130
 EXIT_TERMINATED = 143
@@ -694,11 +697,28 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         return EXIT_TERMINATED if name == "SIGTERM" else EXIT_INTERRUPTED
     for fig in res.figures:
         con.print(f"figure: {fig}", markup=False)
-    if res.n_failed:
+    n_total, n_broken = len(res.rows), res.n_failed - res.n_refused
+    if res.n_refused and not args.quiet:
         con.print(
-            f"{res.n_failed} run(s) failed: their errors are in the 'error' column of {res.table}",
+            f"{res.n_refused} run(s) refused before they started (their configs: the 'error' "
+            f"column of {res.table})",
             markup=False,
         )
+    if res.n_os_errors:
+        print(
+            f"parapath: error: operating system: {res.n_os_errors} of {n_total} runs failed "
+            f"({res.os_error}); free space or lift the limit, then run the same command "
+            "again: the failed runs are run again",
+            file=sys.stderr,
+        )
+        return EXIT_OS_ERROR
+    if n_broken:
+        print(
+            f"parapath: error: {n_broken} of {n_total} runs failed: their errors are in the "
+            f"'error' column of {res.table}",
+            file=sys.stderr,
+        )
+        return EXIT_RUNS_FAILED
     return 0
 
 

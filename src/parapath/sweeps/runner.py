@@ -70,7 +70,13 @@ class SweepResult:
         The table, one row per run in sweep order (column -> value).
     columns : tuple of str
     n_run, n_skipped, n_failed : int
-        Runs started here, runs found done by an earlier call, failed runs.
+        Runs started here, runs found done by an earlier call, failed runs (refused ones
+        included).
+    n_refused : int
+        Runs whose config was refused before they started (an unreachable goal, ...).
+    n_os_errors : int
+        Runs that failed for an operating-system reason (a full disk, a file-size limit,
+        memory); ``os_error`` is the first one's message.
     figures : list of Path
     dashboard : str or None
         The Dask dashboard address, when there was one.
@@ -86,6 +92,9 @@ class SweepResult:
     figures: list[Path] = field(default_factory=list)
     dashboard: str | None = None
     wall_time: float = 0.0
+    n_refused: int = 0
+    n_os_errors: int = 0
+    os_error: str = ""
 
     @property
     def table(self) -> Path:
@@ -117,7 +126,9 @@ def run_task(config: Mapping[str, Any]) -> dict[str, Any]:
     -------
     dict
         ``row``: the metric columns (``status`` "done" or "failed" with ``error``);
-        ``files``: file name -> bytes of ``trajectory.csv`` and ``result.json`` (done only).
+        ``files``: file name -> bytes of ``trajectory.csv`` and ``result.json`` (done only);
+        ``os_error``: True when the run failed for an operating-system reason (OSError,
+        MemoryError: a full disk, a file-size limit, memory).
     """
     from ..config import problem_from_config
     from ..optimizers import minimize
@@ -153,7 +164,7 @@ def run_task(config: Mapping[str, Any]) -> dict[str, Any]:
                 }
     except (Exception, MemoryError) as exc:
         row.update(status="failed", error=_one_line(exc))
-        return {"row": row, "files": {}}
+        return {"row": row, "files": {}, "os_error": isinstance(exc, OSError | MemoryError)}
     dense = res.dense_check
     row.update(
         status="done",
@@ -621,10 +632,13 @@ def sweep(
         last_write[0] = time.monotonic()
 
     n_failed_run = [0]
+    os_errors: list[str] = []
 
     def finish(run: RunSpec, result: Mapping[str, Any]) -> None:
         if result["row"].get("status") != "done":
             n_failed_run[0] += 1
+            if result.get("os_error"):
+                os_errors.append(str(result["row"].get("error")))
             record(run.key, result["row"])
             flush()
             return
@@ -676,6 +690,9 @@ def sweep(
         figures=figs,
         dashboard=dashboard,
         wall_time=time.perf_counter() - t0,
+        n_refused=n_refused,
+        n_os_errors=len(os_errors),
+        os_error=os_errors[0] if os_errors else "",
     )
     say(
         f"sweep: {len(table) - n_failed} done ({n_skipped} from before), {n_failed} failed, "
