@@ -363,3 +363,100 @@ def test_some_failed_runs_exit_5_and_refused_runs_exit_0(tmp_path, capsys):
     )
     assert code == 0 and err == "", err
     assert "1 run(s) refused before they started" in out
+
+
+# ---------------------------------------- 2. resume covers every input of a run
+
+
+def _five_bar_with_an_include(folder: Path, density: float = 2700.0) -> Path:
+    """examples/five_bar.toml with its <default> block (the links' density) in an
+    included file, defaults.xml."""
+    folder.mkdir(parents=True, exist_ok=True)
+    xml = (EXAMPLES / "robots" / "five_bar.xml").read_text()
+    start, end = xml.index("  <default>"), xml.index("</default>") + len("</default>")
+    block = xml[start:end].replace('density="2700"', f'density="{density:g}"')
+    (folder / "defaults.xml").write_text(f"<mujoco>\n{block}\n</mujoco>\n")
+    (folder / "five_bar.xml").write_text(
+        xml[:start] + '  <include file="defaults.xml"/>' + xml[end:]
+    )
+    config = (
+        (EXAMPLES / "five_bar.toml").read_text().replace("robots/five_bar.xml", "five_bar.xml")
+    )
+    (folder / "five_bar.toml").write_text(config)
+    sweep = folder / "s.toml"
+    sweep.write_text(
+        'base = "five_bar.toml"\n[set]\n"optimizer.budget" = 150\n'
+        '[[axis]]\nkey = "optimizer.seed"\nvalues = [1]\n'
+    )
+    return sweep
+
+
+def test_resume_reruns_a_run_whose_included_mjcf_file_changed(tmp_path):
+    import parapath as pp
+
+    sweep = _five_bar_with_an_include(tmp_path)
+    out = tmp_path / "out"
+    first = pp.sweep(sweep, out, scheduler="sequential")
+    assert first.rows[0]["status"] == "done", first.rows[0]["error"]
+    logs: list[str] = []
+    same = pp.sweep(sweep, out, scheduler="sequential", log=logs.append)
+    assert same.n_skipped == 1 and same.n_run == 0
+    assert "1 done before (reused)" in logs[0]
+    _five_bar_with_an_include(tmp_path, density=8100.0)  # links three times as dense
+    logs.clear()
+    again = pp.sweep(sweep, out, scheduler="sequential", log=logs.append)
+    assert again.n_skipped == 0 and again.n_run == 1
+    assert "1 run folder(s) of other inputs" in logs[0] and "kept, not reused" in logs[0]
+    # the heavier links need more energy (the issue's case: 0.329 J against 0.794 J)
+    assert again.rows[0]["energy"] > 1.5 * first.rows[0]["energy"]
+
+
+def _key(spec_data, base_dir=".") -> str:
+    from parapath.sweeps import parse_sweep, resolve_runs
+
+    (run,) = resolve_runs(parse_sweep(spec_data, base_dir=base_dir), check=False)
+    return run.key
+
+
+def test_the_run_key_covers_meshes_robot_files_version_and_kernel(tmp_path, monkeypatch):
+    import parapath
+
+    (tmp_path / "m.xml").write_text(
+        '<mujoco><compiler meshdir="meshes"/><asset><mesh name="a" file="a.stl"/>'
+        '<texture name="t" type="cube" fileup="up.png"/></asset>'
+        '<include file="inc.xml"/></mujoco>'
+    )
+    (tmp_path / "inc.xml").write_text("<mujoco/>")
+    (tmp_path / "meshes").mkdir()
+    (tmp_path / "meshes" / "a.stl").write_bytes(b"solid a")
+    (tmp_path / "up.png").write_bytes(b"png")
+    mjcf = {"set": {"robot.kind": "mjcf", "robot.file": "m.xml", "robot.actuated": ["q"]}}
+    keys = [_key(mjcf, tmp_path)]
+    for name, data in (
+        ("meshes/a.stl", b"solid b"),
+        ("up.png", b"png2"),
+        ("inc.xml", "<mujoco><!-- x --></mujoco>"),
+    ):
+        p = tmp_path / name
+        p.write_bytes(data) if isinstance(data, bytes) else p.write_text(data)
+        keys.append(_key(mjcf, tmp_path))
+    # A robot TOML (its [actuators] drive data), and a robot TOML naming an MJCF file.
+    (tmp_path / "r.toml").write_text('kind = "capaman"\n[actuators]\nratio = 10\n')
+    rob = {"set": {"robot.file": "r.toml"}}
+    keys.append(_key(rob, tmp_path))
+    (tmp_path / "r.toml").write_text('kind = "capaman"\n[actuators]\nratio = 12\n')
+    keys.append(_key(rob, tmp_path))
+    (tmp_path / "r2.toml").write_text('kind = "mjcf"\nfile = "m.xml"\nactuated = ["q"]\n')
+    rob2 = {"set": {"robot.file": "r2.toml"}}
+    keys.append(_key(rob2, tmp_path))
+    (tmp_path / "inc.xml").write_text("<mujoco><!-- y --></mujoco>")
+    keys.append(_key(rob2, tmp_path))
+    plain = {"set": {"time.max_s": 2.0}}
+    keys.append(_key(plain))
+    monkeypatch.setenv("PARAPATH_KERNEL", "numpy")
+    keys.append(_key(plain))
+    monkeypatch.setattr(parapath, "__version__", "0.0.0+other")
+    keys.append(_key(plain))
+    assert len(set(keys)) == len(keys)
+    # ... and nothing else: the same inputs, the same key (the sweep may move).
+    assert _key(plain) == keys[-1]

@@ -618,9 +618,22 @@ def sweep(
         else:
             todo.append(first)
     n_refused = sum(1 for r in runs if r.error is not None)
+    names = {r.folder_name for r in runs}
+    runs_dir = out_dir / "runs"
+    stale = (
+        [d for d in runs_dir.iterdir() if d.name[:1] != "." and d.name not in names]
+        if runs_dir.is_dir()
+        else []
+    )
     say(
-        f"sweep: {len(runs)} runs, {n_skipped} done before, {n_refused} refused, "
+        f"sweep: {len(runs)} runs, {n_skipped} done before (reused), {n_refused} refused, "
         f"{sum(len(by_key[r.key]) for r in todo)} to run"
+        + (
+            f"; {len(stale)} run folder(s) of other inputs (a changed config, file, "
+            "parapath version or kernel) are kept, not reused"
+            if stale
+            else ""
+        )
     )
 
     last_write = [0.0]

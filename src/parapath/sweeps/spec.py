@@ -162,7 +162,9 @@ class RunSpec:
     index : int
         Position in the sweep's expansion (the table's order).
     key : str
-        SHA-256 (hex) of the canonical JSON of the resolved config: the run's identity.
+        SHA-256 (hex) of the canonical JSON of the run's identity
+        (:func:`~parapath.sweeps.inputs.run_identity`): the resolved config, every file
+        the run reads by content, the parapath version and the kernel choice.
     config : dict
         The full resolved config (preset, base, ``[set]`` and the swept values merged).
     swept : dict
@@ -259,6 +261,8 @@ def _check_value(key: str, value: Any, where: str) -> None:
             else _is_number(value)
             or isinstance(value, str | bool)
             or (isinstance(value, list) and all(_is_number(v) for v in value))
+            # names: an MJCF robot's actuated joints
+            or (isinstance(value, list) and all(isinstance(v, str) for v in value))
         )
         if not ok:
             raise _err(where, f"{key} = {value!r} has the wrong type")
@@ -580,13 +584,6 @@ def _canonical(config: Mapping[str, Any]) -> str:
     return json.dumps(config, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
-def _file_digest(path: Path) -> str:
-    try:
-        return hashlib.sha256(path.read_bytes()).hexdigest()
-    except OSError:
-        return "missing"
-
-
 def _resolved(config: dict[str, Any]) -> dict[str, Any]:
     """The config with its preset merged in (what problem_from_config builds from)."""
     from ..config import _DEFAULT_PRESET, PRESETS, _merge
@@ -621,8 +618,8 @@ def _check_robot_keys(config: Mapping[str, Any]) -> None:
         return
     layout = robot_model(kind).to_config()
     for section, keys in rob.items():
-        if section in ("kind", "forearm_model"):
-            continue
+        if section in ("kind", "forearm_model", "actuators"):
+            continue  # the drives: checked per run (problem_from_config), naming the key
         if section not in layout or not isinstance(keys, Mapping):
             raise ParapathInputError(
                 f"sweep key 'robot.{section}': not a section of the {kind} robot; "
@@ -653,8 +650,10 @@ def resolve_runs(spec: SweepSpec, *, check: bool = True) -> list[RunSpec]:
         Unknown robot keys, or every run refused (the first run's error).
     """
     from ..config import problem_from_config
+    from .inputs import run_identity
 
     runs = []
+    digests: dict[Path, str] = {}
     robot_keys_checked = False
     for index, combo in enumerate(_combinations(spec)):
         config = copy.deepcopy(spec.base)
@@ -676,11 +675,8 @@ def resolve_runs(spec: SweepSpec, *, check: bool = True) -> list[RunSpec]:
         rob = resolved.get("robot", {})
         if isinstance(rob, dict) and isinstance(rob.get("file"), str):
             rob["file"] = str((spec.base_dir / rob["file"]).resolve())
-        identity = copy.deepcopy(resolved)
-        rob = identity.get("robot", {})
-        if isinstance(rob, dict) and isinstance(rob.get("file"), str):
-            # A robot file is named by its content: the sweep may move, the key stays.
-            rob["file"] = {"sha256": _file_digest(Path(rob["file"]))}
+        # Every input by content (robot, included and mesh files), the version, the kernel.
+        identity = run_identity(resolved, digests)
         key = hashlib.sha256(_canonical(identity).encode()).hexdigest()
         error = None
         if check:

@@ -27,7 +27,6 @@ import threading
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -149,9 +148,10 @@ class MjcfModel:
         *,
         threads: int | None = None,
     ) -> None:
-        self.file = Path(path).resolve()
-        if not self.file.is_file():
-            raise ParapathInputError(f"MJCF file {str(path)!r} does not exist")
+        from .files import check_mjcf_file
+
+        # A folder, a device, a file too large, an XML bomb: refused before MuJoCo reads it.
+        self.file = check_mjcf_file(path)
         try:
             m = mujoco.MjModel.from_xml_path(str(self.file))
         except ValueError as exc:
@@ -217,6 +217,12 @@ class MjcfModel:
         probe = mujoco.MjData(m)
         mujoco.mj_fwdPosition(m, probe)
         self._nrows = int(probe.nefc)
+        if m.neq == 0 or self._nrows == 0:
+            raise ParapathInputError(
+                f"MJCF file {self.file.name} has no loop closure (no active <equality> "
+                "connect or weld): parapath's MJCF robots are closed chains; add the "
+                "equalities that close the loops (docs/mjcf.md)"
+            )
         jp0 = self._jac(probe)[:, self._pdof]
         self._chol_floor = 1e-14 * float(np.sum(jp0 * jp0)) / max(min(jp0.shape), 1) + 1e-300
         self._home = self._find_home()
