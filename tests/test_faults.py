@@ -358,7 +358,7 @@ def test_some_failed_runs_exit_5_and_refused_runs_exit_0(tmp_path, capsys):
     one_line_error(err, code, 5, r"2 of 2 runs failed: their errors are in the 'error' column")
     # One goal out of reach: refused before it starts, the other one done: success.
     path = small_sweep(tmp_path / "b", goals=[GOALS[0], [500.0, 0.0, 170.0]])
-    code, out, err = run_cli(
+    code, out, _ = run_cli(
         ["sweep", path, "--out", tmp_path / "b" / "out", "--scheduler", "sequential"], capsys
     )
     assert code == 0 and err == "", err
@@ -460,3 +460,216 @@ def test_the_run_key_covers_meshes_robot_files_version_and_kernel(tmp_path, monk
     assert len(set(keys)) == len(keys)
     # ... and nothing else: the same inputs, the same key (the sweep may move).
     assert _key(plain) == keys[-1]
+
+
+# --------------------------------------------- 7. MJCF file checks and XML bombs
+
+
+def _mjcf_config(folder: Path, file: str) -> Path:
+    cfg = (EXAMPLES / "five_bar.toml").read_text().replace('"robots/five_bar.xml"', f'"{file}"')
+    path = folder / "robot.toml"
+    path.write_text(cfg)
+    return path
+
+
+_BOMB = (
+    '<?xml version="1.0"?>\n<!DOCTYPE lolz [<!ENTITY lol "lol">'
+    + "".join(
+        f'<!ENTITY lol{k} "{f"&lol{k - 1};" * 10 if k > 1 else "&lol;" * 10}">'
+        for k in range(1, 10)
+    )
+    + ']>\n<mujoco model="&lol9;"/>\n'
+)
+
+
+@pytest.mark.parametrize(
+    ("make", "why"),
+    [
+        (lambda d: d / "missing.xml", r"MJCF file '.*missing.xml' does not exist"),
+        (lambda d: d, r"MJCF file '.*' is a folder, not an MJCF \(XML\) file"),
+        (lambda d: Path("/dev/zero"), r"'/dev/zero' is not a regular file \(a device or a pipe"),
+        (
+            lambda d: (d / "bomb.xml", (d / "bomb.xml").write_text(_BOMB))[0],
+            r"declares a document type or entities",
+        ),
+        (
+            lambda d: (d / "bad.xml", (d / "bad.xml").write_text("<mujoco>"))[0],
+            r"is not valid XML",
+        ),
+    ],
+)
+def test_mjcf_files_that_are_not_models_are_named_as_such(tmp_path, capsys, make, why):
+    path = make(tmp_path)
+    code, _, err = run_cli(
+        ["optimize", _mjcf_config(tmp_path, str(path)), "--out", tmp_path / "o"], capsys
+    )
+    one_line_error(err, code, 2, why)
+
+
+def test_mjcf_size_and_element_limits(tmp_path, monkeypatch):
+    from parapath.robots.mjcf import files
+
+    xml = (EXAMPLES / "robots" / "five_bar.xml").read_text()
+    big = tmp_path / "big.xml"
+    # Over 1 MiB (the config limit) is accepted: a CAD export is larger than a config.
+    big.write_text(xml.replace("<mujoco", "<!--" + "x" * (2 << 20) + "-->\n<mujoco", 1))
+    assert files.check_mjcf_file(big) == big.resolve()
+    monkeypatch.setattr(files, "MAX_MJCF_BYTES", 1 << 20)
+    with pytest.raises(ParapathInputError, match=r"over the 1048576 allowed for an MJCF file"):
+        files.check_mjcf_file(big)
+    monkeypatch.setattr(files, "MAX_MJCF_ELEMENTS", 10)
+    with pytest.raises(ParapathInputError, match=r"has over 10 XML elements"):
+        files.check_mjcf_file(EXAMPLES / "robots" / "five_bar.xml")
+    inc = tmp_path / "inc.xml"
+    inc.write_text('<mujoco><include file="bomb.xml"/></mujoco>')
+    (tmp_path / "bomb.xml").write_text(_BOMB)
+    with pytest.raises(ParapathInputError, match=r"included file '.*bomb.xml' declares"):
+        files.check_mjcf_file(inc)
+
+
+def test_an_open_chain_has_no_loop_closure(tmp_path, capsys):
+    (tmp_path / "open.xml").write_text(
+        '<mujoco model="open"><worldbody><body name="platform"><joint name="q1" '
+        'type="hinge" range="-1 1"/><joint name="q2" type="hinge" axis="1 0 0" range="-1 1"/>'
+        '<site name="tip"/><geom type="sphere" size="0.1" mass="1"/></body></worldbody></mujoco>'
+    )
+    code, _, err = run_cli(
+        ["optimize", _mjcf_config(tmp_path, "open.xml"), "--out", tmp_path / "o"], capsys
+    )
+    one_line_error(err, code, 2, r"MJCF file open.xml has no loop closure")
+
+
+# ------------------------------------------------- 8. Ctrl-C during a Dask sweep
+
+
+def test_ctrl_c_during_a_local_dask_sweep_is_one_line(tmp_path):
+    """SIGINT to the whole process group, as a terminal's Ctrl-C: the workers get it too."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    goals = [[8.0, -6.0, 168.0], [10.0, 10.0, 170.0], [-10.0, 10.0, 170.0], [10.0, -20.0, 170.0]]
+    path = small_sweep(tmp_path, goals=goals * 2, budget=400)
+    out = tmp_path / "out"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "parapath.cli",
+            "sweep",
+            str(path),
+            "--out",
+            str(out),
+            "--workers",
+            "2",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        env={**os.environ, "PARAPATH_TRACEBACK": ""},
+    )
+    try:
+        end = time.monotonic() + 240
+        while not list(out.glob("runs/[!.]*/row.json")):
+            assert proc.poll() is None, proc.stderr.read()
+            assert time.monotonic() < end, "no run finished"
+            time.sleep(0.05)
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait(10)
+    assert proc.returncode == 130, err
+    assert err.count("\n") == 1 and "Traceback" not in err, err
+    assert err.startswith("parapath: interrupted (SIGINT): the finished runs")
+
+
+# ------------------------------------------- 9. the Python API validates like the CLI
+
+
+def test_api_arguments_are_parapath_input_errors():
+    import numpy as np
+
+    import parapath as pp
+    from parapath.trajectory import polynomial_trajectory
+
+    with pytest.raises(ParapathInputError, match=r"^minimize: problem = 'paper' is not an optim"):
+        pp.minimize("paper")
+    with pytest.raises(ParapathInputError, match=r"^pareto: problem = 3 is not"):
+        pp.pareto(3)
+    problem = pp.paper_problem()
+    for kw, msg in (
+        ({"method": 5}, r"method = 5 is not known"),
+        ({"seed": -1}, r"seed = -1"),
+        ({"budget": 0}, r"budget = 0"),
+        ({"callback": 3}, r"callback = 3 must be callable"),
+    ):
+        with pytest.raises(ParapathInputError, match=msg):
+            pp.minimize(problem, **kw)
+    traj = polynomial_trajectory(np.zeros(3), np.ones(3), 2.0)
+    for n, msg in (
+        (0, r"n_samples = 0 is outside the allowed range \[2, 10000000\]"),
+        (10**10, r"n_samples = 10000000000 is outside"),
+        (2.5, r"n_samples = 2.5 must be an integer"),
+    ):
+        with pytest.raises(ParapathInputError, match=msg):
+            traj.sample(n)
+    with pytest.raises(ParapathInputError, match=r"derivative"):
+        traj.evaluate_normalized([0.5], derivative=9)
+    assert traj.sample(11).t.shape == (11,)
+
+
+# ------------------------------------------------------------ clean but poor
+
+
+def test_a_huge_grid_is_refused_before_its_points_are_made(tmp_path, capsys):
+    path = tmp_path / "big.toml"
+    path.write_text(
+        f'base = "{CARTESIAN.as_posix()}"\n[[axis]]\nkey = "task.position_end_mm"\n'
+        "grid = [[-30, 30, 100], [-30, 30, 100], [160, 170, 100]]\n"
+    )
+    code, _, err = run_cli(["sweep", path], capsys)
+    one_line_error(err, code, 2, r"the grid has 1000000 points, over the 100000 runs allowed")
+    path.write_text(
+        f'base = "{CARTESIAN.as_posix()}"\n[[axis]]\nkey = "time.max_s"\nlinspace = [1, 3, 1000]\n'
+        '[[axis]]\nkey = "time.min_s"\nlinspace = [0.5, 0.9, 1000]\n'
+    )
+    code, _, err = run_cli(["sweep", path], capsys)
+    one_line_error(err, code, 2, r"expand to 1000000 runs, over the 100000 allowed")
+
+
+def test_csv_axis_files_are_called_csv(tmp_path, capsys):
+    (tmp_path / "goals").mkdir()
+    (tmp_path / "bin.csv").write_bytes(b"x\x00,y\n")
+    for name, why in (
+        ("goals", r"is a directory, not a CSV file"),
+        ("bin.csv", r"not a CSV text file"),
+    ):
+        path = tmp_path / "s.toml"
+        path.write_text(
+            f'base = "{CARTESIAN.as_posix()}"\n[[axis]]\nkey = "time.max_s"\ncsv = "{name}"\n'
+        )
+        code, _, err = run_cli(["sweep", path], capsys)
+        one_line_error(err, code, 2, why)
+        assert "TOML" not in err
+
+
+def test_optimize_quiet_prints_nothing_on_success(tmp_path, capsys):
+    code, out, _ = run_cli(
+        [
+            "optimize",
+            EXAMPLES / "paper.toml",
+            "--out",
+            tmp_path / "o",
+            "--budget",
+            "60",
+            "--quiet",
+        ],
+        capsys,
+    )
+    assert code in (0, 3) and out == "", out
+    assert (tmp_path / "o" / "result.json").is_file()

@@ -529,13 +529,14 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
                 f"f on the optimiser's grid {dense.f_grid:.6f}",
             )
         )
-    con.print(_table(f"{method} on {args.config}", ("quantity", "value"), rows))
-    if res.stopped_early:
-        con.print(f"stopped early ({res.message}): saved the best design found so far")
-    con.print(
-        f"wrote {out}/trajectory.csv and {out}/result.json"
-        + (f" and {out}/report.html" if args.report else "")
-    )
+    if not args.quiet:  # --quiet: nothing on stdout (errors and infeasibility on stderr)
+        con.print(_table(f"{method} on {args.config}", ("quantity", "value"), rows))
+        if res.stopped_early:
+            con.print(f"stopped early ({res.message}): saved the best design found so far")
+        con.print(
+            f"wrote {out}/trajectory.csv and {out}/result.json"
+            + (f" and {out}/report.html" if args.report else "")
+        )
     if not res.feasible:
         bad = ", ".join(f"{k} {v:.3g}" for k, v in res.violations.items() if v > 0)
         if dense is not None and not bad:

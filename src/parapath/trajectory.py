@@ -37,6 +37,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BSpline
 
+from .errors import ParapathInputError
+
+#: Most samples :meth:`SplineTrajectory.sample` takes (10 kHz over a 1000 s move), and most
+#: values per output array (batch x N x J float64: 1 GiB).
+MAX_SAMPLE_POINTS = 10**7
+MAX_SAMPLE_VALUES = 1 << 27
+
 __all__ = [
     "DEGREE",
     "RestToRest",
@@ -74,23 +81,23 @@ def _as_int(value: Any, name: str, minimum: int) -> int:
     except TypeError:
         raise TypeError(f"{name} must be an integer, got {value!r}") from None
     if ivalue < minimum:
-        raise ValueError(f"{name} must be >= {minimum}, got {ivalue}")
+        raise ParapathInputError(f"{name} must be >= {minimum}, got {ivalue}")
     return ivalue
 
 
 def _check_derivative(derivative: Any, maximum: int = DEGREE) -> int:
     d = _as_int(derivative, "derivative", 0)
     if d > maximum:
-        raise ValueError(f"derivative must be in [0, {maximum}], got {d}")
+        raise ParapathInputError(f"derivative must be in [0, {maximum}], got {d}")
     return d
 
 
 def _check_unit_interval(u: ArrayLike, name: str = "u") -> FloatArray:
     arr = np.asarray(u, dtype=float)
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {arr!r}")
+        raise ParapathInputError(f"{name} must be finite, got {arr!r}")
     if arr.size and (arr.min() < 0.0 or arr.max() > 1.0):
-        raise ValueError(
+        raise ParapathInputError(
             f"{name} must lie in [0, 1], got values in [{arr.min()!r}, {arr.max()!r}]"
         )
     return arr
@@ -172,7 +179,7 @@ def basis_matrices(n_ctrl: int, u: ArrayLike, max_derivative: int = 3) -> FloatA
     dmax = _check_derivative(max_derivative)
     uu = _check_unit_interval(u)
     if uu.ndim != 1:
-        raise ValueError(f"u must be 1-D, got shape {uu.shape}")
+        raise ParapathInputError(f"u must be 1-D, got shape {uu.shape}")
     out = np.stack([_basis(m, uu, j) for j in range(dmax + 1)])
     return _readonly(out)
 
@@ -342,25 +349,31 @@ class SplineTrajectory:
     def __post_init__(self) -> None:
         cp = np.asarray(self.control_points, dtype=float)
         if cp.ndim < 2:
-            raise ValueError(f"control_points must have shape (..., J, m), got shape {cp.shape}")
+            raise ParapathInputError(
+                f"control_points must have shape (..., J, m), got shape {cp.shape}"
+            )
         n_joints, m = cp.shape[-2:]
         if n_joints < 1:
-            raise ValueError(f"control_points must have at least 1 joint, got J={n_joints}")
+            raise ParapathInputError(
+                f"control_points must have at least 1 joint, got J={n_joints}"
+            )
         if m < _MIN_CTRL:
-            raise ValueError(
+            raise ParapathInputError(
                 f"number of control points m must be >= {_MIN_CTRL} for a degree-{DEGREE} "
                 f"clamped spline, got m={m}"
             )
         if not np.all(np.isfinite(cp)):
-            raise ValueError("control_points must be finite")
+            raise ParapathInputError("control_points must be finite")
         dur = np.asarray(self.duration, dtype=float)
         if not np.all(np.isfinite(dur) & (dur > 0.0)):
             bad = dur[~(np.isfinite(dur) & (dur > 0.0))]
-            raise ValueError(f"duration T must be finite and > 0 (s), got {bad.ravel()[:5]!r}")
+            raise ParapathInputError(
+                f"duration T must be finite and > 0 (s), got {bad.ravel()[:5]!r}"
+            )
         try:
             batch = np.broadcast_shapes(cp.shape[:-2], dur.shape)
         except ValueError:
-            raise ValueError(
+            raise ParapathInputError(
                 f"duration shape {dur.shape} does not broadcast against the batch shape "
                 f"{cp.shape[:-2]} of control_points {cp.shape}"
             ) from None
@@ -416,7 +429,7 @@ class SplineTrajectory:
     # --- knots / scipy interop --------------------------------------------------------------
     def _require_unbatched(self, what: str) -> None:
         if self.is_batched:
-            raise ValueError(
+            raise ParapathInputError(
                 f"{what} needs a single trajectory, got batch shape {self.batch_shape}; "
                 "select one with traj[i]"
             )
@@ -462,8 +475,8 @@ class SplineTrajectory:
         Parameters
         ----------
         n_samples : int
-            Number of samples ``N >= 2``; ``t = u * T`` with ``u = linspace(0, 1, N)``, both ends
-            included.
+            Number of samples ``N`` in ``[2, 10^7]``; ``t = u * T`` with ``u = linspace(0, 1,
+            N)``, both ends included. At most 2^27 values (1 GiB) per array: batch x N x J.
 
         Returns
         -------
@@ -472,6 +485,19 @@ class SplineTrajectory:
             Derivatives with respect to real time follow from the chain rule
             ``d^j alpha / dt^j = (B_j @ P) / T^j``; the evaluation is vectorised over the batch.
         """
+        from .validation import check_int
+
+        n_samples = check_int(
+            "n_samples", n_samples, 2, MAX_SAMPLE_POINTS, reason="memory grows with N"
+        )
+        total = math.prod(self.batch_shape) * n_samples * self.n_joints
+        if total > MAX_SAMPLE_VALUES:
+            raise ParapathInputError(
+                f"n_samples = {n_samples} for a batch of {math.prod(self.batch_shape)} "
+                f"trajectories of {self.n_joints} joints is {total} values per array, over "
+                f"the {MAX_SAMPLE_VALUES} allowed (1 GiB): sample fewer points or fewer "
+                "trajectories at a time"
+            )
         basis = uniform_basis_matrices(self.n_ctrl, n_samples, 3)
         derivs = [self._combine(basis[j], j) for j in range(4)]
         t = uniform_grid(n_samples) * self.duration[..., None]
@@ -520,19 +546,19 @@ class SplineTrajectory:
         d = _check_derivative(derivative)
         tt = np.asarray(t, dtype=float)
         if tt.ndim < 1:
-            raise ValueError(f"t must have shape (N,) or (..., N), got shape {tt.shape}")
+            raise ParapathInputError(f"t must have shape (N,) or (..., N), got shape {tt.shape}")
         if not np.all(np.isfinite(tt)):
-            raise ValueError(f"t must be finite, got {tt!r}")
+            raise ParapathInputError(f"t must be finite, got {tt!r}")
         T = self.duration[..., None]
         try:
             tt, T = np.broadcast_arrays(tt, T)
         except ValueError:
-            raise ValueError(
+            raise ParapathInputError(
                 f"t shape {tt.shape} does not broadcast against batch shape {self.batch_shape}"
             ) from None
         outside = (tt < 0.0) | (tt > T)
         if np.any(outside):
-            raise ValueError(
+            raise ParapathInputError(
                 f"t must lie in [0, T]; got t={tt[outside].ravel()[:5]!r} s outside "
                 f"for T={T[outside].ravel()[:5]!r} s"
             )
@@ -547,9 +573,9 @@ class SplineTrajectory:
 def _as_joint_vector(value: ArrayLike, name: str) -> FloatArray:
     arr = np.asarray(value, dtype=float)
     if arr.ndim != 1 or arr.size < 1:
-        raise ValueError(f"{name} must have shape (J,), got shape {arr.shape}")
+        raise ParapathInputError(f"{name} must have shape (J,), got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {arr!r}")
+        raise ParapathInputError(f"{name} must be finite, got {arr!r}")
     return _readonly(arr.copy())
 
 
@@ -595,7 +621,7 @@ class RestToRest:
         a_s = _as_joint_vector(self.alpha_start, "alpha_start")
         a_e = _as_joint_vector(self.alpha_end, "alpha_end")
         if a_s.shape != a_e.shape:
-            raise ValueError(
+            raise ParapathInputError(
                 f"alpha_start and alpha_end must have the same shape, got {a_s.shape} "
                 f"and {a_e.shape}"
             )
@@ -603,7 +629,7 @@ class RestToRest:
         m = _as_int(self.n_ctrl, "n_ctrl", 0)
         n_fixed = 3 if zero_acc else 2
         if m - 2 * n_fixed < 1:
-            raise ValueError(
+            raise ParapathInputError(
                 f"rest-to-rest with zero_acceleration={zero_acc} needs n_ctrl >= "
                 f"{2 * n_fixed + 1} (at least one free control point per joint), got n_ctrl={m}"
             )
@@ -655,7 +681,7 @@ class RestToRest:
         f = np.asarray(free, dtype=float)
         expected = (self.n_joints, self.n_free)
         if f.ndim < 2 or f.shape[-2:] != expected:
-            raise ValueError(
+            raise ParapathInputError(
                 f"free must have shape (..., {expected[0]}, {expected[1]}), got shape {f.shape}"
             )
         out = np.empty((*f.shape[:-1], self.n_ctrl))
@@ -673,7 +699,7 @@ class RestToRest:
         cp = np.asarray(control_points, dtype=float)
         expected = (self.n_joints, self.n_ctrl)
         if cp.ndim < 2 or cp.shape[-2:] != expected:
-            raise ValueError(
+            raise ParapathInputError(
                 f"control_points must have shape (..., {expected[0]}, "
                 f"{expected[1]}), got shape {cp.shape}"
             )
@@ -736,13 +762,13 @@ def polynomial_guess(
     a_s = _as_joint_vector(alpha_start, "alpha_start")
     a_e = _as_joint_vector(alpha_end, "alpha_end")
     if a_s.shape != a_e.shape:
-        raise ValueError(
+        raise ParapathInputError(
             f"alpha_start and alpha_end must have the same shape, got {a_s.shape} and {a_e.shape}"
         )
     m = _as_int(n_ctrl, "n_ctrl", _MIN_CTRL)
     c = float(shape_c)
     if not np.isfinite(c):
-        raise ValueError(f"shape_c must be finite, got {shape_c!r}")
+        raise ParapathInputError(f"shape_c must be finite, got {shape_c!r}")
     # P(u) = (3 + c) u^2 - (2 + 2c) u^3 + c u^4, ascending coefficients
     coef = np.array([0.0, 0.0, 3.0 + c, -2.0 - 2.0 * c, c])
     shape = _blossom_control_points(coef, m)  # (m,), from 0 to 1
@@ -789,10 +815,12 @@ def control_point_bounds_hold(
     """
     cp = np.asarray(control_points, dtype=float)
     if cp.ndim < 2:
-        raise ValueError(f"control_points must have shape (..., J, m), got shape {cp.shape}")
+        raise ParapathInputError(
+            f"control_points must have shape (..., J, m), got shape {cp.shape}"
+        )
     lo = np.asarray(lower, dtype=float)
     hi = np.asarray(upper, dtype=float)
     if np.any(lo > hi):
-        raise ValueError(f"lower must be <= upper, got lower={lo!r}, upper={hi!r}")
+        raise ParapathInputError(f"lower must be <= upper, got lower={lo!r}, upper={hi!r}")
     inside = (cp >= lo[..., None]) & (cp <= hi[..., None])
     return np.all(inside, axis=(-2, -1))

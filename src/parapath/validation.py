@@ -370,12 +370,12 @@ def check_nesting(data: Any, what: str, limit: int = MAX_NESTING) -> None:
         stack.extend((c, depth + 1) for c in children)
 
 
-def check_input_file(path: str | os.PathLike[str], what: str) -> str:
-    """Read a small UTF-8 text file (config, robot); returns its text.
+def check_input_file(path: str | os.PathLike[str], what: str, kind: str = "TOML") -> str:
+    """Read a small UTF-8 text file (config, robot, a sweep's CSV axis); returns its text.
 
     Refuses, with one line naming the file: a missing file, a folder, anything that is not
     a regular file (``/dev/zero``, a FIFO), a file over 1 MiB, an unreadable file, and
-    binary or non-UTF-8 content.
+    binary or non-UTF-8 content. ``kind`` names the format in the messages ("TOML", "CSV").
     """
     p = Path(path)
     try:
@@ -385,14 +385,14 @@ def check_input_file(path: str | os.PathLike[str], what: str) -> str:
     except OSError as exc:
         raise ParapathInputError(f"{what} '{p}' cannot be read: {exc.strerror}") from None
     if stat.S_ISDIR(st.st_mode):
-        raise ParapathInputError(f"{what} '{p}' is a directory, not a TOML file")
+        raise ParapathInputError(f"{what} '{p}' is a directory, not a {kind} file")
     if not stat.S_ISREG(st.st_mode):
         raise ParapathInputError(f"{what} '{p}' is not a regular file (a device or a pipe?)")
     limit = MAX_INPUT_FILE_BYTES
     if st.st_size > limit:
         raise ParapathInputError(
             f"{what} '{p}' has {st.st_size} bytes, over the {limit} bytes allowed for a "
-            "TOML file (is it the right file?)"
+            f"{kind} file (is it the right file?)"
         )
     try:
         with p.open("rb") as fh:
@@ -406,7 +406,7 @@ def check_input_file(path: str | os.PathLike[str], what: str) -> str:
     if len(data) > limit:
         raise ParapathInputError(f"{what} '{p}' is over the {limit} bytes allowed")
     if b"\x00" in data:
-        raise ParapathInputError(f"{what} '{p}' is a binary file, not a TOML text file")
+        raise ParapathInputError(f"{what} '{p}' is a binary file, not a {kind} text file")
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:

@@ -145,12 +145,15 @@ def minimize(
         Frozen; ``Ctrl-C`` during a run returns the best point so far with
         ``stopped_early=True``.
     """
-    if method not in METHODS:
+    _check_problem(problem, "minimize")
+    if not isinstance(method, str) or method not in METHODS:
         raise ParapathInputError(
             f"method = {method!r} is not known; use one of: {', '.join(METHODS)}"
         )
     seed = check_seed(seed)  # parapath.validation: one-line errors with the ranges
     budget = check_budget(budget)
+    if callback is not None and not callable(callback):
+        raise ParapathInputError(f"callback = {callback!r} must be callable or None")
     opts = check_options(method, options)
     with _progress_display(progress, method) as show:
         counter = EvaluationCounter(problem, budget=budget, callback=callback, on_record=show)
@@ -394,6 +397,18 @@ class ParetoResult:
         return float(d.min())
 
 
+def _check_problem(problem: Any, what: str) -> None:
+    """``problem`` is an optimisation problem (``pp.minimize("paper")`` names the mistake)."""
+    need = ("n_var", "lower", "upper", "x_guess", "evaluate")
+    missing = [a for a in need if not hasattr(problem, a)]
+    if missing:
+        raise ParapathInputError(
+            f"{what}: problem = {problem!r:.60} is not an optimisation problem (it has no "
+            f"{', '.join(missing)}): give a TrajectoryProblem, e.g. pp.paper_problem() or "
+            "pp.load_config('examples/paper.toml')[0]"
+        )
+
+
 def _bounds(key: str) -> tuple[int, int, str]:
     lo, hi, why = LIMITS[key]
     return int(lo), int(hi), why
@@ -486,6 +501,7 @@ def pareto(
     ParetoResult
         The feasible non-dominated set, sorted by time.
     """
+    _check_problem(problem, "pareto")
     seed = check_seed(seed)  # parapath.validation: one-line errors with the ranges
     pop_size = check_int("pop_size", pop_size, *_bounds("pop_size"))
     generations = check_int("generations", generations, *_bounds("generations"))

@@ -411,6 +411,7 @@ def _client(scheduler: str | None, workers: int | None, timeout: float) -> Itera
             processes=True,
             dashboard_address=":0",  # a free port: never clashes with another cluster
             silence_logs=logging.ERROR,
+            preload=[__name__],  # dask_setup below: the workers ignore Ctrl-C
         )
     finally:
         if saved is None:
@@ -423,6 +424,20 @@ def _client(scheduler: str | None, workers: int | None, timeout: float) -> Itera
             client.close()
     finally:
         cluster.close()
+
+
+def dask_setup(worker: Any) -> None:
+    """Preload of the local cluster's worker processes: they ignore SIGINT.
+
+    Ctrl-C at a terminal reaches every process of its group; this process then cancels the
+    runs and closes the cluster (exit 130), and a worker that took the signal itself would
+    print a 35-line KeyboardInterrupt traceback as it stops.
+    """
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _dashboard(client: Any) -> str | None:

@@ -150,7 +150,7 @@ class SweepSpec:
     @property
     def n_runs(self) -> int:
         """How many runs the axes expand to."""
-        return len(_combinations(self))
+        return _count_runs(self)
 
 
 @dataclass(frozen=True)
@@ -298,7 +298,7 @@ def _flatten(table: Mapping[str, Any], prefix: str = "") -> list[tuple[str, Any]
 def _read_csv(where: str, path: Path, columns: Sequence[str] | None) -> list[Any]:
     from ..validation import check_input_file
 
-    text = check_input_file(path, f"{where} csv file")
+    text = check_input_file(path, f"{where} csv file", kind="CSV")
     rows = list(csv.reader(text.splitlines()))
     rows = [r for r in rows if r and any(c.strip() for c in r)]
     if len(rows) < 2:
@@ -372,6 +372,9 @@ def _parse_axis(i: int, raw: Any, base_dir: Path) -> AxisSpec:
             [_clean(c)] if _is_number(c) else _linspace(f"{where} grid component {k + 1}", c)
             for k, c in enumerate(comps)
         ]
+        n = math.prod(len(a) for a in axes)
+        if n > MAX_RUNS:  # counted before the points are made and checked
+            raise _err(where, f"the grid has {n} points, over the {MAX_RUNS} runs allowed")
         values = [list(v) for v in itertools.product(*axes)]
     else:
         if not isinstance(raw["csv"], str):
@@ -522,7 +525,7 @@ def parse_sweep(data: Mapping[str, Any], base_dir: str | Path = ".") -> SweepSpe
         figures=figures,
         description=desc,
     )
-    n = len(_combinations(spec))
+    n = _count_runs(spec)
     if n > MAX_RUNS:
         raise _err("axes", f"expand to {n} runs, over the {MAX_RUNS} allowed: split the sweep")
     from .table import METRIC_COLUMNS
@@ -561,6 +564,17 @@ def _groups(spec: SweepSpec) -> list[list[AxisSpec]]:
         if sum(a.labels is not None for a in axes) > 1:
             raise _err(f"group {name!r}", "give labels on one axis of the group only")
     return list(out.values())
+
+
+def _count_runs(spec: SweepSpec) -> int:
+    """How many runs the axes expand to, without expanding them."""
+    groups = _groups(spec)
+    if not groups:
+        return 1
+    lengths = [len(g[0].values) for g in groups]
+    if spec.mode == "zip":
+        return len(_combinations(spec))  # checks the lengths; at most one axis long
+    return math.prod(lengths)
 
 
 def _combinations(spec: SweepSpec) -> list[list[tuple[list[AxisSpec], int]]]:
