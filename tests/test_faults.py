@@ -15,23 +15,12 @@ from pathlib import Path
 import pytest
 
 from _xml_compare import xml_differences
-from parapath.cli import main
 from parapath.errors import ParapathInputError
+from test_cli import run_cli
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
 CARTESIAN = EXAMPLES / "cartesian.toml"
-_ANSI = re.compile(r"\x1b\[[0-9;]*[A-Za-z]")
-
-
-def run_cli(argv, capsys) -> tuple[int, str, str]:
-    capsys.readouterr()
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else 1
-    out, err = capsys.readouterr()
-    return code, _ANSI.sub("", out), _ANSI.sub("", err)
 
 
 def one_line_error(err: str, code: int, want_code: int, pattern: str) -> None:
@@ -486,7 +475,7 @@ _BOMB = (
     ("make", "why"),
     [
         (lambda d: d / "missing.xml", r"MJCF file '.*missing.xml' does not exist"),
-        (lambda d: d, r"MJCF file '.*' is a folder, not an MJCF \(XML\) file"),
+        (lambda d: d, r"MJCF file '.*' is a directory, not an? MJCF \(XML\) file"),
         (lambda d: Path("/dev/zero"), r"'/dev/zero' is not a regular file \(a device or a pipe"),
         (
             lambda d: (d / "bomb.xml", (d / "bomb.xml").write_text(_BOMB))[0],

@@ -41,6 +41,7 @@ __all__ = [
     "check_options",
     "check_path_length",
     "check_real",
+    "check_regular_file",
     "check_seed",
     "check_travel_time",
     "check_weights",
@@ -370,6 +371,22 @@ def check_nesting(data: Any, what: str, limit: int = MAX_NESTING) -> None:
         stack.extend((c, depth + 1) for c in children)
 
 
+def check_regular_file(path: Path, what: str, kind: str) -> os.stat_result:
+    """The ``stat`` of a regular file; one line naming a missing file, a directory
+    (``not a {kind} file``), a device or pipe, an unreadable path."""
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        raise ParapathInputError(f"{what} '{path}' does not exist") from None
+    except OSError as exc:
+        raise ParapathInputError(f"{what} '{path}' cannot be read: {exc.strerror}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise ParapathInputError(f"{what} '{path}' is a directory, not a {kind} file")
+    if not stat.S_ISREG(st.st_mode):
+        raise ParapathInputError(f"{what} '{path}' is not a regular file (a device or a pipe?)")
+    return st
+
+
 def check_input_file(path: str | os.PathLike[str], what: str, kind: str = "TOML") -> str:
     """Read a small UTF-8 text file (config, robot, a sweep's CSV axis); returns its text.
 
@@ -378,16 +395,7 @@ def check_input_file(path: str | os.PathLike[str], what: str, kind: str = "TOML"
     binary or non-UTF-8 content. ``kind`` names the format in the messages ("TOML", "CSV").
     """
     p = Path(path)
-    try:
-        st = p.stat()
-    except FileNotFoundError:
-        raise ParapathInputError(f"{what} '{p}' does not exist") from None
-    except OSError as exc:
-        raise ParapathInputError(f"{what} '{p}' cannot be read: {exc.strerror}") from None
-    if stat.S_ISDIR(st.st_mode):
-        raise ParapathInputError(f"{what} '{p}' is a directory, not a {kind} file")
-    if not stat.S_ISREG(st.st_mode):
-        raise ParapathInputError(f"{what} '{p}' is not a regular file (a device or a pipe?)")
+    st = check_regular_file(p, what, kind)
     limit = MAX_INPUT_FILE_BYTES
     if st.st_size > limit:
         raise ParapathInputError(

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import os
 import re
-import stat
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -43,24 +42,10 @@ _ASSET_FILES = {
 }
 
 
-def _regular_file(path: Path, what: str) -> os.stat_result:
-    try:
-        st = path.stat()
-    except FileNotFoundError:
-        raise ParapathInputError(f"{what} '{path}' does not exist") from None
-    except OSError as exc:
-        raise ParapathInputError(f"{what} '{path}' cannot be read: {exc.strerror}") from None
-    if stat.S_ISDIR(st.st_mode):
-        raise ParapathInputError(f"{what} '{path}' is a folder, not an MJCF (XML) file")
-    if not stat.S_ISREG(st.st_mode):
-        raise ParapathInputError(
-            f"{what} '{path}' is not a regular file (a device or a pipe?): give an MJCF file"
-        )
-    return st
-
-
 def _parse(path: Path, what: str) -> ET.Element:
-    st = _regular_file(path, what)
+    from ...validation import check_regular_file
+
+    st = check_regular_file(path, what, "MJCF (XML)")
     if st.st_size > MAX_MJCF_BYTES:
         raise ParapathInputError(
             f"{what} '{path}' has {st.st_size} bytes, over the {MAX_MJCF_BYTES} allowed for "
