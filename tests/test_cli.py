@@ -348,8 +348,8 @@ def test_optimize_writes_trajectory_and_result(capsys, tmp_path):
     (out_dir / "stale.txt").write_text("from an earlier run")
     write_manifest(out_dir)
     code, out, err = run_cli(
-        ["optimize", PAPER_TOML, "--out", out_dir, "--quiet", "--budget", "400"], capsys
-    )
+        ["optimize", PAPER_TOML, "--out", out_dir, "--budget", "400"], capsys
+    )  # not --quiet: the summary table is read below
     assert code == 0, err
     assert sorted(p.name for p in out_dir.iterdir()) == [
         MANIFEST_NAME,
