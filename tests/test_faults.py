@@ -347,7 +347,7 @@ def test_some_failed_runs_exit_5_and_refused_runs_exit_0(tmp_path, capsys):
     one_line_error(err, code, 5, r"2 of 2 runs failed: their errors are in the 'error' column")
     # One goal out of reach: refused before it starts, the other one done: success.
     path = small_sweep(tmp_path / "b", goals=[GOALS[0], [500.0, 0.0, 170.0]])
-    code, out, _ = run_cli(
+    code, out, err = run_cli(
         ["sweep", path, "--out", tmp_path / "b" / "out", "--scheduler", "sequential"], capsys
     )
     assert code == 0 and err == "", err

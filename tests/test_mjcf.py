@@ -257,8 +257,10 @@ def test_clear_errors(tmp_path: Path):
         MjcfModel.from_file(ok, act, platform="lid")
     with pytest.raises(ParapathInputError, match="does not exist"):
         MjcfModel.from_file(tmp_path / "missing.xml", act)
-    with pytest.raises(ParapathInputError, match="MuJoCo cannot load it"):
+    with pytest.raises(ParapathInputError, match="is not valid XML"):  # parapath's check
         MjcfModel.from_file(_edit(tmp_path, "</mujoco>", ""), act)
+    with pytest.raises(ParapathInputError, match="MuJoCo cannot load it"):  # valid XML
+        MjcfModel.from_file(_edit(tmp_path, "</mujoco>", "<no_such_element/></mujoco>"), act)
     with pytest.raises(ParapathInputError, match=r"kind = 'mjcf' needs 'actuated'"):
         robot_model("mjcf", {"file": str(ok)})
     with pytest.raises(ParapathInputError, match=r"unknown mjcf robot config key 'mass'"):

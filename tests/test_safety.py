@@ -506,8 +506,8 @@ def test_infeasible_result_exit_3_and_written(capsys, tmp_path):
         "[limits]\ntorque_max_nm = 0.3\ntorque_min_nm = -0.3\n"
     )
     code, out, err = run(
-        ["optimize", tmp_path / "c.toml", "--out", tmp_path / "o", *QUICK], capsys
-    )
+        ["optimize", tmp_path / "c.toml", "--out", tmp_path / "o", "--budget", "150"], capsys
+    )  # not --quiet: the summary table (stdout) says INFEASIBLE too
     assert code == EXIT_INFEASIBLE
     assert "torque" in one_line(err) and "INFEASIBLE" in out
     res = json.loads((tmp_path / "o" / "result.json").read_text())
@@ -537,7 +537,7 @@ def test_exit_codes_are_distinct():
     import parapath.cli as cli
 
     codes = [getattr(cli, n) for n in cli.__all__ if n.startswith("EXIT_")]
-    assert len(codes) == len(set(codes)) == 8
+    assert len(codes) == len(set(codes)) == 9
 
 
 # ----------------------------------------------------------------- 5. finite outputs

@@ -378,7 +378,7 @@ def test_bad_arguments_raise_value_error():
         traj.evaluate([-0.1])
     with pytest.raises(ValueError, match=r"derivative.*got 5"):
         traj.evaluate([0.0], 5)
-    with pytest.raises(ValueError, match=r"n_samples must be >= 2, got 1"):
+    with pytest.raises(ValueError, match=r"n_samples = 1 is outside the allowed range \[2, "):
         traj.sample(1)
     with pytest.raises(ValueError, match=r"n_ctrl must be >= 5, got 3"):
         knot_vector(3)
