@@ -26,7 +26,7 @@ from parapath.continuous import (
     summarise_limits,
     zoom_grid,
 )
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from parapath.problem import Limits, TrajectoryProblem
 from parapath.reporting.outputs import result_to_dict
 

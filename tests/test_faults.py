@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from _xml_compare import xml_differences
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from test_cli import run_cli
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -212,7 +212,7 @@ def test_addresses_that_cannot_be_valid_are_refused_at_once(tmp_path, capsys, ad
 
 
 def test_valid_addresses_pass_the_check():
-    from parapath.sweeps.runner import check_scheduler_address, check_scheduler_timeout
+    from parapath.studies.sweeps.runner import check_scheduler_address, check_scheduler_timeout
 
     assert check_scheduler_address("localhost:8786") == "tcp://localhost:8786"
     assert check_scheduler_address("tls://head-1.cluster.example:8786")
@@ -401,7 +401,7 @@ def test_resume_reruns_a_run_whose_included_mjcf_file_changed(tmp_path):
 
 
 def _key(spec_data, base_dir=".") -> str:
-    from parapath.sweeps import parse_sweep, resolve_runs
+    from parapath.studies.sweeps import parse_sweep, resolve_runs
 
     (run,) = resolve_runs(parse_sweep(spec_data, base_dir=base_dir), check=False)
     return run.key

@@ -22,8 +22,8 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from parapath.config import problem_from_config  # noqa: E402
-from parapath.errors import ParapathInputError  # noqa: E402
-from parapath.sweeps import load_sweep, resolve_runs  # noqa: E402
+from parapath.core.errors import ParapathInputError
+from parapath.studies.sweeps import load_sweep, resolve_runs
 from test_fuzz import VALUES, to_toml  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

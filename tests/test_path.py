@@ -24,7 +24,7 @@ from scipy.optimize import minimize_scalar
 import parapath as pp
 from parapath.config import problem_from_config
 from parapath.continuous import DENSE_RTOL
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from parapath.path import PATH_SCALE, PathLimits, box_signed_distance
 from parapath.pick_place import cycle_summary, return_problem
 from parapath.problem import CONSTRAINT_NAMES, PATH_ZOOM_ROUNDS, TrajectoryProblem

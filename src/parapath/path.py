@@ -24,8 +24,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .errors import ParapathInputError
-from .validation import LIMITS, check_path_length
+from .core.errors import ParapathInputError
+from .core.validation import LIMITS, check_path_length
 
 __all__ = [
     "PATH_SCALE",

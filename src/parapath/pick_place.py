@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ParapathInputError
+from .core.errors import ParapathInputError
 from .problem import EnergyMeasure, Task, TrajectoryProblem, energy_from_power
 
 __all__ = ["CycleSummary", "cycle_summary", "return_problem"]

@@ -45,7 +45,16 @@ from .continuous import (
     worse,
     zoom_grid,
 )
-from .errors import ParapathInputError
+from .core.errors import ParapathInputError
+from .core.validation import (
+    check_design_array,
+    check_guess_shape,
+    check_int,
+    check_n_ctrl,
+    check_n_samples,
+    check_travel_time,
+    check_weights,
+)
 from .path import PATH_SCALE, PathLimits, box_signed_distance, via_distance
 from .robots.base import JointKind, RobotModel
 from .trajectory import (
@@ -55,15 +64,6 @@ from .trajectory import (
     basis_matrices,
     polynomial_guess,
     uniform_basis_matrices,
-)
-from .validation import (
-    check_design_array,
-    check_guess_shape,
-    check_int,
-    check_n_ctrl,
-    check_n_samples,
-    check_travel_time,
-    check_weights,
 )
 
 __all__ = [

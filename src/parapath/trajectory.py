@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BSpline
 
-from .errors import ParapathInputError
+from .core.errors import ParapathInputError
 
 #: Most samples :meth:`SplineTrajectory.sample` takes (10 kHz over a 1000 s move), and most
 #: values per output array (batch x N x J float64: 1 GiB).
@@ -485,7 +485,7 @@ class SplineTrajectory:
             Derivatives with respect to real time follow from the chain rule
             ``d^j alpha / dt^j = (B_j @ P) / T^j``; the evaluation is vectorised over the batch.
         """
-        from .validation import check_int
+        from .core.validation import check_int
 
         n_samples = check_int(
             "n_samples", n_samples, 2, MAX_SAMPLE_POINTS, reason="memory grows with N"

@@ -19,7 +19,7 @@ import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from ...errors import ParapathInputError
+from ...core.errors import ParapathInputError
 
 __all__ = ["MAX_MJCF_BYTES", "MAX_MJCF_ELEMENTS", "check_mjcf_file", "mjcf_input_files"]
 
@@ -43,7 +43,7 @@ _ASSET_FILES = {
 
 
 def _parse(path: Path, what: str) -> ET.Element:
-    from ...validation import check_regular_file
+    from ...core.validation import check_regular_file
 
     st = check_regular_file(path, what, "MJCF (XML)")
     if st.st_size > MAX_MJCF_BYTES:

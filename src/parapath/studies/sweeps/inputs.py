@@ -18,7 +18,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from ..errors import ParapathInputError
+from ...core.errors import ParapathInputError
 
 __all__ = ["run_identity"]
 
@@ -39,8 +39,8 @@ def _digest(path: Path, cache: dict[Path, str]) -> str:
 
 def _robot_files(robot: Mapping[str, Any]) -> list[Path]:
     """The files a config's robot section makes a run read, its ``file`` first."""
-    from ..errors import read_toml
-    from ..robots.mjcf.files import mjcf_input_files
+    from ...core.errors import read_toml
+    from ...robots.mjcf.files import mjcf_input_files
 
     path = Path(robot["file"])
     try:
@@ -58,7 +58,7 @@ def _robot_files(robot: Mapping[str, Any]) -> list[Path]:
 
 
 def _kernel() -> str:
-    from ..compiled import kernel_choice, numba_available
+    from ...compiled import kernel_choice, numba_available
 
     try:
         choice = kernel_choice()
@@ -80,7 +80,7 @@ def run_identity(
     cache : dict, optional
         Path -> digest, shared by the runs of one sweep (each file read once).
     """
-    from .. import __version__
+    from ... import __version__
 
     cache = {} if cache is None else cache
     identity = copy.deepcopy(dict(resolved))
