@@ -157,7 +157,7 @@ def _cycle_row(quick: bool) -> dict:
 
     import parapath as pp
     from parapath.config import load_config
-    from parapath.pick_place import cycle_summary, return_problem
+    from parapath.problem import cycle_summary, return_problem
 
     toml = Path(__file__).resolve().parents[1] / "examples" / "delta_pick_place.toml"
     out, cfg = load_config(toml)

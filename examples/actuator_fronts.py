@@ -34,8 +34,7 @@ import parapath as pp
 from parapath.actuators import Regeneration
 from parapath.config import load_config, problem_from_config
 from parapath.optimizers.api import non_dominated
-from parapath.pick_place import return_problem
-from parapath.problem import EnergyMeasure, TrajectoryProblem
+from parapath.problem import EnergyMeasure, TrajectoryProblem, return_problem
 
 EXAMPLES = Path(__file__).resolve().parent
 MODES = tuple(m.value for m in Regeneration)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import parapath as pp
 from parapath.config import load_config
-from parapath.pick_place import cycle_summary, return_problem
+from parapath.problem import cycle_summary, return_problem
 
 budget = int(sys.argv[1]) if len(sys.argv) > 1 else None
 out, cfg = load_config(Path(__file__).with_name("delta_pick_place.toml"))

@@ -17,17 +17,18 @@ import pytest
 
 import parapath as pp
 from parapath.config import problem_from_config
-from parapath.continuous import (
+from parapath.errors import ParapathInputError
+from parapath.problem import (
     DENSE_RTOL,
+    Limits,
     LimitSeries,
+    TrajectoryProblem,
     dense_grid_size,
     hotspots,
     peak_windows,
     summarise_limits,
     zoom_grid,
 )
-from parapath.errors import ParapathInputError
-from parapath.problem import Limits, TrajectoryProblem
 from parapath.reporting.outputs import result_to_dict
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"

@@ -22,7 +22,6 @@ import parapath.delta_study.report as report_mod
 import parapath.reporting.outputs as outputs_mod
 from parapath.cli import main
 from parapath.config import load_config
-from parapath.continuous import DENSE_RTOL
 from parapath.delta_study import (
     CYCLE_COLUMNS,
     QUICK_SETTINGS,
@@ -38,7 +37,7 @@ from parapath.delta_study import (
 from parapath.delta_study.pipeline import PARETO_COLUMNS
 from parapath.delta_study.report import ANIMATION_FILE, FIGURE_FILES
 from parapath.errors import ParapathInputError
-from parapath.path import box_signed_distance
+from parapath.problem import DENSE_RTOL, box_signed_distance
 from parapath.reporting.browser_check import check_media
 from parapath.reporting.folders import MANIFEST_NAME
 from parapath.reporting.outputs import problem_to_dict, trajectory_columns

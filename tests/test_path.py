@@ -23,11 +23,18 @@ from scipy.optimize import minimize_scalar
 
 import parapath as pp
 from parapath.config import problem_from_config
-from parapath.continuous import DENSE_RTOL
 from parapath.errors import ParapathInputError
-from parapath.path import PATH_SCALE, PathLimits, box_signed_distance
-from parapath.pick_place import cycle_summary, return_problem
-from parapath.problem import CONSTRAINT_NAMES, PATH_ZOOM_ROUNDS, TrajectoryProblem
+from parapath.problem import (
+    CONSTRAINT_NAMES,
+    DENSE_RTOL,
+    PATH_SCALE,
+    PATH_ZOOM_ROUNDS,
+    PathLimits,
+    TrajectoryProblem,
+    box_signed_distance,
+    cycle_summary,
+    return_problem,
+)
 from parapath.reporting.outputs import problem_to_dict
 from parapath.robots import ROBOT_KINDS
 

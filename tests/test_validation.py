@@ -161,7 +161,7 @@ def test_evaluate_n_samples(problem, n):
 
 
 def test_evaluate_in_chunks_equals_one_batch(problem, monkeypatch):
-    import parapath.problem as prob
+    import parapath.problem.evaluation as prob
 
     rng = np.random.default_rng(0)
     x = rng.uniform(problem.lower, problem.upper, (7, problem.n_var))
@@ -178,7 +178,7 @@ def test_evaluate_in_chunks_equals_one_batch(problem, monkeypatch):
 
 def test_chunk_rows_bound_the_memory():
     # About 450 B per sample and individual, 256 MiB per chunk: 5906 rows at N = 101.
-    from parapath.problem import _chunk_rows
+    from parapath.problem.evaluation import _chunk_rows
 
     assert _chunk_rows(101) == 256 * 2**20 // (450 * 101)
     assert _chunk_rows(20001) >= 1

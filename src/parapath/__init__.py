@@ -3,7 +3,7 @@
 Robots plug in through a protocol: CaPaMan (the Cassino Parallel Manipulator, the paper's
 robot) and the Delta robot ship. One module per concept: :mod:`~parapath.robots` (the
 protocol, the registry, one package per robot), :mod:`~parapath.trajectory`,
-:mod:`~parapath.problem`, :mod:`~parapath.continuous`, :mod:`~parapath.config`,
+:mod:`~parapath.problem` (with the continuous-time check), :mod:`~parapath.config`,
 :mod:`~parapath.optimizers`, :mod:`~parapath.checks`, :mod:`~parapath.reporting`,
 :mod:`~parapath.paper`, :mod:`~parapath.cli`. Units are SI throughout (m, kg, s, rad, N m).
 """
@@ -32,8 +32,8 @@ _LAZY = {
     "pareto": "optimizers",
     "EnergyMeasure": "problem",
     "Limits": "problem",
-    "PathLimits": "path",
-    "cycle_summary": "pick_place",
+    "PathLimits": "problem",
+    "cycle_summary": "problem",
     "Task": "problem",
     "TrajectoryProblem": "problem",
     "Geometry": "robots.capaman.model",

@@ -77,8 +77,7 @@ import numpy as np
 
 from .actuators import robot_actuators
 from .errors import ParapathInputError, read_toml
-from .path import PathLimits
-from .problem import EnergyMeasure, Limits, Task, TrajectoryProblem
+from .problem import EnergyMeasure, Limits, PathLimits, Task, TrajectoryProblem
 from .robots import JointKind, RobotModel, _mjcf_model, load_robot_model, robot_model
 from .robots.capaman.model import (
     PAPER_ALPHA_END,

@@ -1,7 +1,7 @@
 """The Delta cycle study: solve out and back for each weighting, the front, one folder.
 
 :func:`run_delta_study` solves the outbound and the return move of the Adept cycle
-(:func:`.settings.study_problem`, :func:`parapath.pick_place.return_problem`) for every
+(:func:`.settings.study_problem`, :func:`parapath.problem.return_problem`) for every
 weighting of :data:`.settings.STUDY_WEIGHTS`, each move by its own optimiser run. Without
 friction the efforts are invariant under time reversal (``docs/robots.md``, section 5), so
 the reversed optimum of one move is a design of the other with the same cost, energy, time
@@ -29,8 +29,7 @@ from ..errors import ParapathInputError
 from ..optimizers import ParetoResult, Result, minimize, pareto
 from ..optimizers.api import Method
 from ..optimizers.base import package_versions
-from ..pick_place import CycleSummary, cycle_summary, return_problem
-from ..problem import TrajectoryProblem
+from ..problem import CycleSummary, TrajectoryProblem, cycle_summary, return_problem
 from .settings import STUDY_WEIGHTS, DeltaStudySettings, settings_command, study_problem
 
 __all__ = [

@@ -12,8 +12,7 @@ from matplotlib.patches import FancyBboxPatch, Rectangle
 
 from ..optimizers import ParetoResult
 from ..optimizers.base import package_versions
-from ..pick_place import return_problem
-from ..problem import TrajectoryProblem
+from ..problem import TrajectoryProblem, return_problem
 from ..reporting.animation import Motion, write_animation
 from ..reporting.figures import _new_figure, save_figure
 from ..reporting.html import FigureRef, ReportSection, Table, atomic_write_text, render_report

@@ -419,7 +419,7 @@ class Result:
     problem : object
         The problem solved (for ``trajectory`` and reproduction).
     dense_check : object or None
-        The continuous-time verdict (``parapath.continuous.DenseCheck``) when the problem
+        The continuous-time verdict (``parapath.problem.DenseCheck``) when the problem
         provides one; ``f`` and ``energy`` are then its dense-grid values.
     """
 

@@ -12,31 +12,48 @@ continuous-time guarantee of the other limits (``docs/problem.md``, sections 9 a
 * **via point** ``v``: at some instant, chosen by the optimiser, the centre is within
   ``via_tolerance`` of ``v``: ``min_t |p(t) - v| <= tol`` (violation group ``via``).
 
-This module is robot-free: it works on arrays of positions.
+:func:`path_samples` evaluates them on a problem's samples, with the continuous minima
+between the samples (:func:`window_minima`); the rest of the module works on arrays of
+positions.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .errors import ParapathInputError
-from .validation import LIMITS, check_path_length
+from ..errors import ParapathInputError
+from ..robots.base import RobotModel
+from ..validation import LIMITS, check_path_length
+from .sampling import Sampling
 
 __all__ = [
+    "PATH_ARC_FACTOR",
     "PATH_SCALE",
+    "PATH_ZOOM_POINTS",
+    "PATH_ZOOM_ROUNDS",
     "PathLimits",
     "box_signed_distance",
+    "path_samples",
     "via_distance",
+    "window_minima",
 ]
 
 #: Normalisation of path violations and of the per-sample path constraints, m (10 cm: the
 #: size of a pick-and-place move; with it SLSQP and the KKT check resolve contacts to 1e-7 m).
 PATH_SCALE = 0.1
+#: Path constraints in continuous time (docs/problem.md, section 9): points per window of
+#: the local minimisation between samples, its zoom rounds (each (Z - 1) / 2 = 4 times
+#: finer: a window is resolved to 1 / (8 * 4^3) = 1 / 512 of its width), and the bound on
+#: arc length over chord length within one sample interval that decides which intervals
+#: need it.
+PATH_ZOOM_POINTS = 9
+PATH_ZOOM_ROUNDS = 3
+PATH_ARC_FACTOR = 2.0
 
 
 def box_signed_distance(position: np.ndarray, lower: ArrayLike, upper: ArrayLike) -> np.ndarray:
@@ -178,3 +195,136 @@ class PathLimits:
                 "min over t of |p(t) - v| <= tolerance for every via point"
             ),
         }
+
+
+#: Distances of positions (W, Z, 3), m -> (W, Z), m.
+Distance = Callable[[np.ndarray], np.ndarray]
+
+
+def path_samples(
+    robot: RobotModel,
+    sampling: Sampling,
+    path: PathLimits,
+    x: np.ndarray,
+    q: np.ndarray,
+    ok: np.ndarray,
+    u: np.ndarray,
+) -> dict[str, np.ndarray]:
+    """Platform-centre samples and the path constraints in continuous time.
+
+    One ``platform_pose`` call on all P x L samples (q joint-first (n, P, L), at the
+    normalised times u (L,), in any order), then the continuous minima between the
+    samples (:func:`window_minima`, batched over every window of every individual).
+
+    Keys: ``position`` (3, P, L), m (NaN where unassembled); ``keep_out<i>`` (1, P, L),
+    m: at each sample, the smallest signed distance to box i over the interval to the
+    next sample in time (continuous: minimised where both ends are outside the grown
+    box but the middle may not be; else the sample's own distance, which is then either
+    >= the margin with the whole interval, or already below it); ``via<i>`` (1, P, L), m:
+    the distance to via point i, replaced at every local minimum over the samples by
+    the continuous minimum around it (+inf where unassembled), and ``via<i>_u`` the
+    normalised time where each value is attained.
+    """
+    n_t = ok.shape[1]
+    with np.errstate(all="ignore"):
+        pos = robot.platform_pose(np.moveaxis(q, 0, -1))[0]  # (P, L, 3)
+    good = ok & np.all(np.isfinite(pos), axis=-1)
+    pos = np.where(good[..., None], pos, np.nan)
+    out = {"position": np.moveaxis(pos, -1, 0)}
+    order = np.argsort(u, kind="stable")
+    nxt = np.empty(n_t, dtype=int)  # the next sample in time (the last: itself)
+    nxt[order[:-1]] = order[1:]
+    nxt[order[-1]] = order[-1]
+    prv = np.empty(n_t, dtype=int)
+    prv[order[1:]] = order[:-1]
+    prv[order[0]] = order[0]
+
+    def minima(rows, u0, u1, distance):
+        return window_minima(robot, sampling, x, rows, u0, u1, distance)
+
+    with np.errstate(all="ignore"):
+        chord = np.linalg.norm(pos[:, nxt] - pos, axis=-1)  # (P, L), m
+    for i, (lo, hi) in enumerate(path.boxes):
+        with np.errstate(all="ignore"):
+            dist = box_signed_distance(pos, lo, hi)  # (P, L)
+            # d is 1-Lipschitz in p: over the interval, d >= (d_s + d_next - arc) / 2.
+            bound = 0.5 * (dist + dist[:, nxt] - PATH_ARC_FACTOR * chord)
+        # Minimised: intervals whose ends are outside the grown box but whose middle may
+        # not be. (An end inside already breaks the constraint: its own value stands.)
+        ends_out = np.minimum(dist, dist[:, nxt]) >= path.margin
+        near = (bound < path.margin) & ends_out & (u[nxt] > u)[None, :] & good & good[:, nxt]
+        ps, ss = np.nonzero(near)
+        if ps.size:
+            vmin, _ = minima(
+                ps, u[ss], u[nxt[ss]], lambda P3, lo=lo, hi=hi: box_signed_distance(P3, lo, hi)
+            )
+            dist[ps, ss] = np.minimum(dist[ps, ss], vmin)
+        out[f"keep_out{i + 1}"] = dist[None]
+    for i, v in enumerate(path.points):
+        with np.errstate(all="ignore"):
+            dist = np.where(good, via_distance(pos, v), np.inf)  # (P, L)
+        at = np.broadcast_to(u, dist.shape).copy()
+        local = (dist <= dist[:, prv]) & (dist <= dist[:, nxt]) & np.isfinite(dist)
+        ps, ss = np.nonzero(local)
+        if ps.size:
+            vmin, umin = minima(ps, u[prv[ss]], u[nxt[ss]], lambda P3, v=v: via_distance(P3, v))
+            better = vmin < dist[ps, ss]
+            dist[ps[better], ss[better]] = vmin[better]
+            at[ps[better], ss[better]] = umin[better]
+        out[f"via{i + 1}"] = dist[None]
+        out[f"via{i + 1}_u"] = at[None]
+    return out
+
+
+def window_minima(
+    robot: RobotModel,
+    sampling: Sampling,
+    x: np.ndarray,
+    rows: np.ndarray,
+    u0: np.ndarray,
+    u1: np.ndarray,
+    distance: Distance,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Continuous minima of a distance along the path over windows [u0, u1].
+
+    Parameters
+    ----------
+    robot : RobotModel
+    sampling : Sampling
+        The problem's design-vector sampling.
+    x : ndarray (P, n_var)
+    rows : ndarray (W,) of int
+        The individual of each window.
+    u0, u1 : ndarray (W,)
+        Window ends (normalised times, u0 <= u1).
+    distance : callable
+        Positions (W, Z, 3), m -> distances (W, Z), m.
+
+    Returns
+    -------
+    (minimum, u_at) : ndarrays (W,)
+        The smallest distance found (a sampled value: never below the true minimum,
+        above it by at most the zoom's resolution) and where.
+
+    ``PATH_ZOOM_POINTS`` samples over each window, then ``PATH_ZOOM_ROUNDS`` rounds over
+    the two steps around the best sample, each (Z - 1) / 2 times finer: one batched
+    ``platform_pose`` call per round for every window of every individual.
+    """
+    cp = sampling.control_points(x)[rows]  # (W, n, m)
+    z = PATH_ZOOM_POINTS
+    grid = np.linspace(0.0, 1.0, z)
+    uu = u0[:, None] + (u1 - u0)[:, None] * grid[None, :]  # (W, Z)
+    step = (u1 - u0) / (z - 1)  # the spacing of the last round
+    c = u0
+    for r in range(PATH_ZOOM_ROUNDS + 1):
+        if r:  # the two steps around the best sample, (Z - 1) / 2 times finer
+            uu = np.clip(c[:, None] + step[:, None] * (2.0 * grid - 1.0), u0[:, None], u1[:, None])
+            step = step * 2.0 / (z - 1)
+        qw = sampling.positions_at(cp, uu)
+        with np.errstate(all="ignore"):
+            val = distance(robot.platform_pose(qw)[0])  # (W, Z)
+        val = np.where(np.isfinite(val), val, np.inf)
+        k = np.argmin(val, axis=1)
+        idx = np.arange(uu.shape[0])
+        best, c = val[idx, k], uu[idx, k]
+    return best, c

@@ -18,8 +18,10 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ParapathInputError
-from .problem import EnergyMeasure, Task, TrajectoryProblem, energy_from_power
+from ..errors import ParapathInputError
+from .energy import EnergyMeasure, energy_from_power
+from .task import Task
+from .trajectory_problem import TrajectoryProblem
 
 __all__ = ["CycleSummary", "cycle_summary", "return_problem"]
 

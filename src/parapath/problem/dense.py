@@ -10,7 +10,9 @@ the places of those peaks are returned as *hotspots*: normalised times that the 
 adds to its constraint set before the solve continues (``docs/problem.md``,
 "Continuous-time guarantee").
 
-This module is robot-free: it works on arrays of normalised limit values.
+The first half of the module is robot-free: it works on arrays of normalised limit values.
+The second half runs the check on a problem (:func:`dense_checks`) and merges the hotspots
+into its constraint points (:func:`refined_points`).
 """
 
 from __future__ import annotations
@@ -18,22 +20,33 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from ..errors import ParapathInputError
+from .dynamics import dynamics
+from .energy import joint_power, sampled_energy
+
+if TYPE_CHECKING:
+    from .trajectory_problem import TrajectoryProblem
 
 __all__ = [
     "DENSE_RATE_HZ",
     "DENSE_RTOL",
     "DENSE_SAMPLES_PER_SPAN",
+    "MAX_CONSTRAINT_POINTS",
     "NEAR_ACTIVE",
     "ZOOM_POINTS",
     "DenseCheck",
     "LimitCheck",
     "LimitSeries",
+    "dense_checks",
     "dense_grid_size",
     "hotspots",
+    "limit_series",
     "peak_windows",
+    "refined_points",
     "summarise_limits",
     "worse",
     "zoom_grid",
@@ -51,6 +64,8 @@ NEAR_ACTIVE = 1e-3
 #: Samples of the fine grid laid over each nearly active peak (two dense steps wide): 16x
 #: the dense rate there, so the continuous peak is found to (h / 16)^2.
 ZOOM_POINTS = 33
+#: Most extra constraint points the continuous-time refinement may add.
+MAX_CONSTRAINT_POINTS = 2000
 
 
 def dense_grid_size(duration: float, n_spans: int) -> int:
@@ -360,3 +375,172 @@ def hotspots(
         ks, ws = np.nonzero(top > 1.0 - near)
         found.update(u[ws, best[ks, ws]].tolist())
     return tuple(sorted(found))
+
+
+# ----------------------------------------------------------------- the check of a problem
+
+
+def limit_series(problem: TrajectoryProblem, d: dict[str, np.ndarray]) -> list[LimitSeries]:
+    """Every per-sample limit of the problem as sampled ratios (:class:`LimitSeries`);
+    the singularity bound only where it is active (min_singularity > 0). Via points
+    (``over = "some"``) are checked by :func:`_via_checks`."""
+    return [
+        c.series(d)
+        for c in problem.constraints
+        if c.over == "every" and (c.name != "singularity" or problem.limits.min_singularity > 0.0)
+    ]
+
+
+def dense_checks(problem: TrajectoryProblem, x: np.ndarray) -> list[DenseCheck]:
+    """The continuous-time verdict on a batch of designs (P, n_var), one per design.
+
+    Each design is checked on its own dense grid (designs with the same grid size are
+    evaluated together), so a verdict never depends on the rest of the batch.
+    """
+    x = problem.check_x(x)
+    T = x[:, -1]
+    if np.any(T <= 0.0):
+        raise ParapathInputError(
+            f"travel time T = {float(T.min())!r} s must be > 0 for a dense check"
+        )
+    sizes = np.array([problem.dense_samples(float(t)) for t in T])
+    out: list[DenseCheck | None] = [None] * x.shape[0]
+    for n in np.unique(sizes):
+        rows = np.flatnonzero(sizes == n)
+        for i, c in zip(rows, _dense_group(problem, x[rows], int(n)), strict=True):
+            out[i] = c
+    return out  # type: ignore[return-value]
+
+
+def _dense_group(problem: TrajectoryProblem, x: np.ndarray, n: int) -> list[DenseCheck]:
+    """Dense checks of designs (P, n_var) on one grid of n samples."""
+    T = x[:, -1]
+    d = dynamics(problem, x, n, singularity=True, extra=False)
+    power, tau, ok = joint_power(d)
+    measure, act = problem.energy_measure, problem.actuators
+    motion = (d["q_dot"], d["q_ddot"])
+    energy = sampled_energy(measure, power, tau, T, 0.0, act, motion)
+    f = problem.cost(energy, T)
+    half = sampled_energy(
+        measure,
+        power[..., ::2],
+        tau[..., ::2],
+        T,
+        0.0,
+        act,
+        (motion[0][..., ::2], motion[1][..., ::2]),
+    )
+    f_err = np.abs(problem.weights[0] * (energy - half) / problem.energy_guess) / 3.0
+    f_grid = problem.evaluate(x).f
+    series = limit_series(problem, d)
+    u = np.linspace(0.0, 1.0, n)
+    worst = summarise_limits(series, ok, u[None, :] * T[:, None])
+    windows = peak_windows(series, ok)
+    path = problem.path
+    spots: list[tuple[float, ...]] = []
+    for p in range(x.shape[0]):
+        found: set[float] = set(u[~ok[p]][:: max(1, int((~ok[p]).sum()) // 20)].tolist())
+        if windows[p].size:
+            found.update(_zoom_peaks(problem, x[p : p + 1], windows[p], n, worst[p]))
+        if path is not None and path.points.size:
+            via = _via_checks(problem, d, p, float(T[p]))
+            worst[p].update(via)
+            found.update(c.time / T[p] for c in via.values() if c.ratio > 1.0 - NEAR_ACTIVE)
+        spots.append(tuple(sorted(found)))
+    for p in range(x.shape[0]):
+        worst[p].update(_time_checks(problem, float(T[p])))
+    assembled = ok.all(axis=-1)
+    return [
+        DenseCheck(
+            n_samples=n,
+            rate_hz=float((n - 1) / T[p]),
+            samples_per_span=(n - 1) / problem.n_spans,
+            f=float(f[p]),
+            energy=float(energy[p]),
+            f_grid=float(f_grid[p]),
+            f_error=float(f_err[p]),
+            assembled=bool(np.asarray(assembled)[p]),
+            limits=worst[p],
+            hotspots=spots[p],
+        )
+        for p in range(x.shape[0])
+    ]
+
+
+def _zoom_peaks(
+    problem: TrajectoryProblem,
+    x: np.ndarray,
+    windows: np.ndarray,
+    n: int,
+    worst: dict[str, LimitCheck],
+) -> tuple[float, ...]:
+    """The continuous peaks of one design (1, n_var): a fine grid over each nearly active
+    local maximum of its dense grid (``windows``: sample indices); updates ``worst`` in
+    place and returns the hotspots."""
+    uz = zoom_grid(windows, n)
+    dz = dynamics(problem, x, 0, singularity=True, u=uz.ravel())
+    _, _, okz = joint_power(dz)
+    sz = limit_series(problem, dz)
+    zoomed = summarise_limits(sz, okz, uz.reshape(1, -1) * x[0, -1])[0]
+    worst.update({k: worse(v, zoomed[k]) for k, v in worst.items()})
+    return hotspots(sz, okz, uz)
+
+
+def _time_checks(problem: TrajectoryProblem, t: float) -> dict[str, LimitCheck]:
+    """The travel time against its bounds."""
+    lim = problem.limits
+    out = {}
+    for name, b, upper in (
+        ("time_max", lim.time_max, True),
+        ("time_min", lim.time_min, False),
+    ):
+        ratio = 1.0 + ((t - b) if upper else (b - t)) / b
+        out[name] = LimitCheck(name, "s", t, b, ratio, 0, t)
+    return out
+
+
+def _via_checks(
+    problem: TrajectoryProblem, d: dict[str, np.ndarray], p: int, T: float
+) -> dict[str, LimitCheck]:
+    """The closest approach to every via point of design p on a dense evaluation
+    (continuous minima already, :func:`.path.path_samples`)."""
+    out = {}
+    tol = problem.path.via_tolerance if problem.path is not None else math.nan
+    for c in problem.constraints:
+        if c.over != "some":
+            continue
+        dist = d[c.key][0, p]
+        j = int(np.argmin(dist))
+        best = float(dist[j])
+        ratio = best / tol
+        ok = math.isfinite(ratio)
+        out[c.name] = LimitCheck(
+            c.name,
+            "m",
+            best if ok else math.nan,
+            tol,
+            ratio if ok else math.nan,
+            0,
+            float(d[f"{c.key}_u"][0, p, j]) * T,
+        )
+    return out
+
+
+def refined_points(problem: TrajectoryProblem, points: Sequence[float]) -> tuple[float, ...]:
+    """The problem's constraint points with ``points`` (normalised times) added, sorted.
+
+    Points closer than 1e-9 to one already present or to a grid sample are dropped;
+    raises ParapathInputError past :data:`MAX_CONSTRAINT_POINTS`.
+    """
+    have = list(problem.constraint_points)
+    grid = np.linspace(0.0, 1.0, problem.n_grid)
+    for u in sorted(float(v) for v in points):
+        near_grid = np.min(np.abs(grid - u)) < 1e-9
+        if not near_grid and all(abs(u - h) >= 1e-9 for h in have):
+            have.append(u)
+    if len(have) > MAX_CONSTRAINT_POINTS:
+        raise ParapathInputError(
+            f"{len(have)} constraint points exceed the maximum of "
+            f"{MAX_CONSTRAINT_POINTS}; raise samples_per_span instead"
+        )
+    return tuple(sorted(have))
