@@ -22,13 +22,13 @@ from ..validation import check_n_samples
 from .compiled_eval import CompiledKernel, run_compiled
 from .constraints import compiled_violations, sample_g, violations
 from .dynamics import dynamics
-from .energy import EnergyMeasure, energy_from_power, joint_power, sampled_energy
+from .energy import EnergyMeasure, energy_from_power, energy_unit, joint_power, sampled_energy
 from .limits import CONSTRAINT_NAMES
 
 if TYPE_CHECKING:
     from .trajectory_problem import TrajectoryProblem
 
-__all__ = ["Evaluation", "energy_breakdown", "evaluate"]
+__all__ = ["Evaluation", "energy_breakdown", "evaluate", "guess_energy"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -191,6 +191,24 @@ def _evaluate_compiled(
         f_exact=f_exact,
         names=names,
     )
+
+
+def guess_energy(problem: TrajectoryProblem, x0: np.ndarray) -> tuple[float, float]:
+    """The guess design's (n_var,) mean absolute joint power (W: the scale of
+    ``smoothing``) and energy E0 (unit of the measure); an input error unless E0 > 0."""
+    d0 = dynamics(problem, x0[None, :], problem.n_grid, False, False, path=False)
+    power, tau, _ = joint_power(d0)
+    motion = (d0["q_dot"], d0["q_ddot"])
+    measure, act = problem.energy_measure, problem.actuators
+    e0 = sampled_energy(measure, power, tau, x0[None, -1], 0.0, act, motion)[0]
+    if not (np.isfinite(e0) and e0 > 0.0):
+        raise ParapathInputError(
+            f"the guess trajectory has energy E0 = {e0:.6g} "
+            f"{energy_unit(measure, problem.robot)} with measure "
+            f"'{measure.value}': E/E0 is undefined; choose another energy "
+            "measure or task"
+        )
+    return float(np.abs(power).mean()), float(e0)
 
 
 def energy_breakdown(

@@ -36,7 +36,7 @@ from . import task as task_checks
 from .compiled_eval import CompiledKernel, KernelChoice, choose_kernel, pack_drive
 from .dense import DenseCheck
 from .dynamics import dynamics, sampled_states
-from .energy import EnergyMeasure, energy_unit, joint_power, sampled_energy
+from .energy import EnergyMeasure, energy_unit
 from .evaluation import Evaluation
 from .limits import Constraint, Limits, build_constraints, group_names
 from .path import PathLimits
@@ -135,21 +135,9 @@ class TrajectoryProblem:
         self._set("_constraints", build_constraints(robot, self.limits, self.path, self.actuators))
         x0 = sampling.guess_design(rest, start, end, self.guess_shape, self.time_guess)
         self._set("_x_guess", x0)
-        d0 = dynamics(self, x0[None, :], self.n_grid, False, False, path=False)
-        power, tau, _ = joint_power(d0)
-        # The guess's mean absolute power per crank: the scale of `smoothing` (W).
-        self._set("_power_scale", float(np.abs(power).mean()))
-        motion = (d0["q_dot"], d0["q_ddot"])
-        measure, act = self.energy_measure, self.actuators
-        e0 = sampled_energy(measure, power, tau, x0[None, -1], 0.0, act, motion)[0]
-        if not (np.isfinite(e0) and e0 > 0.0):
-            raise ParapathInputError(
-                f"the guess trajectory has energy E0 = {e0:.6g} "
-                f"{energy_unit(self.energy_measure, self.robot)} with measure "
-                f"'{self.energy_measure.value}': E/E0 is undefined; choose another energy "
-                "measure or task"
-            )
-        self._set("_e0", float(e0))
+        power_scale, e0 = evaluation.guess_energy(self, x0)
+        self._set("_power_scale", power_scale)  # W: the unit of `smoothing`
+        self._set("_e0", e0)
         choice, kernel = choose_kernel(self)
         self._set("kernel", choice)
         self._set("_compiled", kernel)
