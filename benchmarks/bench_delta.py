@@ -26,7 +26,7 @@ import numpy as np
 from rich.table import Table
 
 from _common import console, machine, machine_line, parser, si, time_call, write_json
-from parapath import _chunks
+from parapath.core import chunks as _chunks
 
 NAME = "bench_delta"
 BATCHES = (1_000, 100_000)

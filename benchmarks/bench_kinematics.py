@@ -33,7 +33,7 @@ from _common import (
     verdict,
     write_json,
 )
-from parapath import _chunks
+from parapath.core import chunks as _chunks
 from parapath.robots.capaman import _kernel
 from parapath.robots.capaman.kinematics import forward_kinematics, motion_kinematics
 from parapath.robots.capaman.model import default_robot

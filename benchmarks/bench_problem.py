@@ -34,8 +34,8 @@ from _common import (
     verdict,
     write_json,
 )
-from parapath import _chunks
 from parapath.config import paper_problem
+from parapath.core import chunks as _chunks
 
 NAME = "bench_problem"
 TARGET = 20_000.0  # evaluations/s at N = 101, pop 1000

@@ -56,7 +56,7 @@ def sweep_spec(n: int) -> dict:
 
 def _warm(config: dict) -> str:
     """One run on a worker: imports (scipy, pymoo) and first-call caches, as in the loop."""
-    from parapath.sweeps import run_task
+    from parapath.studies.sweeps import run_task
 
     return run_task(config)["row"]["status"]
 
@@ -70,7 +70,7 @@ def main() -> None:
     args = ap.parse_args()
     n = 8 if args.quick else 24
     import parapath
-    from parapath.sweeps import parse_sweep, resolve_runs, run_task
+    from parapath.studies.sweeps import parse_sweep, resolve_runs, run_task
 
     spec = parse_sweep(sweep_spec(n))
     runs = resolve_runs(spec)

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from parapath.robots.base import Joint, JointKind, RobotMotion
 from parapath.robots.skeleton import Link, Skeleton
 

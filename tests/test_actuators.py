@@ -20,7 +20,7 @@ from parapath.actuators import (
 )
 from parapath.cli import main
 from parapath.config import paper_problem, problem_from_config
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from parapath.problem import EnergyMeasure, TrajectoryProblem
 from parapath.robots.base import Joint, JointKind
 

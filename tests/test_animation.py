@@ -20,7 +20,7 @@ from PIL import Image, ImageChops
 
 from parapath.cli import main
 from parapath.config import paper_problem
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from parapath.reporting import animation as anim_mod
 from parapath.reporting.animation import (
     ANIMATION_NAME,

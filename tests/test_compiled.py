@@ -24,7 +24,7 @@ import pytest
 
 from parapath import compiled
 from parapath.actuators import RPM, ActuatorSet, Regeneration, robot_actuators
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from parapath.problem import EnergyMeasure, Limits, Task, TrajectoryProblem
 from parapath.robots.capaman import CapamanModel, default_capaman
 from parapath.robots.capaman import _compiled as cc

@@ -15,7 +15,7 @@ from parapath.config import (
     paper_problem,
     problem_from_config,
 )
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from parapath.problem import EnergyMeasure
 from parapath.robots.capaman.kinematics import forward_kinematics
 from parapath.robots.capaman.model import default_robot

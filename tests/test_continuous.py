@@ -17,7 +17,7 @@ import pytest
 
 import parapath as pp
 from parapath.config import problem_from_config
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from parapath.problem import (
     DENSE_RTOL,
     Limits,

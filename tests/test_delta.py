@@ -11,8 +11,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from parapath import checks
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from parapath.robots.delta.dynamics import body_states, inverse_dynamics, mechanical_energy
 from parapath.robots.delta.kinematics import (
     elbow_points,
@@ -45,6 +44,7 @@ from parapath.robots.delta.paths import (
     via_point_motion,
 )
 from parapath.robots.delta.robot import DeltaModel
+from parapath.verification import physics as checks
 
 ROBOT = default_delta()
 GEO = ROBOT.geometry

@@ -17,12 +17,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import parapath.delta_study.pipeline as pipeline_mod
-import parapath.delta_study.report as report_mod
 import parapath.reporting.outputs as outputs_mod
+import parapath.studies.delta.pipeline as pipeline_mod
+import parapath.studies.delta.report as report_mod
 from parapath.cli import main
 from parapath.config import load_config
-from parapath.delta_study import (
+from parapath.core.errors import ParapathInputError
+from parapath.problem import DENSE_RTOL, box_signed_distance
+from parapath.reporting.browser_check import check_media
+from parapath.reporting.folders import MANIFEST_NAME
+from parapath.reporting.outputs import problem_to_dict, trajectory_columns
+from parapath.studies.delta import (
     CYCLE_COLUMNS,
     QUICK_SETTINGS,
     STUDY_WEIGHTS,
@@ -34,13 +39,8 @@ from parapath.delta_study import (
     settings_command,
     study_problem,
 )
-from parapath.delta_study.pipeline import PARETO_COLUMNS
-from parapath.delta_study.report import ANIMATION_FILE, FIGURE_FILES
-from parapath.errors import ParapathInputError
-from parapath.problem import DENSE_RTOL, box_signed_distance
-from parapath.reporting.browser_check import check_media
-from parapath.reporting.folders import MANIFEST_NAME
-from parapath.reporting.outputs import problem_to_dict, trajectory_columns
+from parapath.studies.delta.pipeline import PARETO_COLUMNS
+from parapath.studies.delta.report import ANIMATION_FILE, FIGURE_FILES
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "delta_pick_place.toml"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"

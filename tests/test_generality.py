@@ -15,13 +15,13 @@ import parapath as pp
 import parapath.config
 import parapath.robots
 from _fake_robots import G, SixSliders, TwoLinkArm
-from parapath.checks import run_checks
 from parapath.config import problem_from_config
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from parapath.problem import EnergyMeasure, Limits, Task, TrajectoryProblem, energy_unit
 from parapath.reporting.figures import time_series_figure
 from parapath.reporting.outputs import result_to_dict, trajectory_columns, trajectory_units
 from parapath.robots.base import Joint, JointKind, RobotModel
+from parapath.verification.physics import run_checks
 from test_cli import run_cli, table_rows
 
 FAKES = {"fake2r": TwoLinkArm, "fake6p": SixSliders}

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from scipy.optimize import fsolve
 
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from parapath.robots.capaman.kinematics import (
     check_alpha,
     check_configuration,

@@ -17,7 +17,7 @@ import pytest
 
 import parapath as pp
 from parapath.config import problem_from_config
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from parapath.problem import TrajectoryProblem
 from parapath.robots import load_robot_model, robot_model
 from parapath.robots.capaman.model import PAPER_ALPHA_END, PAPER_ALPHA_START, PAPER_DURATION

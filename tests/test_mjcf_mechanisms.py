@@ -23,7 +23,7 @@ from _mjcf_refs import (
     stewart_leg_lengths,
 )
 from parapath.config import load_config, problem_from_config
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from parapath.robots import JointKind, robot_model
 from parapath.robots.mjcf import MjcfModel
 from test_cli import run_cli, table_rows

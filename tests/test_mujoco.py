@@ -11,7 +11,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from parapath.robots.capaman.dynamics import inverse_dynamics
 from parapath.robots.capaman.kinematics import motion_kinematics
 from parapath.robots.capaman.model import Geometry, MassModel, RigidBody, Robot, default_robot

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 from parapath.config import PAPER_WEIGHTS, paper_problem
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from parapath.optimizers import Result, minimize, non_dominated, pareto
 from parapath.optimizers.api import KKT_TOL
 from parapath.optimizers.base import EvaluationCounter

@@ -18,24 +18,24 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import parapath.paper.report as report_mod
-import parapath.paper.reproduce as paper_mod
 import parapath.reporting.outputs as outputs_mod
+import parapath.studies.paper.report as report_mod
+import parapath.studies.paper.reproduce as paper_mod
 from parapath.cli import main
 from parapath.config import PAPER_WEIGHTS
-from parapath.errors import ParapathInputError
-from parapath.paper import (
+from parapath.core.errors import ParapathInputError
+from parapath.reporting.browser_check import check_media
+from parapath.reporting.folders import MANIFEST_NAME, write_manifest
+from parapath.reporting.html import staged_output_dir
+from parapath.reporting.outputs import TRAJECTORY_COLUMNS, sample_count
+from parapath.studies.paper import (
     TABLE2_COLUMNS,
     PaperRun,
     PaperSettings,
     case_folder,
     reproduce_paper,
 )
-from parapath.paper.report import ANIMATION_FILE, ANIMATION_FPS, FIGURE_FILES
-from parapath.reporting.browser_check import check_media
-from parapath.reporting.folders import MANIFEST_NAME, write_manifest
-from parapath.reporting.html import staged_output_dir
-from parapath.reporting.outputs import TRAJECTORY_COLUMNS, sample_count
+from parapath.studies.paper.report import ANIMATION_FILE, ANIMATION_FPS, FIGURE_FILES
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 MEASURES = ("mean_absolute_power", "absolute")

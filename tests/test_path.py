@@ -23,7 +23,7 @@ from scipy.optimize import minimize_scalar
 
 import parapath as pp
 from parapath.config import problem_from_config
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from parapath.problem import (
     CONSTRAINT_NAMES,
     DENSE_RTOL,

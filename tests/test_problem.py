@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from parapath.config import PAPER_WEIGHTS, paper_problem
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from parapath.problem import (
     CONSTRAINT_NAMES,
     ENERGY_UNITS,
@@ -482,7 +482,7 @@ def test_task_from_positions_reproduces_positions():
 
 
 def test_task_rejects_non_finite():
-    from parapath.errors import ParapathInputError
+    from parapath.core.errors import ParapathInputError
 
     with pytest.raises(ParapathInputError):
         Task(np.array([1.0, np.nan, 1.0]), np.ones(3))

@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from parapath.robots.capaman.model import (
     BODY_NAMES,
     Geometry,

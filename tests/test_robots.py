@@ -4,8 +4,8 @@ Robots: the shipped kinds and the generic MJCF robot built from the shipped CaPa
 Delta files (``mjcf-capaman``, ``mjcf-delta``; issue 14). Tolerances: round trips 1e-9
 (closed forms, round-off; the MJCF robots' Newton closures converge to 1e-10 of the length
 scale and take one more step); the physics checks use their own stated tolerances
-(parapath.checks: power balance 1e-6, net work 1e-6, statics 1e-7, MuJoCo 1e-6 of the peak
-effort).
+(parapath.verification.physics: power balance 1e-6, net work 1e-6, statics 1e-7, MuJoCo 1e-6 of
+the peak effort).
 """
 
 from __future__ import annotations
@@ -14,13 +14,13 @@ import numpy as np
 import pytest
 
 import parapath as pp
-from parapath.checks import run_checks
 from parapath.config import problem_from_config
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from parapath.problem import TrajectoryProblem
 from parapath.reporting.outputs import trajectory_columns, trajectory_table
 from parapath.robots import MODEL_KINDS, ROBOT_KINDS, RobotModel, load_robot_model, robot_model
 from parapath.robots.mjcf import mjcf_capaman, mjcf_delta
+from parapath.verification.physics import run_checks
 
 ROBOTS: dict[str, RobotModel] = {kind: robot_model(kind) for kind in ROBOT_KINDS}
 ROBOTS["mjcf-capaman"] = mjcf_capaman()

@@ -1,9 +1,9 @@
-"""Tests for sweeps (parapath.sweeps): the sweep file, the Dask and in-process paths, resume
-after a kill, failed runs, a scheduler with separately started workers, the CLI.
+"""Tests for sweeps (parapath.studies.sweeps): the sweep file, the Dask and in-process paths,
+resume after a kill, failed runs, a scheduler with separately started workers, the CLI.
 
 Runs are small (CaPaMan, hybrid with a budget of 200 evaluations, about 0.1-0.3 s each);
 the results of the Dask paths are compared with the in-process path, which runs the same
-function (parapath.sweeps.run_task) with one BLAS thread: equal to the last bit.
+function (parapath.studies.sweeps.run_task) with one BLAS thread: equal to the last bit.
 """
 
 from __future__ import annotations
@@ -22,10 +22,16 @@ import pytest
 
 import parapath
 from parapath.cli import main
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from parapath.reporting.folders import MANIFEST_NAME, scan_output_dir
-from parapath.sweeps import METRIC_COLUMNS, RUN_FILES, load_sweep, parse_sweep, resolve_runs
-from parapath.sweeps.table import read_table_csv
+from parapath.studies.sweeps import (
+    METRIC_COLUMNS,
+    RUN_FILES,
+    load_sweep,
+    parse_sweep,
+    resolve_runs,
+)
+from parapath.studies.sweeps.table import read_table_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 CARTESIAN = ROOT / "examples" / "cartesian.toml"
@@ -173,7 +179,7 @@ def test_example_sweeps_parse():
         assert spec.n_runs == n  # 9 x 9 grid; 9 crank lengths x 3 moves
 
 
-def _small_study(name: str, axis_edit) -> parapath.sweeps.SweepSpec:
+def _small_study(name: str, axis_edit) -> parapath.studies.sweeps.SweepSpec:
     """An example study at a test's size: fewer axis values, budget 100."""
     import tomllib
 
@@ -436,7 +442,7 @@ def test_a_run_stopped_by_sigterm_reports_sigterm(tmp_path, monkeypatch):
 
     import parapath.optimizers as optimizers
     from parapath.reporting import folders
-    from parapath.sweeps import run_task
+    from parapath.studies.sweeps import run_task
 
     run = resolve_runs(load_sweep(_sweep_file(tmp_path)))[0]
     monkeypatch.setattr(folders._STATE, "received", None)

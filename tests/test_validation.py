@@ -1,4 +1,4 @@
-"""Tests for parapath.validation and the Python API's input checks (issue 10, item 4).
+"""Tests for parapath.core.validation and the Python API's input checks (issue 10, item 4).
 
 Every case raises :class:`ParapathInputError` (a ValueError) with a one-line message, never
 a raw ValueError/OverflowError/TypeError/ZeroDivisionError, a silent truncation or a
@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 import parapath as pp
-from parapath import validation as v
 from parapath.config import paper_problem, problem_from_config
-from parapath.errors import ParapathInputError
+from parapath.core import validation as v
+from parapath.core.errors import ParapathInputError
 
 
 @pytest.fixture(scope="module")

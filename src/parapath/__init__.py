@@ -4,8 +4,8 @@ Robots plug in through a protocol: CaPaMan (the Cassino Parallel Manipulator, th
 robot) and the Delta robot ship. One module per concept: :mod:`~parapath.robots` (the
 protocol, the registry, one package per robot), :mod:`~parapath.trajectory`,
 :mod:`~parapath.problem` (with the continuous-time check), :mod:`~parapath.config`,
-:mod:`~parapath.optimizers`, :mod:`~parapath.checks`, :mod:`~parapath.reporting`,
-:mod:`~parapath.paper`, :mod:`~parapath.cli`. Units are SI throughout (m, kg, s, rad, N m).
+:mod:`~parapath.optimizers`, :mod:`~parapath.verification.physics`, :mod:`~parapath.reporting`,
+:mod:`~parapath.studies.paper`, :mod:`~parapath.cli`. Units are SI throughout (m, kg, s, rad, N m).
 """
 
 from importlib import import_module
@@ -21,7 +21,7 @@ _LAZY = {
     "ball_joint_forces": "robots.capaman.dynamics",
     "inverse_dynamics": "robots.capaman.dynamics",
     "mechanical_energy": "robots.capaman.dynamics",
-    "ParapathInputError": "errors",
+    "ParapathInputError": "core.errors",
     "check_configuration": "robots.capaman.kinematics",
     "forward_kinematics": "robots.capaman.kinematics",
     "inverse_kinematics_plane": "robots.capaman.kinematics",
@@ -45,7 +45,7 @@ _LAZY = {
     "RestToRest": "trajectory",
     "SplineTrajectory": "trajectory",
     "polynomial_guess": "trajectory",
-    "sweep": "sweeps",
+    "sweep": "studies.sweeps",
 }
 
 

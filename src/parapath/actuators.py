@@ -48,7 +48,7 @@ from typing import Any
 import numpy as np
 from scipy.integrate import simpson
 
-from .errors import ParapathInputError
+from .core.errors import ParapathInputError
 from .robots.base import Joint, JointKind
 
 __all__ = [

@@ -23,7 +23,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
-from .errors import ParapathInputError
+from .core.errors import ParapathInputError
 
 __all__ = [
     "EXIT_FAILED_CHECK",
@@ -168,8 +168,8 @@ def _cmd_fk(args: argparse.Namespace) -> int:
 def _cmd_ik(args: argparse.Namespace) -> int:
     import numpy as np
 
+    from .core.validation import check_real
     from .robots.capaman.kinematics import forward_kinematics, inverse_kinematics_position
-    from .validation import check_real
 
     robot = _robot(args.robot)
     args.position_mm = _three(args.position_mm, "coordinates in millimetres (X Y Z)")
@@ -262,7 +262,7 @@ def _cmd_torques(args: argparse.Namespace) -> int:
                     f"{name} {joint.name} = {v:g} {unit} is outside its range [{lo:g}, {hi:g}] "
                     f"{unit}"
                 )
-    from .validation import check_travel_time
+    from .core.validation import check_travel_time
 
     if not (args.time > 0):
         raise ParapathInputError(f"--time = {args.time:g} s must be > 0")
@@ -366,7 +366,7 @@ def _cli_actuators(robot, args: argparse.Namespace):
     ``--regeneration`` if given; None for a robot without drive data (no electrical rows),
     unless ``--regeneration`` asks for them."""
     from .actuators import robot_actuators, shipped_actuator_config
-    from .errors import read_toml
+    from .core.errors import read_toml
 
     section = None
     if args.robot is not None and Path(args.robot).is_file():
@@ -379,10 +379,10 @@ def _cli_actuators(robot, args: argparse.Namespace):
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
-    from .checks import CheckResult, run_checks
     from .robots import load_robot_model
     from .robots.capaman.model import Robot as CapamanData
     from .robots.capaman.mujoco_model import simulate_tracking
+    from .verification.physics import CheckResult, run_checks
 
     model = load_robot_model(args.robot)
     data = getattr(model, "data", None)
@@ -429,11 +429,11 @@ _PARETO_FILES = ("pareto.csv", "pareto.json", "pareto.png")
 
 def _cmd_optimize(args: argparse.Namespace) -> int:
     from .config import load_config
+    from .core.validation import METHOD_OPTIONS, check_options
     from .optimizers import METHODS, minimize
     from .reporting.folders import check_not_interrupted
     from .reporting.html import check_output_dir, staged_output_dir
     from .reporting.outputs import result_to_dict, write_json, write_trajectory_csv
-    from .validation import METHOD_OPTIONS, check_options
 
     problem, cfg = load_config(args.config)
     dest = args.out or Path("results") / Path(args.config).stem
@@ -598,8 +598,8 @@ def _cmd_pareto(args: argparse.Namespace) -> int:
 
 
 def _cmd_paper(args: argparse.Namespace) -> int:
-    from .paper import reproduce
-    from .paper.settings import QUICK_SETTINGS, PaperSettings
+    from .studies.paper import reproduce
+    from .studies.paper.settings import QUICK_SETTINGS, PaperSettings
 
     quick: dict[str, Any] = dict(QUICK_SETTINGS) if args.quick else {}
     st = PaperSettings(seed=args.seed, method=args.method, budget=args.budget, **quick)
@@ -615,8 +615,8 @@ def _cmd_paper(args: argparse.Namespace) -> int:
 
 
 def _cmd_delta(args: argparse.Namespace) -> int:
-    from .delta_study import pipeline
-    from .delta_study.settings import QUICK_SETTINGS, DeltaStudySettings
+    from .studies.delta import pipeline
+    from .studies.delta.settings import QUICK_SETTINGS, DeltaStudySettings
 
     kw: dict[str, Any] = dict(QUICK_SETTINGS) if args.quick else {}
     if args.budget is not None:
@@ -650,7 +650,7 @@ def _cmd_animate(args: argparse.Namespace) -> int:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
-    from .sweeps import sweep
+    from .studies.sweeps import sweep
 
     con = _console()
     log = None if args.quiet else (lambda msg: con.print(msg, soft_wrap=True, markup=False))

@@ -76,7 +76,16 @@ from typing import Any, cast
 import numpy as np
 
 from .actuators import robot_actuators
-from .errors import ParapathInputError, read_toml
+from .core.errors import ParapathInputError, read_toml
+from .core.validation import (
+    LIMITS,
+    check_budget,
+    check_int,
+    check_path_length,
+    check_real,
+    check_seed,
+    check_weights,
+)
 from .problem import EnergyMeasure, Limits, PathLimits, Task, TrajectoryProblem
 from .robots import JointKind, RobotModel, _mjcf_model, load_robot_model, robot_model
 from .robots.capaman.model import (
@@ -85,15 +94,6 @@ from .robots.capaman.model import (
     PAPER_DURATION,
     PAPER_END_DEG,
     PAPER_START_DEG,
-)
-from .validation import (
-    LIMITS,
-    check_budget,
-    check_int,
-    check_path_length,
-    check_real,
-    check_seed,
-    check_weights,
 )
 
 __all__ = [
@@ -688,7 +688,7 @@ def problem_from_config(
             f"config 'optimizer.method' = {o['method']!r} is not known; use one of: "
             f"{', '.join(METHODS)}"
         )
-    from .validation import LIMITS
+    from .core.validation import LIMITS
 
     check_budget(o.get("budget"), "config 'optimizer.budget'")
     for key in ("pop_size", "generations"):

@@ -10,8 +10,8 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ..errors import ParapathInputError
-from ..validation import LIMITS, check_budget, check_int, check_options, check_seed
+from ..core.errors import ParapathInputError
+from ..core.validation import LIMITS, check_budget, check_int, check_options, check_seed
 from .base import (
     EvaluationCounter,
     History,
@@ -119,7 +119,7 @@ def minimize(
         Method settings: ``pop_size``, ``generations`` (gaot, gaot_plus, ga, de, cmaes),
         ``global_pop``, ``global_generations`` (hybrid), ``max_iter`` (slsqp), ``smoothing``
         (a schedule of (relative smoothing, iterations) pairs for hybrid and slsqp). A key
-        the method does not use is an error (``parapath.validation.check_options``).
+        the method does not use is an error (``parapath.core.validation.check_options``).
 
     Returns
     -------
@@ -131,7 +131,7 @@ def minimize(
         raise ParapathInputError(
             f"method = {method!r} is not known; use one of: {', '.join(METHODS)}"
         )
-    seed = check_seed(seed)  # parapath.validation: one-line errors with the ranges
+    seed = check_seed(seed)  # parapath.core.validation: one-line errors with the ranges
     budget = check_budget(budget)
     opts = check_options(method, options)
     with _progress_display(progress, method) as show:
@@ -383,7 +383,7 @@ def _bounds(key: str) -> tuple[int, int, str]:
 
 def _check_seeds_x(problem: OptimizationProblem, seeds_x: Any) -> np.ndarray:
     """Extra starting designs: a real, finite (k, n_var) array, k <= 10000."""
-    from ..validation import check_design_array
+    from ..core.validation import check_design_array
 
     arr = check_design_array(seeds_x, problem.n_var, "seeds_x")
     if arr.shape[0] > LIMITS["pop_size"][1]:
@@ -467,7 +467,7 @@ def pareto(
     ParetoResult
         The feasible non-dominated set, sorted by time.
     """
-    seed = check_seed(seed)  # parapath.validation: one-line errors with the ranges
+    seed = check_seed(seed)  # parapath.core.validation: one-line errors with the ranges
     pop_size = check_int("pop_size", pop_size, *_bounds("pop_size"))
     generations = check_int("generations", generations, *_bounds("generations"))
     if seeds_x is not None:

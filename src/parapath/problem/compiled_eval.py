@@ -23,7 +23,7 @@ from ..compiled import (
     pack_constraints,
     pack_drive,
 )
-from ..errors import ParapathInputError
+from ..core.errors import ParapathInputError
 from .energy import simpson_weights
 
 if TYPE_CHECKING:

@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..errors import ParapathInputError
+from ..core.errors import ParapathInputError
 from .dynamics import dynamics
 from .energy import joint_power, sampled_energy
 

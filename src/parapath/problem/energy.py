@@ -15,7 +15,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..actuators import ActuatorSet
-from ..errors import ParapathInputError
+from ..core.errors import ParapathInputError
 from ..robots.base import JointKind, RobotModel
 
 __all__ = [

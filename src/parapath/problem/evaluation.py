@@ -17,8 +17,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..errors import ParapathInputError
-from ..validation import check_n_samples
+from ..core.errors import ParapathInputError
+from ..core.validation import check_n_samples
 from .compiled_eval import CompiledKernel, run_compiled
 from .constraints import compiled_violations, sample_g, violations
 from .dynamics import dynamics

@@ -18,9 +18,9 @@ from typing import Any, Literal
 import numpy as np
 
 from ..actuators import ActuatorSet
-from ..errors import ParapathInputError
+from ..core.errors import ParapathInputError
+from ..core.validation import check_travel_time
 from ..robots.base import JointKind, RobotModel
-from ..validation import check_travel_time
 from .dense import LimitSeries
 from .path import PATH_SCALE, PathLimits
 

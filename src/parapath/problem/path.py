@@ -26,9 +26,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..errors import ParapathInputError
+from ..core.errors import ParapathInputError
+from ..core.validation import LIMITS, check_path_length
 from ..robots.base import RobotModel
-from ..validation import LIMITS, check_path_length
 from .sampling import Sampling
 
 __all__ = [

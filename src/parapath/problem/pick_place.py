@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ParapathInputError
+from ..core.errors import ParapathInputError
 from .energy import EnergyMeasure, energy_from_power
 from .task import Task
 from .trajectory_problem import TrajectoryProblem

@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ParapathInputError
+from ..core.errors import ParapathInputError
+from ..core.validation import check_n_ctrl, check_n_samples
 from ..trajectory import (
     DEGREE,
     RestToRest,
@@ -23,7 +24,6 @@ from ..trajectory import (
     polynomial_guess,
     uniform_basis_matrices,
 )
-from ..validation import check_n_ctrl, check_n_samples
 
 __all__ = [
     "DEFAULT_SAMPLES_PER_SPAN",

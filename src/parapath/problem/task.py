@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..actuators import ActuatorSet
-from ..errors import ParapathInputError
+from ..core.errors import ParapathInputError
 from ..robots.base import JointKind, RobotModel
 from .energy import EnergyMeasure
 from .limits import Limits, finite_vector

@@ -21,16 +21,16 @@ from typing import Any, cast
 import numpy as np
 
 from ..actuators import ActuatorSet
-from ..errors import ParapathInputError
-from ..robots.base import RobotModel
-from ..trajectory import DEGREE, RestToRest, SplineTrajectory
-from ..validation import (
+from ..core.errors import ParapathInputError
+from ..core.validation import (
     check_design_array,
     check_guess_shape,
     check_int,
     check_n_samples,
     check_weights,
 )
+from ..robots.base import RobotModel
+from ..trajectory import DEGREE, RestToRest, SplineTrajectory
 from . import dense, evaluation, sampling
 from . import task as task_checks
 from .compiled_eval import CompiledKernel, KernelChoice, choose_kernel, pack_drive

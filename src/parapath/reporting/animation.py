@@ -34,7 +34,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ..errors import ParapathInputError
+from ..core.errors import ParapathInputError
 from ..robots.skeleton import Skeleton
 
 __all__ = [

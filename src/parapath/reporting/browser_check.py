@@ -41,7 +41,7 @@ from dataclasses import dataclass, field
 from html.parser import HTMLParser
 from pathlib import Path
 
-from ..errors import ParapathInputError
+from ..core.errors import ParapathInputError
 from .html import PLOTLY_CLASS
 
 __all__ = [

@@ -41,7 +41,7 @@ from typing import Any
 
 from parapath import __version__
 
-from ..errors import ParapathInputError
+from ..core.errors import ParapathInputError
 
 __all__ = [
     "MANIFEST_NAME",

@@ -19,7 +19,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from ..errors import ParapathInputError, read_toml
+from ..core.errors import ParapathInputError, read_toml
 from .base import Joint, JointKind, RobotModel, RobotMotion
 
 __all__ = [

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ParapathInputError
+from ..core.errors import ParapathInputError
 
 __all__ = ["config_number", "config_vector", "merge_config"]
 

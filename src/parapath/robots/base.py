@@ -26,7 +26,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from ..errors import ParapathInputError
+from ..core.errors import ParapathInputError
 from .skeleton import Skeleton
 
 __all__ = ["Joint", "JointKind", "RobotModel", "RobotMotion", "check_position_only"]
@@ -187,7 +187,7 @@ class RobotModel(Protocol):
         polygons, centre) at joint-first states q (n, M), for animations and reports."""
         ...
 
-    # -- for the physics checks (parapath.checks) ------------------------------------
+    # -- for the physics checks (parapath.verification.physics) ---------------------------
 
     @property
     def check_move(self) -> tuple[np.ndarray, np.ndarray]:

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ParapathInputError
+from ..core.errors import ParapathInputError
 
 __all__ = [
     "BodyStates",

@@ -13,8 +13,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ... import _chunks
-from ...errors import ParapathInputError
+from ...core import chunks as _chunks
+from ...core.errors import ParapathInputError
 from ..base import Joint, JointKind, RobotMotion, check_position_only
 from ..skeleton import Link, Skeleton
 from . import _kernel

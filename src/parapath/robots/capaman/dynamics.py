@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ... import _chunks
+from ...core import chunks as _chunks
 from ..bodies import BodyStates, Energies, energies_from_states
 from . import _kernel
 from .kinematics import _motion_core, check_alpha

@@ -24,8 +24,8 @@ from typing import Literal
 
 import numpy as np
 
-from ... import _chunks
-from ...errors import ParapathInputError
+from ...core import chunks as _chunks
+from ...core.errors import ParapathInputError
 from . import _kernel
 from .model import Geometry
 

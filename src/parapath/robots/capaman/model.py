@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from ...errors import ParapathInputError, read_toml
-from ...validation import (
+from ...core.errors import ParapathInputError, read_toml
+from ...core.validation import (
     check_com,
     check_gravity,
     check_inertia_scale,
@@ -217,7 +217,7 @@ class Robot:
     def __post_init__(self) -> None:
         object.__setattr__(self, "gravity", frozen_vector3("gravity", self.gravity))
         check_gravity(self.gravity)
-        # Physical ranges of every body (parapath.validation.LIMITS), so that the
+        # Physical ranges of every body (parapath.core.validation.LIMITS), so that the
         # dynamics, the checks and MuJoCo stay well conditioned.
         for name in BODY_NAMES:
             body: RigidBody = getattr(self.masses, name)

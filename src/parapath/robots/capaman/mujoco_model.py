@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from ...errors import ParapathInputError
+from ...core.errors import ParapathInputError
 from ...trajectory import polynomial_trajectory
 from .._mjcf import inertial, num, vec
 from .dynamics import inverse_dynamics

@@ -11,8 +11,8 @@ with ball joints) keep the platform's orientation fixed, so it only translates. 
 * :mod:`~parapath.robots.delta.mujoco_model`: an independent MuJoCo model of the closed
   chain and the torque cross-check;
 * :mod:`~parapath.robots.delta.robot`: :class:`DeltaModel`, the Delta behind the robot
-  protocol (registry kind ``"delta"``), which the physics checks of :mod:`parapath.checks`
-  and the problem layer use;
+  protocol (registry kind ``"delta"``), which the physics checks of
+  :mod:`parapath.verification.physics` and the problem layer use;
 * :mod:`~parapath.robots.delta.paths`: the standard pick-and-place (Adept) cycle.
 
 Derivations: ``docs/delta.md``.

@@ -4,7 +4,7 @@ Internal. The same equations as :func:`parapath.robots.delta.dynamics._reference
 (``docs/delta.md``, sections 2-4), written component by component in the leg-first layout
 of :mod:`robots.capaman._kernel`: per-leg quantities are arrays of shape (3, M) (one row per
 leg), platform quantities (M,). Evaluated in cache-sized chunks on parapath's thread pool
-(:func:`parapath._chunks.run_chunked`); every operation is element-wise in M, so the
+(:func:`parapath.core.chunks.run_chunked`); every operation is element-wise in M, so the
 result does not depend on the chunking.
 """
 

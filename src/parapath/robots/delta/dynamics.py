@@ -34,8 +34,8 @@ from typing import Literal
 
 import numpy as np
 
-from parapath._chunks import from_leg_first, run_chunked, to_leg_first
-from parapath.errors import ParapathInputError
+from parapath.core.chunks import from_leg_first, run_chunked, to_leg_first
+from parapath.core.errors import ParapathInputError
 from parapath.robots.bodies import BodyStates, Energies, energies_from_states
 
 from . import _kernel

@@ -25,7 +25,7 @@ from typing import Literal
 
 import numpy as np
 
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 
 from .model import DeltaGeometry
 

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from parapath.errors import ParapathInputError, read_toml
+from parapath.core.errors import ParapathInputError, read_toml
 from parapath.robots._toml import config_number, config_vector, merge_config
 from parapath.robots.bodies import RigidBody, combine_bodies, leg_frames
 

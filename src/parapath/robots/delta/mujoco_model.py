@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 from parapath.robots._mjcf import inertial, num, vec
 
 from .dynamics import inverse_dynamics

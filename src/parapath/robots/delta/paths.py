@@ -14,7 +14,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from parapath.errors import ParapathInputError
+from parapath.core.errors import ParapathInputError
 
 __all__ = [
     "ADEPT_ACROSS",

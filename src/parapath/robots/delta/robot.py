@@ -12,8 +12,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..._chunks import run_chunked
-from ...errors import ParapathInputError
+from ...core.chunks import run_chunked
+from ...core.errors import ParapathInputError
 from ..base import Joint, JointKind, RobotMotion, check_position_only
 from ..skeleton import Link, Skeleton
 from . import _kernel

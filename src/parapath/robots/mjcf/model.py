@@ -33,7 +33,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from ...errors import ParapathInputError
+from ...core.errors import ParapathInputError
 from ..base import Joint, JointKind, RobotMotion
 from ..skeleton import Link, Skeleton
 

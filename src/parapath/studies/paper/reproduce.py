@@ -19,12 +19,12 @@ from typing import Any, cast
 
 import numpy as np
 
-from ..checks import CheckResult, run_checks
-from ..config import PAPER_WEIGHTS, paper_problem
-from ..optimizers import ParetoResult, Result, minimize, pareto
-from ..optimizers.api import Method
-from ..optimizers.base import package_versions
-from ..problem import EnergyMeasure, TrajectoryProblem
+from ...config import PAPER_WEIGHTS, paper_problem
+from ...optimizers import ParetoResult, Result, minimize, pareto
+from ...optimizers.api import Method
+from ...optimizers.base import package_versions
+from ...problem import EnergyMeasure, TrajectoryProblem
+from ...verification.physics import CheckResult, run_checks
 from .published import PAPER_E0, PAPER_T0, PAPER_TABLE2
 from .settings import PaperSettings
 
@@ -187,8 +187,8 @@ def reproduce_paper(
         Write into a folder that holds files parapath did not write, keeping them
         (``docs/outputs.md``, "Output folders").
     """
-    from ..reporting.html import check_output_dir
-    from ..reporting.outputs import result_to_dict, write_json, write_trajectory_csv
+    from ...reporting.html import check_output_dir
+    from ...reporting.outputs import result_to_dict, write_json, write_trajectory_csv
     from .report import write_figures_and_report
 
     st = settings or PaperSettings()
@@ -246,8 +246,8 @@ def reproduce_paper(
     checks = run_checks(main_problem.robot, seed=st.seed, mujoco=st.mujoco)
     say("verification: " + ", ".join(f"{c.name} {c.value:.1e}" for c in checks))
 
-    from ..reporting.folders import output_files
-    from ..reporting.html import atomic_write_text, staged_output_dir
+    from ...reporting.folders import output_files
+    from ...reporting.html import atomic_write_text, staged_output_dir
 
     files: list[Path] = []
     with staged_output_dir(out_dir, force=force) as tmp:

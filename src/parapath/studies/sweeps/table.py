@@ -132,7 +132,7 @@ def write_table(
     Path
         The folder.
     """
-    from ..reporting.folders import staged_output_dir
+    from ...reporting.folders import staged_output_dir
 
     ordered = sorted(rows, key=lambda r: r["run"])
     csv_text = _csv_text(ordered, columns)

@@ -21,9 +21,9 @@ from typing import Any
 
 import numpy as np
 
-from .problem import as_robot_model
-from .robots.base import RobotModel
-from .trajectory import polynomial_trajectory
+from ..problem import as_robot_model
+from ..robots.base import RobotModel
+from ..trajectory import polynomial_trajectory
 
 __all__ = [
     "CheckResult",

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..errors import ParapathInputError
-from ..optimizers.api import METHODS
+from ...core.errors import ParapathInputError
+from ...optimizers.api import METHODS
 
 __all__ = ["QUICK_SETTINGS", "PaperSettings", "settings_command"]
 
@@ -42,7 +42,7 @@ class PaperSettings:
             raise ParapathInputError(
                 f"method = {self.method!r} is not known; use one of: {', '.join(METHODS)}"
             )
-        from ..validation import LIMITS, check_budget, check_int, check_seed
+        from ...core.validation import LIMITS, check_budget, check_int, check_seed
 
         check_seed(self.seed)
         check_budget(self.budget)
@@ -74,4 +74,4 @@ def settings_command(st: PaperSettings) -> str:
         return cli
     if rest == QUICK_SETTINGS:
         return cli + " --quick"
-    return f"python -c 'import parapath.paper as p; p.reproduce_paper(\"OUT\", p.{st!r})'"
+    return f"python -c 'import parapath.studies.paper as p; p.reproduce_paper(\"OUT\", p.{st!r})'"

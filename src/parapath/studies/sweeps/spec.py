@@ -25,7 +25,7 @@ A sweep file (TOML, ``docs/sweeps.md``)::
 
 Everything is checked when the file is read (:func:`load_sweep`): unknown keys, wrong
 types, empty axes, zipped axes of different lengths, unknown config keys and values of the
-wrong type give one :class:`~parapath.errors.ParapathInputError` naming them. Checks that
+wrong type give one :class:`~parapath.core.errors.ParapathInputError` naming them. Checks that
 need the robot (reachable task endpoints, b = d, ...) are made per run
 (:func:`resolve_runs`): a run whose config is refused becomes a failed run of the table.
 
@@ -49,7 +49,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ..errors import ParapathInputError, read_toml
+from ...core.errors import ParapathInputError, read_toml
 
 __all__ = [
     "AxisSpec",
@@ -224,7 +224,7 @@ def config_key(key: str) -> tuple[str, ...]:
         An unknown section or key (robot keys are checked against the robot's data when a
         run's config is resolved).
     """
-    from ..config import _SCHEMA
+    from ...config import _SCHEMA
 
     parts = tuple(key.split("."))
     if not key or any(not p for p in parts):
@@ -249,7 +249,7 @@ def config_key(key: str) -> tuple[str, ...]:
 
 def _check_value(key: str, value: Any, where: str) -> None:
     """The type of one value of a config key (the config's own type check)."""
-    from ..config import _check_types
+    from ...config import _check_types
 
     parts = config_key(key)
     if parts[0] in ("preset", "robot"):
@@ -292,7 +292,7 @@ def _flatten(table: Mapping[str, Any], prefix: str = "") -> list[tuple[str, Any]
 
 
 def _read_csv(where: str, path: Path, columns: Sequence[str] | None) -> list[Any]:
-    from ..validation import check_input_file
+    from ...core.validation import check_input_file
 
     text = check_input_file(path, f"{where} csv file")
     rows = list(csv.reader(text.splitlines()))
@@ -451,7 +451,7 @@ def parse_sweep(data: Mapping[str, Any], base_dir: str | Path = ".") -> SweepSpe
     ParapathInputError
         One line naming the key or axis and what is wrong with it.
     """
-    from ..config import _SCHEMA
+    from ...config import _SCHEMA
 
     base_dir = Path(base_dir)
     unknown = [k for k in data if k not in _TOP_KEYS]
@@ -587,7 +587,7 @@ def _file_digest(path: Path) -> str:
 
 def _resolved(config: dict[str, Any]) -> dict[str, Any]:
     """The config with its preset merged in (what problem_from_config builds from)."""
-    from ..config import _DEFAULT_PRESET, PRESETS, _merge
+    from ...config import _DEFAULT_PRESET, PRESETS, _merge
 
     rob = config.get("robot", {})
     kind = rob.get("kind", "capaman") if isinstance(rob, Mapping) else "capaman"
@@ -609,7 +609,7 @@ def _resolved(config: dict[str, Any]) -> dict[str, Any]:
 
 def _check_robot_keys(config: Mapping[str, Any]) -> None:
     """Robot overrides against the robot's own data layout (unknown keys named)."""
-    from ..robots import ROBOT_KINDS, robot_model
+    from ...robots import ROBOT_KINDS, robot_model
 
     rob = config.get("robot", {})
     if not isinstance(rob, Mapping) or "file" in rob:
@@ -650,7 +650,7 @@ def resolve_runs(spec: SweepSpec, *, check: bool = True) -> list[RunSpec]:
     ParapathInputError
         Unknown robot keys, or every run refused (the first run's error).
     """
-    from ..config import problem_from_config
+    from ...config import problem_from_config
 
     runs = []
     robot_keys_checked = False

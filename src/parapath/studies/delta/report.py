@@ -10,13 +10,13 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import FancyBboxPatch, Rectangle
 
-from ..optimizers import ParetoResult
-from ..optimizers.base import package_versions
-from ..problem import TrajectoryProblem, return_problem
-from ..reporting.animation import Motion, write_animation
-from ..reporting.figures import _new_figure, save_figure
-from ..reporting.html import FigureRef, ReportSection, Table, atomic_write_text, render_report
-from ..reporting.interactive import pareto_interactive, time_series_interactive
+from ...optimizers import ParetoResult
+from ...optimizers.base import package_versions
+from ...problem import TrajectoryProblem, return_problem
+from ...reporting.animation import Motion, write_animation
+from ...reporting.figures import _new_figure, save_figure
+from ...reporting.html import FigureRef, ReportSection, Table, atomic_write_text, render_report
+from ...reporting.interactive import pareto_interactive, time_series_interactive
 from .settings import DeltaStudySettings, settings_command, study_problem
 
 if TYPE_CHECKING:

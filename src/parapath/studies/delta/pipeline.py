@@ -25,11 +25,11 @@ from typing import Any, Literal, cast
 
 import numpy as np
 
-from ..errors import ParapathInputError
-from ..optimizers import ParetoResult, Result, minimize, pareto
-from ..optimizers.api import Method
-from ..optimizers.base import package_versions
-from ..problem import CycleSummary, TrajectoryProblem, cycle_summary, return_problem
+from ...core.errors import ParapathInputError
+from ...optimizers import ParetoResult, Result, minimize, pareto
+from ...optimizers.api import Method
+from ...optimizers.base import package_versions
+from ...problem import CycleSummary, TrajectoryProblem, cycle_summary, return_problem
 from .settings import STUDY_WEIGHTS, DeltaStudySettings, settings_command, study_problem
 
 __all__ = [
@@ -347,9 +347,9 @@ def run_delta_study(
     -------
     DeltaStudyRun
     """
-    from ..reporting.folders import output_files
-    from ..reporting.html import atomic_write_text, check_output_dir, staged_output_dir
-    from ..reporting.outputs import result_to_dict, write_json, write_trajectory_csv
+    from ...reporting.folders import output_files
+    from ...reporting.html import atomic_write_text, check_output_dir, staged_output_dir
+    from ...reporting.outputs import result_to_dict, write_json, write_trajectory_csv
     from .report import write_figures_and_report
 
     st = settings or DeltaStudySettings()

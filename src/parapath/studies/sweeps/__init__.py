@@ -1,12 +1,12 @@
 """Sweeps: many optimisations of one base config over axes of config values, on Dask.
 
 ``parapath.sweep(path)`` (or ``parapath sweep SWEEP.toml``) expands a sweep file
-(:mod:`~parapath.sweeps.spec`) into runs, runs each as one optimisation on a local Dask
-cluster, an existing Dask scheduler or in this process (:mod:`~parapath.sweeps.runner`),
-and writes one folder per run, a results table (:mod:`~parapath.sweeps.table`) and the
-sweep file's figures (:mod:`~parapath.sweeps.studies`). See ``docs/sweeps.md``.
+(:mod:`~parapath.studies.sweeps.spec`) into runs, runs each as one optimisation on a local Dask
+cluster, an existing Dask scheduler or in this process (:mod:`~parapath.studies.sweeps.runner`),
+and writes one folder per run, a results table (:mod:`~parapath.studies.sweeps.table`) and the
+sweep file's figures (:mod:`~parapath.studies.sweeps.studies`). See ``docs/sweeps.md``.
 
-``parapath.sweep`` is :func:`sweep` of this package, ``parapath.sweeps``.
+``parapath.sweep`` is :func:`sweep` of this package, ``parapath.studies.sweeps``.
 """
 
 from __future__ import annotations

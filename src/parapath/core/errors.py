@@ -20,7 +20,7 @@ class ParapathInputError(ValueError):
 
 def read_toml(path: str | Path, what: str) -> dict[str, Any]:
     """Parse a TOML file; a missing, unreadable, binary, huge or invalid file is a
-    ParapathInputError (see :func:`parapath.validation.check_input_file`).
+    ParapathInputError (see :func:`parapath.core.validation.check_input_file`).
 
     ``what`` names the file in the message (e.g. ``"robot file"``).
     """

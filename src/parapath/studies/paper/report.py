@@ -8,13 +8,12 @@ from typing import Any
 
 import numpy as np
 
-from ..checks import CheckResult
-from ..config import PAPER_WEIGHTS
-from ..optimizers import ParetoResult, Result
-from ..optimizers.base import package_versions
-from ..problem import EnergyMeasure, TrajectoryProblem
-from ..reporting.animation import Motion, write_animation
-from ..reporting.figures import (
+from ...config import PAPER_WEIGHTS
+from ...optimizers import ParetoResult, Result
+from ...optimizers.base import package_versions
+from ...problem import EnergyMeasure, TrajectoryProblem
+from ...reporting.animation import Motion, write_animation
+from ...reporting.figures import (
     QUANTITY_LABELS,
     Quantity,
     convergence_figure,
@@ -23,8 +22,9 @@ from ..reporting.figures import (
     save_figure,
     time_series_figure,
 )
-from ..reporting.html import FigureRef, ReportSection, Table, atomic_write_text, render_report
-from ..reporting.interactive import pareto_interactive, time_series_interactive
+from ...reporting.html import FigureRef, ReportSection, Table, atomic_write_text, render_report
+from ...reporting.interactive import pareto_interactive, time_series_interactive
+from ...verification.physics import CheckResult
 from .published import PAPER_E0, PAPER_T0, PAPER_TABLE2
 from .settings import settings_command
 

@@ -7,9 +7,9 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import ParapathInputError
-from ..optimizers.api import METHODS
-from ..problem import TrajectoryProblem
+from ...core.errors import ParapathInputError
+from ...optimizers.api import METHODS
+from ...problem import TrajectoryProblem
 
 __all__ = [
     "DELTA_CYCLE_CONFIG",
@@ -45,8 +45,8 @@ STUDY_WEIGHTS: tuple[tuple[float, float], ...] = ((1.0, 0.0), (0.8, 0.2), (0.5, 
 
 def study_problem(weights: tuple[float, float] = (0.2, 0.8)) -> TrajectoryProblem:
     """The outbound move of the cycle with the given weighting (w1, w2)."""
-    from ..config import problem_from_config
-    from ..validation import check_weights
+    from ...config import problem_from_config
+    from ...core.validation import check_weights
 
     w = check_weights(weights)
     cfg = copy.deepcopy(DELTA_CYCLE_CONFIG)
@@ -81,7 +81,7 @@ class DeltaStudySettings:
             raise ParapathInputError(
                 f"method = {self.method!r} is not known; use one of: {', '.join(METHODS)}"
             )
-        from ..validation import LIMITS, check_budget, check_int, check_seed
+        from ...core.validation import LIMITS, check_budget, check_int, check_seed
 
         check_seed(self.seed)
         check_budget(self.budget)
@@ -105,4 +105,4 @@ def settings_command(st: DeltaStudySettings) -> str:
         if st.budget is not None and pareto == (ref.pareto_pop, ref.pareto_generations):
             budget = "" if st.budget == ref.budget else f" --budget {st.budget}"
             return cli + budget + flag
-    return f"python -c 'import parapath.delta_study as d; d.run_delta_study(\"OUT\", d.{st!r})'"
+    return f"python -c 'import parapath.studies.delta as d; d.run_delta_study(\"OUT\", d.{st!r})'"

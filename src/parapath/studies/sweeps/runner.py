@@ -3,7 +3,7 @@
 The output folder of a sweep (``docs/sweeps.md``)::
 
     OUT/
-      table/results.csv, results.parquet   one row per run (parapath.sweeps.table)
+      table/results.csv, results.parquet   one row per run (parapath.studies.sweeps.table)
       runs/<key16>/                        one run: what `parapath optimize` writes
         trajectory.csv, result.json          (the same writers), plus
         config.json                          the run's full resolved config
@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..errors import ParapathInputError
+from ...core.errors import ParapathInputError
 from .spec import RunSpec, SweepSpec, load_sweep, parse_sweep, resolve_runs
 from .table import METRIC_COLUMNS, TABLE_FILES, table_columns, write_table
 
@@ -113,10 +113,10 @@ def run_task(config: Mapping[str, Any]) -> dict[str, Any]:
     """
     from threadpoolctl import threadpool_limits
 
-    from ..config import problem_from_config
-    from ..optimizers import minimize
-    from ..reporting.folders import check_not_interrupted
-    from ..reporting.outputs import result_to_dict, write_json, write_trajectory_csv
+    from ...config import problem_from_config
+    from ...optimizers import minimize
+    from ...reporting.folders import check_not_interrupted
+    from ...reporting.outputs import result_to_dict, write_json, write_trajectory_csv
 
     worker = f"{socket.gethostname()}:{os.getpid()}"
     row: dict[str, Any] = {"worker": worker}
@@ -169,7 +169,7 @@ def run_task(config: Mapping[str, Any]) -> dict[str, Any]:
 
 def _check_out(out: Path, force: bool) -> None:
     """The sweep's folder: refuse foreign entries where it writes (without ``force``)."""
-    from ..reporting.folders import check_output_dir
+    from ...reporting.folders import check_output_dir
 
     check_output_dir(out, force=True)  # the current folder, a file, ...
     if not out.is_dir():
@@ -201,7 +201,7 @@ def _check_out(out: Path, force: bool) -> None:
 
 def _finished(run_dir: Path, key: str, force: bool) -> dict[str, Any] | None:
     """The row of a run folder that a sweep completed, or None (not there, or incomplete)."""
-    from ..reporting.folders import check_output_dir, scan_output_dir
+    from ...reporting.folders import check_output_dir, scan_output_dir
 
     if not run_dir.is_dir():
         return None
@@ -219,8 +219,8 @@ def _finished(run_dir: Path, key: str, force: bool) -> dict[str, Any] | None:
 
 
 def _write_run(run_dir: Path, run: RunSpec, result: Mapping[str, Any], force: bool) -> None:
-    from ..reporting.folders import staged_output_dir
-    from ..reporting.outputs import write_json
+    from ...reporting.folders import staged_output_dir
+    from ...reporting.outputs import write_json
 
     row = dict(result["row"])
     with staged_output_dir(run_dir, force=force) as tmp:
@@ -364,7 +364,7 @@ def _final_flush(flush: Callable[..., None]) -> None:
     (an interrupted optimisation must not replace an output); the table lists only runs
     that finished, so it is written all the same (the swap itself defers signals).
     """
-    from ..reporting import folders
+    from ...reporting import folders
 
     with folders.swap_after_signal():
         flush(now=True)

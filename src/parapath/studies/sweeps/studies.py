@@ -49,7 +49,7 @@ def _number(v: Any) -> float:
 
 def heatmap_figure(fig_spec: FigureSpec, rows: Sequence[Mapping[str, Any]]):
     """A heat map per value over the (x, y) grid of the table; returns a matplotlib Figure."""
-    from ..reporting.figures import _new_figure
+    from ...reporting.figures import _new_figure
 
     if fig_spec.y is None:
         raise ValueError("a heat map needs a y column")  # parse_sweep refuses it first
@@ -93,7 +93,7 @@ def _same_unit(a: str, b: str) -> bool:
 
 def line_figure(fig_spec: FigureSpec, rows: Sequence[Mapping[str, Any]]):
     """Each value against x, a line per value of ``by``; returns a matplotlib Figure."""
-    from ..reporting.figures import _new_figure
+    from ...reporting.figures import _new_figure
 
     done = [r for r in rows if r.get("status") == "done"]
     n = len(fig_spec.values)
@@ -141,8 +141,8 @@ def write_figures(
     list of Path
         The PNG files written.
     """
-    from ..reporting.figures import save_figure
-    from ..reporting.folders import staged_output_dir
+    from ...reporting.figures import save_figure
+    from ...reporting.folders import staged_output_dir
 
     if not spec.figures:
         return []

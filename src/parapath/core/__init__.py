@@ -1,0 +1,1 @@
+"""The foundation every layer may import: input errors, validators, batching."""

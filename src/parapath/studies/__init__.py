@@ -1,0 +1,1 @@
+"""Studies built on parapath: the paper reproduction, the Delta cycle, sweeps."""

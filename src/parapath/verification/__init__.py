@@ -1,0 +1,1 @@
+"""Physics self-checks of any robot behind the protocol."""
