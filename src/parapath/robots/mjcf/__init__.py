@@ -10,7 +10,8 @@ measure. CaPaMan and the Delta ship as MJCF files too (``data/capaman.xml``,
 
 from __future__ import annotations
 
-from .model import MjcfModel, euler_zyx_from_matrix
+from .ik import euler_zyx_from_matrix
+from .model import MjcfModel
 from .shipped import CAPAMAN_ACTUATED, DELTA_ACTUATED, shipped_file
 
 __all__ = [

@@ -35,9 +35,10 @@ import numpy as np
 
 from ...core.errors import ParapathInputError
 from ..base import Joint, JointKind, RobotMotion
-from ..skeleton import Link, Skeleton
+from ..skeleton import Skeleton
+from .ik import euler_zyx_from_matrix
 
-__all__ = ["MjcfModel", "euler_zyx_from_matrix"]
+__all__ = ["MjcfModel"]
 
 _EQ = int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
 _HINGE = int(mujoco.mjtJoint.mjJNT_HINGE)
@@ -60,32 +61,6 @@ _RCOND = 1e-9
 _FD_STEP = 1e-5
 #: States per thread below which a batch is solved on the calling thread.
 _MIN_CHUNK = 64
-
-
-def euler_zyx_from_matrix(rotation: np.ndarray) -> np.ndarray:
-    """(yaw, pitch, roll) (..., 3), rad, of R = Rz(yaw) Ry(pitch) Rx(roll) (..., 3, 3)."""
-    r = np.asarray(rotation, dtype=float)
-    yaw = np.arctan2(r[..., 1, 0], r[..., 0, 0])
-    pitch = -np.arcsin(np.clip(r[..., 2, 0], -1.0, 1.0))
-    roll = np.arctan2(r[..., 2, 1], r[..., 2, 2])
-    return np.stack([yaw, pitch, roll], axis=-1)
-
-
-def _matrix_from_euler_zyx(a: np.ndarray) -> np.ndarray:
-    cy, sy, cp, sp, cr, sr = (
-        np.cos(a[0]),
-        np.sin(a[0]),
-        np.cos(a[1]),
-        np.sin(a[1]),
-        *(
-            np.cos(a[2]),
-            np.sin(a[2]),
-        ),
-    )
-    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
-    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
-    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
-    return rz @ ry @ rx
 
 
 @dataclass
@@ -865,227 +840,14 @@ class MjcfModel:
         orientation: np.ndarray | None = None,
     ) -> np.ndarray:
         """Actuated coordinates (n,) that put the platform frame at ``position`` (3,), m,
-        and, if given, at Z-Y-X angles ``orientation`` (3,), rad.
+        and, if given, at Z-Y-X angles ``orientation`` (3,), rad
+        (:func:`.ik.inverse_kinematics`)."""
+        from .ik import inverse_kinematics
 
-        Gauss-Newton on all coordinates with the closure residual and the pose error
-        stacked (minimum-norm steps), started from the assembly at ``reference`` (n,)
-        (default: the home pose). Raises ``ParapathInputError`` naming the pose if it is
-        not reached or needs actuated coordinates outside their ranges.
-        """
-        target = np.asarray(position, dtype=float)
-        if target.shape != (3,) or not np.all(np.isfinite(target)):
-            raise ParapathInputError(
-                f"platform position {position!r} must be 3 finite numbers (m)"
-            )
-        rot_t = None
-        if orientation is not None:
-            ang = np.asarray(orientation, dtype=float)
-            if ang.shape != (3,) or not np.all(np.isfinite(ang)):
-                raise ParapathInputError(
-                    f"platform orientation {orientation!r} must be 3 finite Z-Y-X angles (rad)"
-                )
-            rot_t = _matrix_from_euler_zyx(ang)
-        where = f"platform position {np.round(target * 1e3, 3).tolist()} mm" + (
-            ""
-            if orientation is None
-            else f", angles {np.round(np.degrees(np.asarray(orientation)), 3).tolist()} deg"
-        )
-        m = self.model
-        work = self._new_work(self._home)
-        qa = self._home[self._aqpos].copy()
-        if reference is not None:
-            ref = np.asarray(reference, dtype=float)
-            if ref.shape == (self.n,) and self._assemble(work, ref):
-                qa = ref.copy()
-        kind, obj = self._platform
-        body = int(m.site_bodyid[obj]) if kind == "site" else obj
-        jacp = np.zeros((3, m.nv))
-        jacr = np.zeros((3, m.nv))
-        tol = _TOL * self.length_scale
-        converged = False
-        # Gauss-Newton in the actuated coordinates; the passive ones follow by the closure
-        # (continuation from the previous iterate: the assembly mode of the reference).
-        for _ in range(2 * _MAX_ITER):
-            if not self._assemble(work, qa):
-                break
-            d = work.data
-            p, r = self._platform_frame(d)
-            err = [p - target] if rot_t is None else [p - target, _world_rotvec(r, rot_t)]
-            e = np.concatenate(err)
-            if float(np.abs(e).max()) < tol:
-                converged = True
-                break
-            jac = self._jac(d)
-            gp = -np.linalg.lstsq(jac[:, self._pdof], jac[:, self._adof], rcond=_RCOND)[0]
-            mujoco.mj_jac(m, d, jacp, jacr, p, body)
-            rows = [jacp] if rot_t is None else [jacp, jacr]
-            jpose = np.vstack([j[:, self._adof] + j[:, self._pdof] @ gp for j in rows])
-            step = -np.linalg.lstsq(jpose, e, rcond=_RCOND)[0]
-            big = float(np.max(np.abs(step * self._act_scale)))
-            if big > 0.2:
-                step *= 0.2 / big
-            qa = qa + step
-        if not converged:
-            raise ParapathInputError(
-                f"{where} is out of the {self.name} robot's reach (no assembly found from the "
-                "reference pose); choose a pose inside the workspace"
-            )
-        for j, v in zip(self.actuated, qa, strict=True):
-            if not j.lower <= v <= j.upper:
-                f = j.kind.display_factor
-                raise ParapathInputError(
-                    f"{where} needs {j.name} = {v * f:.6g} {j.kind.display_unit}, outside "
-                    f"[{j.lower * f:.6g}, {j.upper * f:.6g}] {j.kind.display_unit}"
-                )
-        return qa
+        return inverse_kinematics(self, position, reference, orientation)
 
     def skeleton(self, q: np.ndarray) -> Skeleton:
-        """The drawable mechanism at states q (n, M): joint anchors of the bodies and the
-        ``connect`` sites; links parent anchor -> child anchor and anchor -> its sites."""
-        m = self.model
-        q = np.asarray(q, dtype=float)
-        if q.ndim != 2 or q.shape[0] != self.n:
-            raise ParapathInputError(f"skeleton takes q of shape ({self.n}, M), got {q.shape}")
-        count = q.shape[1]
-        topo = self._topology()
-        pts = {name: np.full((count, 3), np.nan) for name in topo["points"]}
-        var = {k.name: np.full(count, np.nan) for k in topo["links"] if k.length is None}
+        """The drawable mechanism at states q (n, M) (:func:`.drawing.skeleton`)."""
+        from .drawing import skeleton
 
-        def one(work: _Work, i: int) -> None:
-            if not self._assemble(work, q[:, i]):
-                return
-            d = work.data
-            for name, (kind, idx) in topo["points"].items():
-                pts[name][i] = (
-                    d.xanchor[idx]
-                    if kind == "joint"
-                    else (d.site_xpos[idx] if kind == "site" else d.xpos[idx])
-                )
-            for k in topo["links"]:
-                if k.length is None:
-                    if k.name in topo["slides"]:
-                        j, p0, axis, anchor = topo["slides"][k.name]
-                        s = d.qpos[m.jnt_qposadr[j]]
-                        var[k.name][i] = float(np.linalg.norm(p0 + axis * s - anchor))
-                    else:  # several joints in the body: the drawn length
-                        var[k.name][i] = float(np.linalg.norm(pts[k.b][i] - pts[k.a][i]))
-
-        self._map(one, count)
-        return Skeleton(
-            points=pts,
-            links=topo["links"],
-            base=topo["base"],
-            platform=topo["platform"],
-            centre=topo["centre"],
-            variable_lengths=var,
-        )
-
-    def _topology(self) -> dict[str, Any]:
-        """Points, links and slide formulas of :meth:`skeleton` (from the home pose)."""
-        m = self.model
-        d = mujoco.MjData(m)
-        d.qpos[:] = self._home
-        mujoco.mj_kinematics(m, d)
-
-        def bname(b: int) -> str:
-            return mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}"
-
-        points: dict[str, tuple[str, int]] = {}
-
-        def anchor(b: int) -> str:
-            name = bname(b)
-            if name not in points:
-                jnts = range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b])
-                if b == 0 or any(m.jnt_type[j] == _SLIDE for j in jnts):
-                    # a slide's xanchor stays in the parent: draw the body origin
-                    points[name] = ("body", b)
-                elif m.body_jntnum[b] > 0:
-                    points[name] = ("joint", int(m.body_jntadr[b]))
-                else:
-                    points[name] = ("body", b)
-            return name
-
-        def pos_of(name: str) -> np.ndarray:
-            kind, idx = points[name]
-            return np.array(
-                d.xanchor[idx]
-                if kind == "joint"
-                else d.site_xpos[idx]
-                if kind == "site"
-                else d.xpos[idx]
-            )
-
-        links: list[Link] = []
-        slides: dict[str, tuple[int, np.ndarray, np.ndarray, np.ndarray]] = {}
-        base: list[str] = []
-        for b in range(1, m.nbody):
-            parent = int(m.body_parentid[b])
-            child = anchor(b)
-            jnts = range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b])
-            if parent == 0:
-                if m.body_jntnum[b] and m.jnt_type[m.body_jntadr[b]] != _FREE:
-                    base.append(child)
-                continue
-            par = anchor(parent)
-            name = f"{par}-{child}"
-            if any(m.jnt_type[j] == _SLIDE for j in jnts):
-                sl = [j for j in jnts if m.jnt_type[j] == _SLIDE]
-                j = sl[0]
-                if len(list(jnts)) == 1:
-                    # child anchor in the parent frame = p0 + axis * s
-                    rp = d.xmat[parent].reshape(3, 3)
-                    a_par = rp.T @ (pos_of(par) - d.xpos[parent])
-                    a_ch = rp.T @ (pos_of(child) - d.xpos[parent])
-                    axis = rp.T @ d.xaxis[j]
-                    s = float(d.qpos[m.jnt_qposadr[j]])
-                    slides[name] = (int(j), a_ch - axis * s, axis, a_par)
-                links.append(Link(name, par, child, None, "slide"))
-            else:
-                length = float(np.linalg.norm(pos_of(child) - pos_of(par)))
-                links.append(Link(name, par, child, length, "link"))
-        # connect sites: a point each, a rigid link from its body's anchor
-        sites_on: dict[int, list[str]] = {}
-        for _, objtype, o1, o2, _e in self._connect:
-            if objtype != _OBJ_SITE:
-                continue
-            for s in (o1, o2):
-                sname = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_SITE, s) or f"site{s}"
-                if sname in points:
-                    continue
-                points[sname] = ("site", s)
-                b = int(m.site_bodyid[s])
-                sites_on.setdefault(b, []).append(sname)
-                if b != 0:
-                    par = anchor(b)
-                    length = float(np.linalg.norm(pos_of(sname) - pos_of(par)))
-                    links.append(Link(f"{par}-{sname}", par, sname, length, "link"))
-        kind, obj = self._platform
-        pbody = int(m.site_bodyid[obj]) if kind == "site" else obj
-        centre = "platform_centre"
-        points[centre] = (kind, obj) if kind == "site" else ("body", obj)
-        plat_pts = list(sites_on.get(pbody, []))
-        if m.body_jntnum[pbody] and m.jnt_type[m.body_jntadr[pbody]] != _FREE:
-            plat_pts.insert(0, anchor(pbody))  # the tree joint that carries the platform
-        plat = tuple(plat_pts) or (centre,)
-        return {
-            "points": points,
-            "links": tuple(links),
-            "slides": slides,
-            "base": tuple(base),
-            "platform": plat,
-            "centre": centre,
-        }
-
-
-def _world_rotvec(r: np.ndarray, r_target: np.ndarray) -> np.ndarray:
-    """Rotation vector (world frame), rad, of R R_target^T: the orientation error whose
-    Jacobian is the world angular-velocity Jacobian (to first order)."""
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(r @ r_target.T).ravel())
-    w = quat[0]
-    v = quat[1:]
-    sn = float(np.linalg.norm(v))
-    if sn < 1e-15:
-        return 2.0 * v
-    angle = 2.0 * np.arctan2(sn, w)
-    return angle * v / sn
+        return skeleton(self, q)
