@@ -257,8 +257,10 @@ def test_clear_errors(tmp_path: Path):
         MjcfModel.from_file(tmp_path / "missing.xml", act)
     with pytest.raises(ParapathInputError, match="MuJoCo cannot load it"):
         MjcfModel.from_file(_edit(tmp_path, "</mujoco>", ""), act)
-    with pytest.raises(ParapathInputError, match=r"kind = 'mjcf' needs 'actuated'"):
-        robot_model("mjcf", {"file": str(ok)})
+    # No 'actuated': the file's <actuator> elements (motors on the cranks, gear 1).
+    from_file = robot_model("mjcf", {"file": str(ok)})
+    assert [j.name for j in from_file.actuated] == act
+    assert from_file.to_config()["actuated"] == "from-file"
     with pytest.raises(ParapathInputError, match=r"unknown mjcf robot config key 'mass'"):
         robot_model("mjcf", {"file": str(ok), "actuated": act, "mass": 1})
     # Four actuated joints on a 3-DOF mechanism: the closure constrains them.

@@ -637,6 +637,46 @@ def _cmd_delta(args: argparse.Namespace) -> int:
     return 0
 
 
+def _info_robot(spec: str):
+    """The robot of ``parapath info``: an MJCF (.xml) or URDF (.urdf) file, a robot TOML or
+    a config TOML (its [robot] section, files relative to it)."""
+    from .core.validation import read_toml
+    from .robots import _mjcf_model, load_robot_model, robot_model
+
+    path = Path(spec)
+    if not path.is_file():
+        raise ParapathInputError(
+            f"parapath info: {spec!r} is not a file (a config, robot TOML, MJCF or URDF file)"
+        )
+    suffix = path.suffix.lower()
+    if suffix in (".xml", ".urdf"):
+        return _mjcf_model({"file": str(path)}, None, "urdf" if suffix == ".urdf" else "mjcf")
+    raw = read_toml(path, "config")
+    rob = raw.get("robot") if "robot" in raw and isinstance(raw.get("robot"), dict) else None
+    if rob is None:
+        return load_robot_model(path)
+    rob = {k: v for k, v in rob.items() if k not in ("actuators", "payload")}
+    kind = rob.pop("kind", "capaman")
+    if kind in ("mjcf", "urdf"):
+        return _mjcf_model(rob, path.parent, kind)
+    return robot_model(kind, rob)
+
+
+def _cmd_info(args: argparse.Namespace) -> int:
+    robot = _info_robot(args.robot)
+    if not hasattr(robot, "audit"):
+        raise ParapathInputError(
+            f"parapath info audits robots from MJCF and URDF files; {robot.name} is a shipped "
+            "closed-form robot (docs/robots.md describes it)"
+        )
+    from .robots.mjcf.info import info_lines
+
+    con = _console()
+    for line in info_lines(robot):
+        con.print(line, soft_wrap=True, markup=False, highlight=False)
+    return 0
+
+
 def _cmd_animate(args: argparse.Namespace) -> int:
     from .reporting.animation import animate_result
 
@@ -745,6 +785,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="regeneration mode of the drives (default: the robot TOML's [actuators])",
     )
     sp.set_defaults(func=_cmd_torques)
+
+    sp = sub.add_parser(
+        "info", help="audit of an MJCF/URDF robot: mobility, internal motions, task keys"
+    )
+    sp.add_argument("robot", metavar="CONFIG|ROBOTFILE")
+    sp.set_defaults(func=_cmd_info)
 
     sp = sub.add_parser("verify", help="physics checks and MuJoCo agreement (PASS/FAIL)")
     sp.add_argument("--seed", type=_count, default=0)

@@ -172,7 +172,7 @@ PRESETS: dict[str, dict[str, Any]] = {
 }
 
 #: The preset a config starts from when it names none: by its robot kind.
-_DEFAULT_PRESET = {"capaman": "paper", "delta": "delta", "mjcf": "mjcf"}
+_DEFAULT_PRESET = {"capaman": "paper", "delta": "delta", "mjcf": "mjcf", "urdf": "mjcf"}
 
 _SCHEMA: dict[str, dict[str, tuple[type, ...]]] = {
     "task": {
@@ -560,11 +560,17 @@ def _limits_from_config(
     def rate(key: str) -> float | None:
         return None if key not in lim_in else float(lim_in[key]) * factor
 
+    # The robot file's effort limits (MJCF actuator forcerange, URDF effort), unless the
+    # config gives its own.
+    from_file = getattr(robot, "effort_limits", None)
+    t_lo, t_hi = effort(e_min), effort(e_max)
+    if from_file is not None and t_lo is None and t_hi is None:
+        t_lo, t_hi = (np.asarray(v, dtype=float) for v in from_file)
     return Limits(
         time_min=t_min,
         time_max=t_max,
-        torque_min=effort(e_min),
-        torque_max=effort(e_max),
+        torque_min=t_lo,
+        torque_max=t_hi,
         velocity_max=rate(rate_keys[0]),
         acceleration_max=rate(rate_keys[1]),
         jerk_max=rate(rate_keys[2]),
@@ -613,9 +619,8 @@ def problem_from_config(
             f"config 'robot.actuators' must be a table of drive settings, got {act_over!r}"
         )
     act_file: Mapping[str, Any] = {}
-    if rob.get("kind") == "mjcf":  # robot.file is the MJCF file, relative to the config
-        rob.pop("kind")
-        robot = _mjcf_model(rob, base_dir)
+    if rob.get("kind") in ("mjcf", "urdf"):  # robot.file: the file, relative to the config
+        robot = _mjcf_model(rob, base_dir, rob.pop("kind"))
     elif "file" in rob:
         if not isinstance(rob["file"], str):
             raise ParapathInputError(

@@ -10,6 +10,7 @@ kind        robot                                                  data
 ``capaman`` CaPaMan, the Cassino Parallel Manipulator (the paper)  ``capaman/data/*.toml``
 ``delta``   Delta robot (Clavel), IRB 360-1/1600 geometry          ``delta/data/delta.toml``
 ``mjcf``    any closed-chain MJCF model (``docs/mjcf.md``)          the user's MJCF file
+``urdf``    a URDF tree plus its loop closures (``docs/mjcf.md``)   the user's URDF file
 =========== ====================================================== =======================
 """
 
@@ -37,8 +38,10 @@ __all__ = [
 #: Registry keys of the robots parapath ships (with their data).
 ROBOT_KINDS: tuple[str, ...] = ("capaman", "delta")
 #: Every registry key: the shipped robots and ``"mjcf"`` (a robot from the user's file).
-MODEL_KINDS: tuple[str, ...] = (*ROBOT_KINDS, "mjcf")
-_MJCF_KEYS = ("file", "actuated", "platform", "name")
+MODEL_KINDS: tuple[str, ...] = (*ROBOT_KINDS, "mjcf", "urdf")
+#: Robots from the user's file (MjcfModel), their config keys.
+FILE_KINDS: tuple[str, ...] = ("mjcf", "urdf")
+_MJCF_KEYS = ("file", "actuated", "platform", "name", "lock", "closures")
 
 
 def _check_kind(kind: Any) -> str:
@@ -49,37 +52,49 @@ def _check_kind(kind: Any) -> str:
     return kind
 
 
-def _mjcf_model(over: Mapping[str, Any], base_dir: Path | None = None) -> RobotModel:
-    """``kind = "mjcf"``: ``file`` (relative to ``base_dir``), ``actuated``, optional
-    ``platform`` and ``name``."""
+def _mjcf_model(
+    over: Mapping[str, Any], base_dir: Path | None = None, kind: str = "mjcf"
+) -> RobotModel:
+    """``kind = "mjcf"`` or ``"urdf"``: ``file`` (relative to ``base_dir``), optional
+    ``actuated`` (joint names, or ``"from-file"``: the default when the file has
+    ``<actuator>`` elements), ``platform``, ``name``, ``lock`` (passive joints) and
+    ``closures`` (``[{frames = [a, b], type = "ball"}, ...]``)."""
     from .mjcf import MjcfModel
 
     unknown = sorted(set(over) - set(_MJCF_KEYS))
     if unknown:
         raise ParapathInputError(
-            f"unknown mjcf robot config key '{unknown[0]}'; allowed: {', '.join(_MJCF_KEYS)}"
+            f"unknown {kind} robot config key '{unknown[0]}'; allowed: {', '.join(_MJCF_KEYS)}"
         )
-    for key in ("file", "actuated"):
-        if key not in over:
-            raise ParapathInputError(
-                f"robot kind = 'mjcf' needs '{key}' (file = the MJCF path, actuated = the list "
-                "of actuated joint names)"
-            )
+    if "file" not in over:
+        raise ParapathInputError(
+            f"robot kind = '{kind}' needs 'file' (the {kind.upper()} path) and, unless the "
+            "file has <actuator> elements, 'actuated' (the list of actuated joint names)"
+        )
     file = over["file"]
     if not isinstance(file, str | Path):
-        raise ParapathInputError(f"mjcf robot 'file' = {file!r} must be a path (a string)")
+        raise ParapathInputError(f"{kind} robot 'file' = {file!r} must be a path (a string)")
     path = Path(file)
     if base_dir is not None and not path.is_absolute():
         path = base_dir / path
-    actuated = over["actuated"]
-    if not isinstance(actuated, list | tuple):
+    actuated = over.get("actuated")
+    if actuated is not None and actuated != "from-file" and not isinstance(actuated, list | tuple):
         raise ParapathInputError(
-            f"mjcf robot 'actuated' = {actuated!r} must be a list of joint names"
+            f"{kind} robot 'actuated' = {actuated!r} must be a list of joint names or "
+            '"from-file" (the file\'s <actuator> elements)'
         )
     for key in ("platform", "name"):
         if key in over and not isinstance(over[key], str):
-            raise ParapathInputError(f"mjcf robot '{key}' = {over[key]!r} must be a string")
-    return MjcfModel.from_file(path, list(actuated), over.get("platform"), over.get("name"))
+            raise ParapathInputError(f"{kind} robot '{key}' = {over[key]!r} must be a string")
+    return MjcfModel(
+        path,
+        actuated if actuated is None or isinstance(actuated, str) else list(actuated),
+        over.get("platform"),
+        over.get("name"),
+        urdf=kind == "urdf",
+        lock=over.get("lock") or (),
+        closures=over.get("closures") or (),
+    )
 
 
 def robot_model(kind: str = "capaman", overrides: Mapping[str, Any] | None = None) -> RobotModel:
@@ -87,7 +102,7 @@ def robot_model(kind: str = "capaman", overrides: Mapping[str, Any] | None = Non
 
     Parameters
     ----------
-    kind : {"capaman", "delta", "mjcf"}
+    kind : {"capaman", "delta", "mjcf", "urdf"}
     overrides : mapping, optional
         The robot's config section without ``kind``: any subset of its TOML keys
         (``docs/robots.md``); for the Delta also ``forearm_model = "rigid" | "lumped"``;
@@ -97,8 +112,8 @@ def robot_model(kind: str = "capaman", overrides: Mapping[str, Any] | None = Non
     kind = _check_kind(kind)
     over = dict(overrides or {})
     over.pop("actuators", None)  # the drives: parapath.actuators (config.problem_from_config)
-    if kind == "mjcf":
-        return _mjcf_model(over)
+    if kind in FILE_KINDS:
+        return _mjcf_model(over, kind=kind)
     if kind == "capaman":
         from .capaman import CapamanModel
         from .capaman.model import robot_from_config
@@ -133,6 +148,6 @@ def load_robot_model(spec: str | Path | None = None) -> RobotModel:
         raise ParapathInputError(f"robot file {spec}: 'robot' must be a table")
     data = dict(section)
     kind = data.pop("kind", "capaman")
-    if kind == "mjcf":  # its MJCF file is relative to the robot file
-        return _mjcf_model(data, Path(spec).parent)
+    if kind in FILE_KINDS:  # its MJCF or URDF file is relative to the robot file
+        return _mjcf_model(data, Path(spec).parent, kind)
     return robot_model(_check_kind(kind), data)

@@ -45,6 +45,14 @@ def _tau(robot: RobotModel, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> n
     return mo.tau.T.reshape(shape)
 
 
+def _dissipated(robot: RobotModel, q: np.ndarray, qd: np.ndarray) -> np.ndarray | None:
+    """Power (...,), W, that the robot's dampers dissipate, or None (no dampers): robots
+    from a file with joint damping (``MjcfModel.dissipated_power``)."""
+    if not getattr(robot, "has_damping", False):
+        return None
+    return np.asarray(robot.dissipated_power(q, qd), dtype=float)  # type: ignore[attr-defined]
+
+
 def _potential(robot: RobotModel, q: np.ndarray) -> np.ndarray:
     return robot.mechanical_energy(q, np.zeros_like(q))
 
@@ -101,6 +109,9 @@ def power_balance_check(robot: Any, *, seed: int = 0, n_motions: int = 3) -> Che
         motion = _sinusoids(robot, seed + i)
         a, ad, add = motion(t)
         power = (_tau(robot, a, ad, add) * ad).sum(axis=-1)
+        lost = _dissipated(robot, a, ad)
+        if lost is not None:  # the dampers take this much of the actuators' power
+            power = power - lost
         de = np.zeros_like(t)
         for j, cj in zip(range(-4, 5), coef, strict=True):
             if cj:
@@ -108,11 +119,13 @@ def power_balance_check(robot: Any, *, seed: int = 0, n_motions: int = 3) -> Che
                 de += cj * robot.mechanical_energy(aa, aad)
         de /= h
         worst = max(worst, float(np.max(np.abs(power - de)) / np.max(np.abs(power))))
+    damped = getattr(robot, "has_damping", False)
     return CheckResult(
         "power balance",
         worst,
         1e-6,
-        "max |sum tau q_dot - d(K+V)/dt| / max |power| on seeded smooth motions",
+        "max |sum tau q_dot - d(K+V)/dt| / max |power| on seeded smooth motions"
+        + (" (minus the dampers' power v^T D v; V includes the springs)" if damped else ""),
     )
 
 
@@ -132,6 +145,9 @@ def path_independence_check(robot: Any) -> CheckResult:
             traj = polynomial_trajectory(start, end, duration, shape_c=c)
             a, ad, add = (traj.evaluate(u * duration, j) for j in range(3))
             power = (_tau(robot, a, ad, add) * ad).sum(axis=-1)
+            lost = _dissipated(robot, a, ad)
+            if lost is not None:  # work the dampers took: not stored in V
+                power = power - lost
             work = 0.5 * duration * float(np.dot(wts, power))
             # Relative to |Delta V|; without gravity Delta V = 0, so relative to the
             # absolute work of the move instead.
@@ -143,7 +159,8 @@ def path_independence_check(robot: Any) -> CheckResult:
         worst,
         1e-6,
         "max |net work - Delta V| / |Delta V| (or / absolute work if Delta V = 0) over 3 "
-        "shapes x 3 durations, the robot's reference move",
+        "shapes x 3 durations, the robot's reference move"
+        + (" (less the dampers' work)" if getattr(robot, "has_damping", False) else ""),
     )
 
 

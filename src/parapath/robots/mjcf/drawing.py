@@ -100,11 +100,21 @@ def _topology(robot: MjcfModel) -> dict[str, Any]:
     links: list[Link] = []
     slides: dict[str, tuple[int, np.ndarray, np.ndarray, np.ndarray]] = {}
     base: list[str] = []
+    kind, obj = robot._platform
+    pbody = int(m.site_bodyid[obj]) if kind == "site" else obj
+    # Bodies welded to the world (no joint up to it: CAD base plates and mounts) are the
+    # ground, not links; massless bodies without a joint (CAD frames) are not drawn.
+    fixed = np.zeros(m.nbody, dtype=bool)
+    fixed[0] = True
+    for b in range(1, m.nbody):
+        fixed[b] = fixed[m.body_parentid[b]] and m.body_jntnum[b] == 0
     for b in range(1, m.nbody):
         parent = int(m.body_parentid[b])
-        child = anchor(b)
         jnts = range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b])
-        if parent == 0:
+        if fixed[b] or (m.body_jntnum[b] == 0 and m.body_subtreemass[b] <= 0.0 and b != pbody):
+            continue
+        child = anchor(b)
+        if fixed[parent]:
             if m.body_jntnum[b] and m.jnt_type[m.body_jntadr[b]] != _FREE:
                 base.append(child)
             continue
@@ -141,8 +151,6 @@ def _topology(robot: MjcfModel) -> dict[str, Any]:
                 par = anchor(b)
                 length = float(np.linalg.norm(pos_of(sname) - pos_of(par)))
                 links.append(Link(f"{par}-{sname}", par, sname, length, "link"))
-    kind, obj = robot._platform
-    pbody = int(m.site_bodyid[obj]) if kind == "site" else obj
     centre = "platform_centre"
     points[centre] = (kind, obj) if kind == "site" else ("body", obj)
     plat_pts = list(sites_on.get(pbody, []))

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import os
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,7 +36,10 @@ import numpy as np
 from ...core.errors import ParapathInputError
 from ..base import Joint, JointKind, RobotMotion
 from ..skeleton import Skeleton
+from .audit import audit, refusal
+from .build import Closure, build_model, read_closures, read_lock
 from .ik import euler_zyx_from_matrix
+from .transmissions import FileActuator, moment_rows, read_actuators
 
 __all__ = ["MjcfModel"]
 
@@ -118,22 +121,25 @@ class MjcfModel:
     def __init__(
         self,
         path: str | os.PathLike[str],
-        actuated: Sequence[str],
+        actuated: Sequence[str] | str | None = None,
         platform: str | None = None,
         name: str | None = None,
         *,
         threads: int | None = None,
+        urdf: bool = False,
+        lock: Sequence[str] = (),
+        closures: Sequence[Closure | Mapping[str, Any]] = (),
     ) -> None:
         self.file = Path(path).resolve()
+        self.kind = "urdf" if urdf else "mjcf"
         if not self.file.is_file():
-            raise ParapathInputError(f"MJCF file {str(path)!r} does not exist")
-        try:
-            m = mujoco.MjModel.from_xml_path(str(self.file))
-        except ValueError as exc:
-            msg = " ".join(str(exc).split())
-            raise ParapathInputError(
-                f"MJCF file {self.file}: MuJoCo cannot load it: {msg}"
-            ) from None
+            raise ParapathInputError(f"{self.kind.upper()} file {str(path)!r} does not exist")
+        self.lock = read_lock(lock)
+        self.closures = read_closures(list(closures))
+        names = [] if isinstance(actuated, str) or actuated is None else list(actuated)
+        m = build_model(
+            self.file, urdf=urdf, lock=self.lock, closures=self.closures, actuated=names
+        )
         # Equality rows only, dense Jacobian: no contacts, joint limits or friction loss.
         m.opt.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
         m.opt.disableflags |= (
@@ -144,7 +150,17 @@ class MjcfModel:
         self.model = m
         self.name = name or m.names[: m.names.index(b"\0")].decode() or self.file.stem
         self._threads = 1 if threads is None else max(1, int(threads))
-        self._actuated = self._read_actuated(actuated)
+        self._from_file = (actuated is None and m.nu > 0) or actuated == "from-file"
+        self.file_actuators: tuple[FileActuator, ...] = ()
+        if self._from_file:
+            self.file_actuators = read_actuators(m, self.file.name)
+            if not self.file_actuators:
+                raise ParapathInputError(
+                    f"robot file {self.file.name}: actuated = 'from-file', but the file has no "
+                    "<actuator> elements; name the actuated joints (actuated = [...])"
+                )
+            actuated = [a.joint for a in self.file_actuators]
+        self._actuated = self._read_actuated(actuated or [])
         self._platform = self._read_platform(platform)
         self._platform_name = platform
         act = [self._joint_id(j.name) for j in self._actuated]
@@ -196,6 +212,10 @@ class MjcfModel:
         self._chol_floor = 1e-14 * float(np.sum(jp0 * jp0)) / max(min(jp0.shape), 1) + 1e-300
         self._home = self._find_home()
         self._structure()
+        self.audit = audit(self)
+        why = refusal(self, self.audit)
+        if why is not None:
+            raise ParapathInputError(why)
         check = self._custom("parapath_check_region", 2 * self.n)
         if check is None:
             lo = np.array([j.lower for j in self._actuated])
@@ -209,6 +229,7 @@ class MjcfModel:
             lo, hi = self._region
             move = np.r_[lo + 0.25 * (hi - lo), lo + 0.75 * (hi - lo)]
         self._move = (move[: self.n].copy(), move[self.n :].copy())
+        self._ratio, self._effort_limits = self._transmissions()
 
     @classmethod
     def from_file(
@@ -352,16 +373,8 @@ class MjcfModel:
         #: Pivot floor of the Newton steps' Cholesky factorisation (1e-14 of the mean
         #: pivot at the home pose).
         self._chol_floor = 1e-14 * float(np.trace(normal)) / max(normal.shape[0], 1) + 1e-300
-        s_all = np.linalg.svd(jac, compute_uv=False) if jac.size else np.zeros(0)
         s_p = np.linalg.svd(jp * self._col_scale[self._pdof], compute_uv=False)
-        rank_all = int(np.sum(s_all > _RCOND * (s_all[0] if s_all.size else 0.0)))
         self._rank = int(np.sum(s_p > _RCOND * (s_p[0] if s_p.size else 0.0)))
-        if rank_all > self._rank:
-            raise ParapathInputError(
-                f"MJCF file {self.file.name}: the actuated joints "
-                f"{[j.name for j in self.actuated]} are not independent at the home pose (the "
-                "closure constrains them); actuate fewer or other joints"
-            )
         #: Internal motions: passive motions the closure leaves free (e.g. a rod between
         #: two ball joints spinning about its axis), moved with minimum kinetic energy.
         self.n_internal = int(self._pdof.size - self._rank)
@@ -370,6 +383,68 @@ class MjcfModel:
         d = mujoco.MjData(self.model)
         d.qpos[:] = qpos
         return _Work(d, qpos.copy())
+
+    def _transmissions(self) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
+        """Transmission ratios r (n,) of the file's actuators (ones for named joints) and
+        the effort limits at the coordinates (forcerange x r; for named joints the joints'
+        actuatorfrcrange, a URDF's effort limit), or None."""
+        m = self.model
+        if not self.file_actuators:
+            ids = [self._joint_id(j.name) for j in self._actuated]
+            if all(m.jnt_actfrclimited[j] for j in ids):
+                lim = np.array([m.jnt_actfrcrange[j] for j in ids], dtype=float)
+                return np.ones(self.n), (lim[:, 0].copy(), lim[:, 1].copy())
+            return np.ones(self.n), None
+        rows = moment_rows(m, self.file_actuators)
+        qa = self._region[0] + np.linspace(0.0, 1.0, 5)[:, None] * (
+            self._region[1] - self._region[0]
+        )
+        b = self._positions(np.vstack([self._home[self._aqpos], qa]))
+        gp = self._passive_solve(b, -b.jac[:, :, self._adof], None)
+        g = np.zeros((gp.shape[0], m.nv, self.n))
+        g[:, self._adof] = np.eye(self.n)
+        g[:, self._pdof] = gp
+        ag = np.einsum("kv,mva->mka", rows, g)[b.ok]
+        ratio = ag[0].diagonal().copy()
+        off = ag - ratio[None, :, None] * np.eye(self.n)
+        scale = float(np.abs(ratio).max(initial=0.0))
+        for k, a in enumerate(self.file_actuators):
+            if not abs(ratio[k]) > 1e-9 * scale or float(np.abs(off[:, k]).max()) > 1e-9 * scale:
+                moved = [
+                    self._actuated[j].name
+                    for j in range(self.n)
+                    if np.abs(ag[:, k, j]).max() > 1e-9 * scale
+                ]
+                raise ParapathInputError(
+                    f"robot file {self.file.name}: actuator {a.name!r} ({a.transmission} "
+                    f"{a.target!r}) moves the coordinates {moved}, not {a.joint!r} alone, or with "
+                    "a ratio that changes with the pose; parapath needs one coordinate per "
+                    "actuator: name the actuated joints instead (actuated = [...])"
+                )
+        if not all(a.forcerange for a in self.file_actuators):
+            return ratio, None
+        fr = np.array([a.forcerange for a in self.file_actuators], dtype=float) * ratio[:, None]
+        return ratio, (fr.min(axis=1), fr.max(axis=1))
+
+    @property
+    def effort_limits(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Lower and upper efforts (n,) at the actuated coordinates (N m or N) that the file
+        gives (actuator ``forcerange`` times the transmission ratio, or the joints'
+        ``actuatorfrcrange``), or None; a config's ``[limits]`` overrides them."""
+        if self._effort_limits is None:
+            return None
+        return self._effort_limits[0].copy(), self._effort_limits[1].copy()
+
+    @property
+    def transmission_ratios(self) -> np.ndarray:
+        """d(actuator length)/d(coordinate) (n,) of the file's actuators (ones for joints)."""
+        return self._ratio.copy()
+
+    def actuator_efforts(self, tau: np.ndarray) -> np.ndarray:
+        """Efforts at the file's actuators (n, ...) of coordinate efforts tau (n, ...):
+        tau / ratio (the actuator force or torque before its gear)."""
+        t = np.asarray(tau, dtype=float)
+        return t / self._ratio.reshape((-1,) + (1,) * (t.ndim - 1))
 
     # -- the protocol's members -------------------------------------------------------
 
@@ -408,6 +483,9 @@ class MjcfModel:
             and other._actuated == self._actuated
             and other._platform == self._platform
             and other.name == self.name
+            and other.kind == self.kind
+            and other.lock == self.lock
+            and other.closures == self.closures
         )
 
     __hash__ = None  # type: ignore[assignment]
@@ -418,7 +496,12 @@ class MjcfModel:
 
     def to_config(self) -> dict[str, Any]:
         """``{"file": <absolute path>, "actuated": [...], "platform": ..., "name": ...}``."""
-        out: dict[str, Any] = {"file": str(self.file), "actuated": [j.name for j in self.actuated]}
+        acts: Any = "from-file" if self._from_file else [j.name for j in self.actuated]
+        out: dict[str, Any] = {"file": str(self.file), "actuated": acts}
+        if self.lock:
+            out["lock"] = list(self.lock)
+        if self.closures:
+            out["closures"] = [c.to_config() for c in self.closures]
         if self._platform_name is not None:
             out["platform"] = self._platform_name
         out["name"] = self.name
@@ -821,8 +904,26 @@ class MjcfModel:
         shape = (*q.shape[:-1], 3)
         return pos.reshape(shape), ang.reshape(shape)
 
+    @property
+    def has_damping(self) -> bool:
+        """The file has joint damping (which :meth:`dissipated_power` accounts for)."""
+        return bool(np.any(self.model.dof_damping > 0))
+
+    def dissipated_power(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Power (...,), W, that the joint dampers of the file take out of the mechanism,
+        ``v^T diag(damping) v`` with the closure velocities v (0 without damping)."""
+        q = np.asarray(q, dtype=float)
+        qr, qdr = self._rows(q, "q"), self._rows(np.broadcast_to(qd, q.shape), "qd")
+        with np.errstate(all="ignore"):
+            b, qvel = self._closure(qr, qdr, None)
+            out = np.where(
+                b.ok, np.einsum("mi,i,mi->m", qvel, self.model.dof_damping, qvel), np.nan
+            )
+        return out.reshape(q.shape[:-1])
+
     def mechanical_energy(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """Kinetic plus potential energy (...,), J: ``mj_energyPos`` at the closed pose plus
+        """Kinetic plus potential energy (...,), J: ``mj_energyPos`` (gravity and the
+        file's springs) at the closed pose plus
         qvel^T M qvel / 2 (what ``mj_energyVel`` computes) with the closure velocities;
         no inverse dynamics."""
         q = np.asarray(q, dtype=float)
