@@ -169,7 +169,8 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     import numpy as np
 
     from .core.validation import check_real
-    from .robots.capaman.kinematics import forward_kinematics, inverse_kinematics_position
+    from .robots.capaman.inverse_kinematics import inverse_kinematics_position
+    from .robots.capaman.kinematics import forward_kinematics
 
     robot = _robot(args.robot)
     args.position_mm = _three(args.position_mm, "coordinates in millimetres (X Y Z)")
@@ -366,7 +367,7 @@ def _cli_actuators(robot, args: argparse.Namespace):
     ``--regeneration`` if given; None for a robot without drive data (no electrical rows),
     unless ``--regeneration`` asks for them."""
     from .actuators import robot_actuators, shipped_actuator_config
-    from .core.errors import read_toml
+    from .core.validation import read_toml
 
     section = None
     if args.robot is not None and Path(args.robot).is_file():
@@ -431,8 +432,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     from .config import load_config
     from .core.validation import METHOD_OPTIONS, check_options
     from .optimizers import METHODS, minimize
-    from .reporting.folders import check_not_interrupted
-    from .reporting.html import check_output_dir, staged_output_dir
+    from .reporting.folders import check_not_interrupted, check_output_dir, staged_output_dir
     from .reporting.outputs import result_to_dict, write_json, write_trajectory_csv
 
     problem, cfg = load_config(args.config)
@@ -534,8 +534,7 @@ def _cmd_pareto(args: argparse.Namespace) -> int:
     from .config import load_config
     from .optimizers import pareto
     from .reporting.figures import pareto_figure, save_figure
-    from .reporting.folders import check_not_interrupted
-    from .reporting.html import check_output_dir, staged_output_dir
+    from .reporting.folders import check_not_interrupted, check_output_dir, staged_output_dir
     from .reporting.outputs import write_json
 
     problem, cfg = load_config(args.config)
@@ -598,14 +597,14 @@ def _cmd_pareto(args: argparse.Namespace) -> int:
 
 
 def _cmd_paper(args: argparse.Namespace) -> int:
-    from .studies.paper import reproduce
+    from .studies.paper import pipeline
     from .studies.paper.settings import QUICK_SETTINGS, PaperSettings
 
     quick: dict[str, Any] = dict(QUICK_SETTINGS) if args.quick else {}
     st = PaperSettings(seed=args.seed, method=args.method, budget=args.budget, **quick)
     con = _console()
     log = None if args.quiet else (lambda msg: con.print(msg, soft_wrap=True))
-    run = reproduce.reproduce_paper(
+    run = pipeline.reproduce_paper(
         args.out, st, progress=_interactive(args), log=log, force=args.force
     )
     con.print(
@@ -636,6 +635,46 @@ def _cmd_delta(args: argparse.Namespace) -> int:
             f"the cycle of {bad} fails the dense check (written to {args.out} for "
             "inspection): raise --budget"
         )
+    return 0
+
+
+def _info_robot(spec: str):
+    """The robot of ``parapath info``: an MJCF (.xml) or URDF (.urdf) file, a robot TOML or
+    a config TOML (its [robot] section, files relative to it)."""
+    from .core.validation import read_toml
+    from .robots import _mjcf_model, load_robot_model, robot_model
+
+    path = Path(spec)
+    if not path.is_file():
+        raise ParapathInputError(
+            f"parapath info: {spec!r} is not a file (a config, robot TOML, MJCF or URDF file)"
+        )
+    suffix = path.suffix.lower()
+    if suffix in (".xml", ".urdf"):
+        return _mjcf_model({"file": str(path)}, None, "urdf" if suffix == ".urdf" else "mjcf")
+    raw = read_toml(path, "config")
+    rob = raw.get("robot") if "robot" in raw and isinstance(raw.get("robot"), dict) else None
+    if rob is None:
+        return load_robot_model(path)
+    rob = {k: v for k, v in rob.items() if k not in ("actuators", "payload")}
+    kind = rob.pop("kind", "capaman")
+    if kind in ("mjcf", "urdf"):
+        return _mjcf_model(rob, path.parent, kind)
+    return robot_model(kind, rob)
+
+
+def _cmd_info(args: argparse.Namespace) -> int:
+    robot = _info_robot(args.robot)
+    if not hasattr(robot, "audit"):
+        raise ParapathInputError(
+            f"parapath info audits robots from MJCF and URDF files; {robot.name} is a shipped "
+            "closed-form robot (docs/robots.md describes it)"
+        )
+    from .robots.mjcf.info import info_lines
+
+    con = _console()
+    for line in info_lines(robot):
+        con.print(line, soft_wrap=True, markup=False, highlight=False)
     return 0
 
 
@@ -747,6 +786,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="regeneration mode of the drives (default: the robot TOML's [actuators])",
     )
     sp.set_defaults(func=_cmd_torques)
+
+    sp = sub.add_parser(
+        "info", help="audit of an MJCF/URDF robot: mobility, internal motions, task keys"
+    )
+    sp.add_argument("robot", metavar="CONFIG|ROBOTFILE")
+    sp.set_defaults(func=_cmd_info)
 
     sp = sub.add_parser("verify", help="physics checks and MuJoCo agreement (PASS/FAIL)")
     sp.add_argument("--seed", type=_count, default=0)
