@@ -3,7 +3,7 @@
 Robots plug in through a protocol: CaPaMan (the Cassino Parallel Manipulator, the paper's
 robot) and the Delta robot ship. One module per concept: :mod:`~parapath.robots` (the
 protocol, the registry, one package per robot), :mod:`~parapath.trajectory`,
-:mod:`~parapath.problem`, :mod:`~parapath.continuous`, :mod:`~parapath.config`,
+:mod:`~parapath.problem`, :mod:`~parapath.config`,
 :mod:`~parapath.optimizers`, :mod:`~parapath.verification.physics`, :mod:`~parapath.reporting`,
 :mod:`~parapath.studies.paper`, :mod:`~parapath.cli`. Units are SI throughout (m, kg, s, rad, N m).
 """
@@ -24,16 +24,16 @@ _LAZY = {
     "ParapathInputError": "core.errors",
     "check_configuration": "robots.capaman.kinematics",
     "forward_kinematics": "robots.capaman.kinematics",
-    "inverse_kinematics_plane": "robots.capaman.kinematics",
-    "inverse_kinematics_position": "robots.capaman.kinematics",
+    "inverse_kinematics_plane": "robots.capaman.inverse_kinematics",
+    "inverse_kinematics_position": "robots.capaman.inverse_kinematics",
     "motion_kinematics": "robots.capaman.kinematics",
     "Result": "optimizers",
     "minimize": "optimizers",
     "pareto": "optimizers",
     "EnergyMeasure": "problem",
     "Limits": "problem",
-    "PathLimits": "path",
-    "cycle_summary": "pick_place",
+    "PathLimits": "problem",
+    "cycle_summary": "problem",
     "Task": "problem",
     "TrajectoryProblem": "problem",
     "Geometry": "robots.capaman.model",
@@ -62,7 +62,7 @@ def __dir__() -> list[str]:
     return sorted([*globals(), *_LAZY])
 
 
-__version__ = "0.1.0"
+from .core.version import __version__ as __version__  # noqa: E402
 
 __all__ = [
     "PAPER_WEIGHTS",

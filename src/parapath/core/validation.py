@@ -14,6 +14,7 @@ import math
 import numbers
 import os
 import stat
+import tomllib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -421,3 +422,24 @@ def check_input_file(path: str | os.PathLike[str], what: str, kind: str = "TOML"
         raise ParapathInputError(
             f"{what} '{p}' is not UTF-8 text (byte {exc.start}): save it as UTF-8"
         ) from None
+
+
+def read_toml(path: str | Path, what: str) -> dict[str, Any]:
+    """Parse a TOML file; a missing, unreadable, binary, huge, too deeply nested or invalid
+    file is a ParapathInputError (see :func:`check_input_file`).
+
+    ``what`` names the file in the message (e.g. ``"robot file"``).
+    """
+    p = Path(path)
+    text = check_input_file(p, what)
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParapathInputError(f"{what} '{p}' is not valid TOML: {exc}") from None
+    except RecursionError:  # tomllib recurses once per level of nesting
+        raise ParapathInputError(
+            f"{what} '{p}' nests tables or arrays over {MAX_NESTING} levels deep: is it the "
+            "right file?"
+        ) from None
+    check_nesting(data, f"{what} '{p}'")
+    return data

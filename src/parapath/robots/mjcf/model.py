@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import os
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
@@ -34,9 +34,13 @@ import numpy as np
 
 from ...core.errors import ParapathInputError
 from ..base import Joint, JointKind, RobotMotion
-from ..skeleton import Link, Skeleton
+from ..skeleton import Skeleton
+from .audit import audit, refusal
+from .build import Closure, build_model, read_closures, read_lock
+from .ik import euler_zyx_from_matrix
+from .transmissions import FileActuator, moment_rows, read_actuators
 
-__all__ = ["MjcfModel", "euler_zyx_from_matrix"]
+__all__ = ["MjcfModel"]
 
 _EQ = int(mujoco.mjtConstraint.mjCNSTR_EQUALITY)
 _HINGE = int(mujoco.mjtJoint.mjJNT_HINGE)
@@ -59,32 +63,6 @@ _RCOND = 1e-9
 _FD_STEP = 1e-5
 #: States per thread below which a batch is solved on the calling thread.
 _MIN_CHUNK = 64
-
-
-def euler_zyx_from_matrix(rotation: np.ndarray) -> np.ndarray:
-    """(yaw, pitch, roll) (..., 3), rad, of R = Rz(yaw) Ry(pitch) Rx(roll) (..., 3, 3)."""
-    r = np.asarray(rotation, dtype=float)
-    yaw = np.arctan2(r[..., 1, 0], r[..., 0, 0])
-    pitch = -np.arcsin(np.clip(r[..., 2, 0], -1.0, 1.0))
-    roll = np.arctan2(r[..., 2, 1], r[..., 2, 2])
-    return np.stack([yaw, pitch, roll], axis=-1)
-
-
-def _matrix_from_euler_zyx(a: np.ndarray) -> np.ndarray:
-    cy, sy, cp, sp, cr, sr = (
-        np.cos(a[0]),
-        np.sin(a[0]),
-        np.cos(a[1]),
-        np.sin(a[1]),
-        *(
-            np.cos(a[2]),
-            np.sin(a[2]),
-        ),
-    )
-    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
-    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
-    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
-    return rz @ ry @ rx
 
 
 @dataclass
@@ -142,23 +120,26 @@ class MjcfModel:
     def __init__(
         self,
         path: str | os.PathLike[str],
-        actuated: Sequence[str],
+        actuated: Sequence[str] | str | None = None,
         platform: str | None = None,
         name: str | None = None,
         *,
         threads: int | None = None,
+        urdf: bool = False,
+        lock: Sequence[str] = (),
+        closures: Sequence[Closure | Mapping[str, Any]] = (),
     ) -> None:
         from .files import check_mjcf_file
 
+        self.kind = "urdf" if urdf else "mjcf"
         # A folder, a device, a file too large, an XML bomb: refused before MuJoCo reads it.
         self.file = check_mjcf_file(path)
-        try:
-            m = mujoco.MjModel.from_xml_path(str(self.file))
-        except ValueError as exc:
-            msg = " ".join(str(exc).split())
-            raise ParapathInputError(
-                f"MJCF file {self.file}: MuJoCo cannot load it: {msg}"
-            ) from None
+        self.lock = read_lock(lock)
+        self.closures = read_closures(list(closures))
+        names = [] if isinstance(actuated, str) or actuated is None else list(actuated)
+        m = build_model(
+            self.file, urdf=urdf, lock=self.lock, closures=self.closures, actuated=names
+        )
         # Equality rows only, dense Jacobian: no contacts, joint limits or friction loss.
         m.opt.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
         m.opt.disableflags |= (
@@ -169,7 +150,17 @@ class MjcfModel:
         self.model = m
         self.name = name or m.names[: m.names.index(b"\0")].decode() or self.file.stem
         self._threads = 1 if threads is None else max(1, int(threads))
-        self._actuated = self._read_actuated(actuated)
+        self._from_file = (actuated is None and m.nu > 0) or actuated == "from-file"
+        self.file_actuators: tuple[FileActuator, ...] = ()
+        if self._from_file:
+            self.file_actuators = read_actuators(m, self.file.name)
+            if not self.file_actuators:
+                raise ParapathInputError(
+                    f"robot file {self.file.name}: actuated = 'from-file', but the file has no "
+                    "<actuator> elements; name the actuated joints (actuated = [...])"
+                )
+            actuated = [a.joint for a in self.file_actuators]
+        self._actuated = self._read_actuated(actuated or [])
         self._platform = self._read_platform(platform)
         self._platform_name = platform
         act = [self._joint_id(j.name) for j in self._actuated]
@@ -219,14 +210,18 @@ class MjcfModel:
         self._nrows = int(probe.nefc)
         if m.neq == 0 or self._nrows == 0:
             raise ParapathInputError(
-                f"MJCF file {self.file.name} has no loop closure (no active <equality> "
-                "connect or weld): parapath's MJCF robots are closed chains; add the "
-                "equalities that close the loops (docs/mjcf.md)"
+                f"{self.kind.upper()} file {self.file.name} has no loop closure (no active "
+                "<equality> connect or weld): parapath's MJCF robots are closed chains; add "
+                "the equalities that close the loops (docs/mjcf.md)"
             )
         jp0 = self._jac(probe)[:, self._pdof]
         self._chol_floor = 1e-14 * float(np.sum(jp0 * jp0)) / max(min(jp0.shape), 1) + 1e-300
         self._home = self._find_home()
         self._structure()
+        self.audit = audit(self)
+        why = refusal(self, self.audit)
+        if why is not None:
+            raise ParapathInputError(why)
         check = self._custom("parapath_check_region", 2 * self.n)
         if check is None:
             lo = np.array([j.lower for j in self._actuated])
@@ -240,6 +235,7 @@ class MjcfModel:
             lo, hi = self._region
             move = np.r_[lo + 0.25 * (hi - lo), lo + 0.75 * (hi - lo)]
         self._move = (move[: self.n].copy(), move[self.n :].copy())
+        self._ratio, self._effort_limits = self._transmissions()
 
     @classmethod
     def from_file(
@@ -383,16 +379,8 @@ class MjcfModel:
         #: Pivot floor of the Newton steps' Cholesky factorisation (1e-14 of the mean
         #: pivot at the home pose).
         self._chol_floor = 1e-14 * float(np.trace(normal)) / max(normal.shape[0], 1) + 1e-300
-        s_all = np.linalg.svd(jac, compute_uv=False) if jac.size else np.zeros(0)
         s_p = np.linalg.svd(jp * self._col_scale[self._pdof], compute_uv=False)
-        rank_all = int(np.sum(s_all > _RCOND * (s_all[0] if s_all.size else 0.0)))
         self._rank = int(np.sum(s_p > _RCOND * (s_p[0] if s_p.size else 0.0)))
-        if rank_all > self._rank:
-            raise ParapathInputError(
-                f"MJCF file {self.file.name}: the actuated joints "
-                f"{[j.name for j in self.actuated]} are not independent at the home pose (the "
-                "closure constrains them); actuate fewer or other joints"
-            )
         #: Internal motions: passive motions the closure leaves free (e.g. a rod between
         #: two ball joints spinning about its axis), moved with minimum kinetic energy.
         self.n_internal = int(self._pdof.size - self._rank)
@@ -401,6 +389,68 @@ class MjcfModel:
         d = mujoco.MjData(self.model)
         d.qpos[:] = qpos
         return _Work(d, qpos.copy())
+
+    def _transmissions(self) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
+        """Transmission ratios r (n,) of the file's actuators (ones for named joints) and
+        the effort limits at the coordinates (forcerange x r; for named joints the joints'
+        actuatorfrcrange, a URDF's effort limit), or None."""
+        m = self.model
+        if not self.file_actuators:
+            ids = [self._joint_id(j.name) for j in self._actuated]
+            if all(m.jnt_actfrclimited[j] for j in ids):
+                lim = np.array([m.jnt_actfrcrange[j] for j in ids], dtype=float)
+                return np.ones(self.n), (lim[:, 0].copy(), lim[:, 1].copy())
+            return np.ones(self.n), None
+        rows = moment_rows(m, self.file_actuators)
+        qa = self._region[0] + np.linspace(0.0, 1.0, 5)[:, None] * (
+            self._region[1] - self._region[0]
+        )
+        b = self._positions(np.vstack([self._home[self._aqpos], qa]))
+        gp = self._passive_solve(b, -b.jac[:, :, self._adof], None)
+        g = np.zeros((gp.shape[0], m.nv, self.n))
+        g[:, self._adof] = np.eye(self.n)
+        g[:, self._pdof] = gp
+        ag = np.einsum("kv,mva->mka", rows, g)[b.ok]
+        ratio = ag[0].diagonal().copy()
+        off = ag - ratio[None, :, None] * np.eye(self.n)
+        scale = float(np.abs(ratio).max(initial=0.0))
+        for k, a in enumerate(self.file_actuators):
+            if not abs(ratio[k]) > 1e-9 * scale or float(np.abs(off[:, k]).max()) > 1e-9 * scale:
+                moved = [
+                    self._actuated[j].name
+                    for j in range(self.n)
+                    if np.abs(ag[:, k, j]).max() > 1e-9 * scale
+                ]
+                raise ParapathInputError(
+                    f"robot file {self.file.name}: actuator {a.name!r} ({a.transmission} "
+                    f"{a.target!r}) moves the coordinates {moved}, not {a.joint!r} alone, or with "
+                    "a ratio that changes with the pose; parapath needs one coordinate per "
+                    "actuator: name the actuated joints instead (actuated = [...])"
+                )
+        if not all(a.forcerange for a in self.file_actuators):
+            return ratio, None
+        fr = np.array([a.forcerange for a in self.file_actuators], dtype=float) * ratio[:, None]
+        return ratio, (fr.min(axis=1), fr.max(axis=1))
+
+    @property
+    def effort_limits(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """Lower and upper efforts (n,) at the actuated coordinates (N m or N) that the file
+        gives (actuator ``forcerange`` times the transmission ratio, or the joints'
+        ``actuatorfrcrange``), or None; a config's ``[limits]`` overrides them."""
+        if self._effort_limits is None:
+            return None
+        return self._effort_limits[0].copy(), self._effort_limits[1].copy()
+
+    @property
+    def transmission_ratios(self) -> np.ndarray:
+        """d(actuator length)/d(coordinate) (n,) of the file's actuators (ones for joints)."""
+        return self._ratio.copy()
+
+    def actuator_efforts(self, tau: np.ndarray) -> np.ndarray:
+        """Efforts at the file's actuators (n, ...) of coordinate efforts tau (n, ...):
+        tau / ratio (the actuator force or torque before its gear)."""
+        t = np.asarray(tau, dtype=float)
+        return t / self._ratio.reshape((-1,) + (1,) * (t.ndim - 1))
 
     # -- the protocol's members -------------------------------------------------------
 
@@ -439,6 +489,9 @@ class MjcfModel:
             and other._actuated == self._actuated
             and other._platform == self._platform
             and other.name == self.name
+            and other.kind == self.kind
+            and other.lock == self.lock
+            and other.closures == self.closures
         )
 
     __hash__ = None  # type: ignore[assignment]
@@ -449,7 +502,12 @@ class MjcfModel:
 
     def to_config(self) -> dict[str, Any]:
         """``{"file": <absolute path>, "actuated": [...], "platform": ..., "name": ...}``."""
-        out: dict[str, Any] = {"file": str(self.file), "actuated": [j.name for j in self.actuated]}
+        acts: Any = "from-file" if self._from_file else [j.name for j in self.actuated]
+        out: dict[str, Any] = {"file": str(self.file), "actuated": acts}
+        if self.lock:
+            out["lock"] = list(self.lock)
+        if self.closures:
+            out["closures"] = [c.to_config() for c in self.closures]
         if self._platform_name is not None:
             out["platform"] = self._platform_name
         out["name"] = self.name
@@ -852,8 +910,26 @@ class MjcfModel:
         shape = (*q.shape[:-1], 3)
         return pos.reshape(shape), ang.reshape(shape)
 
+    @property
+    def has_damping(self) -> bool:
+        """The file has joint damping (which :meth:`dissipated_power` accounts for)."""
+        return bool(np.any(self.model.dof_damping > 0))
+
+    def dissipated_power(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Power (...,), W, that the joint dampers of the file take out of the mechanism,
+        ``v^T diag(damping) v`` with the closure velocities v (0 without damping)."""
+        q = np.asarray(q, dtype=float)
+        qr, qdr = self._rows(q, "q"), self._rows(np.broadcast_to(qd, q.shape), "qd")
+        with np.errstate(all="ignore"):
+            b, qvel = self._closure(qr, qdr, None)
+            out = np.where(
+                b.ok, np.einsum("mi,i,mi->m", qvel, self.model.dof_damping, qvel), np.nan
+            )
+        return out.reshape(q.shape[:-1])
+
     def mechanical_energy(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """Kinetic plus potential energy (...,), J: ``mj_energyPos`` at the closed pose plus
+        """Kinetic plus potential energy (...,), J: ``mj_energyPos`` (gravity and the
+        file's springs) at the closed pose plus
         qvel^T M qvel / 2 (what ``mj_energyVel`` computes) with the closure velocities;
         no inverse dynamics."""
         q = np.asarray(q, dtype=float)
@@ -871,227 +947,14 @@ class MjcfModel:
         orientation: np.ndarray | None = None,
     ) -> np.ndarray:
         """Actuated coordinates (n,) that put the platform frame at ``position`` (3,), m,
-        and, if given, at Z-Y-X angles ``orientation`` (3,), rad.
+        and, if given, at Z-Y-X angles ``orientation`` (3,), rad
+        (:func:`.ik.inverse_kinematics`)."""
+        from .ik import inverse_kinematics
 
-        Gauss-Newton on all coordinates with the closure residual and the pose error
-        stacked (minimum-norm steps), started from the assembly at ``reference`` (n,)
-        (default: the home pose). Raises ``ParapathInputError`` naming the pose if it is
-        not reached or needs actuated coordinates outside their ranges.
-        """
-        target = np.asarray(position, dtype=float)
-        if target.shape != (3,) or not np.all(np.isfinite(target)):
-            raise ParapathInputError(
-                f"platform position {position!r} must be 3 finite numbers (m)"
-            )
-        rot_t = None
-        if orientation is not None:
-            ang = np.asarray(orientation, dtype=float)
-            if ang.shape != (3,) or not np.all(np.isfinite(ang)):
-                raise ParapathInputError(
-                    f"platform orientation {orientation!r} must be 3 finite Z-Y-X angles (rad)"
-                )
-            rot_t = _matrix_from_euler_zyx(ang)
-        where = f"platform position {np.round(target * 1e3, 3).tolist()} mm" + (
-            ""
-            if orientation is None
-            else f", angles {np.round(np.degrees(np.asarray(orientation)), 3).tolist()} deg"
-        )
-        m = self.model
-        work = self._new_work(self._home)
-        qa = self._home[self._aqpos].copy()
-        if reference is not None:
-            ref = np.asarray(reference, dtype=float)
-            if ref.shape == (self.n,) and self._assemble(work, ref):
-                qa = ref.copy()
-        kind, obj = self._platform
-        body = int(m.site_bodyid[obj]) if kind == "site" else obj
-        jacp = np.zeros((3, m.nv))
-        jacr = np.zeros((3, m.nv))
-        tol = _TOL * self.length_scale
-        converged = False
-        # Gauss-Newton in the actuated coordinates; the passive ones follow by the closure
-        # (continuation from the previous iterate: the assembly mode of the reference).
-        for _ in range(2 * _MAX_ITER):
-            if not self._assemble(work, qa):
-                break
-            d = work.data
-            p, r = self._platform_frame(d)
-            err = [p - target] if rot_t is None else [p - target, _world_rotvec(r, rot_t)]
-            e = np.concatenate(err)
-            if float(np.abs(e).max()) < tol:
-                converged = True
-                break
-            jac = self._jac(d)
-            gp = -np.linalg.lstsq(jac[:, self._pdof], jac[:, self._adof], rcond=_RCOND)[0]
-            mujoco.mj_jac(m, d, jacp, jacr, p, body)
-            rows = [jacp] if rot_t is None else [jacp, jacr]
-            jpose = np.vstack([j[:, self._adof] + j[:, self._pdof] @ gp for j in rows])
-            step = -np.linalg.lstsq(jpose, e, rcond=_RCOND)[0]
-            big = float(np.max(np.abs(step * self._act_scale)))
-            if big > 0.2:
-                step *= 0.2 / big
-            qa = qa + step
-        if not converged:
-            raise ParapathInputError(
-                f"{where} is out of the {self.name} robot's reach (no assembly found from the "
-                "reference pose); choose a pose inside the workspace"
-            )
-        for j, v in zip(self.actuated, qa, strict=True):
-            if not j.lower <= v <= j.upper:
-                f = j.kind.display_factor
-                raise ParapathInputError(
-                    f"{where} needs {j.name} = {v * f:.6g} {j.kind.display_unit}, outside "
-                    f"[{j.lower * f:.6g}, {j.upper * f:.6g}] {j.kind.display_unit}"
-                )
-        return qa
+        return inverse_kinematics(self, position, reference, orientation)
 
     def skeleton(self, q: np.ndarray) -> Skeleton:
-        """The drawable mechanism at states q (n, M): joint anchors of the bodies and the
-        ``connect`` sites; links parent anchor -> child anchor and anchor -> its sites."""
-        m = self.model
-        q = np.asarray(q, dtype=float)
-        if q.ndim != 2 or q.shape[0] != self.n:
-            raise ParapathInputError(f"skeleton takes q of shape ({self.n}, M), got {q.shape}")
-        count = q.shape[1]
-        topo = self._topology()
-        pts = {name: np.full((count, 3), np.nan) for name in topo["points"]}
-        var = {k.name: np.full(count, np.nan) for k in topo["links"] if k.length is None}
+        """The drawable mechanism at states q (n, M) (:func:`.drawing.skeleton`)."""
+        from .drawing import skeleton
 
-        def one(work: _Work, i: int) -> None:
-            if not self._assemble(work, q[:, i]):
-                return
-            d = work.data
-            for name, (kind, idx) in topo["points"].items():
-                pts[name][i] = (
-                    d.xanchor[idx]
-                    if kind == "joint"
-                    else (d.site_xpos[idx] if kind == "site" else d.xpos[idx])
-                )
-            for k in topo["links"]:
-                if k.length is None:
-                    if k.name in topo["slides"]:
-                        j, p0, axis, anchor = topo["slides"][k.name]
-                        s = d.qpos[m.jnt_qposadr[j]]
-                        var[k.name][i] = float(np.linalg.norm(p0 + axis * s - anchor))
-                    else:  # several joints in the body: the drawn length
-                        var[k.name][i] = float(np.linalg.norm(pts[k.b][i] - pts[k.a][i]))
-
-        self._map(one, count)
-        return Skeleton(
-            points=pts,
-            links=topo["links"],
-            base=topo["base"],
-            platform=topo["platform"],
-            centre=topo["centre"],
-            variable_lengths=var,
-        )
-
-    def _topology(self) -> dict[str, Any]:
-        """Points, links and slide formulas of :meth:`skeleton` (from the home pose)."""
-        m = self.model
-        d = mujoco.MjData(m)
-        d.qpos[:] = self._home
-        mujoco.mj_kinematics(m, d)
-
-        def bname(b: int) -> str:
-            return mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}"
-
-        points: dict[str, tuple[str, int]] = {}
-
-        def anchor(b: int) -> str:
-            name = bname(b)
-            if name not in points:
-                jnts = range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b])
-                if b == 0 or any(m.jnt_type[j] == _SLIDE for j in jnts):
-                    # a slide's xanchor stays in the parent: draw the body origin
-                    points[name] = ("body", b)
-                elif m.body_jntnum[b] > 0:
-                    points[name] = ("joint", int(m.body_jntadr[b]))
-                else:
-                    points[name] = ("body", b)
-            return name
-
-        def pos_of(name: str) -> np.ndarray:
-            kind, idx = points[name]
-            return np.array(
-                d.xanchor[idx]
-                if kind == "joint"
-                else d.site_xpos[idx]
-                if kind == "site"
-                else d.xpos[idx]
-            )
-
-        links: list[Link] = []
-        slides: dict[str, tuple[int, np.ndarray, np.ndarray, np.ndarray]] = {}
-        base: list[str] = []
-        for b in range(1, m.nbody):
-            parent = int(m.body_parentid[b])
-            child = anchor(b)
-            jnts = range(m.body_jntadr[b], m.body_jntadr[b] + m.body_jntnum[b])
-            if parent == 0:
-                if m.body_jntnum[b] and m.jnt_type[m.body_jntadr[b]] != _FREE:
-                    base.append(child)
-                continue
-            par = anchor(parent)
-            name = f"{par}-{child}"
-            if any(m.jnt_type[j] == _SLIDE for j in jnts):
-                sl = [j for j in jnts if m.jnt_type[j] == _SLIDE]
-                j = sl[0]
-                if len(list(jnts)) == 1:
-                    # child anchor in the parent frame = p0 + axis * s
-                    rp = d.xmat[parent].reshape(3, 3)
-                    a_par = rp.T @ (pos_of(par) - d.xpos[parent])
-                    a_ch = rp.T @ (pos_of(child) - d.xpos[parent])
-                    axis = rp.T @ d.xaxis[j]
-                    s = float(d.qpos[m.jnt_qposadr[j]])
-                    slides[name] = (int(j), a_ch - axis * s, axis, a_par)
-                links.append(Link(name, par, child, None, "slide"))
-            else:
-                length = float(np.linalg.norm(pos_of(child) - pos_of(par)))
-                links.append(Link(name, par, child, length, "link"))
-        # connect sites: a point each, a rigid link from its body's anchor
-        sites_on: dict[int, list[str]] = {}
-        for _, objtype, o1, o2, _e in self._connect:
-            if objtype != _OBJ_SITE:
-                continue
-            for s in (o1, o2):
-                sname = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_SITE, s) or f"site{s}"
-                if sname in points:
-                    continue
-                points[sname] = ("site", s)
-                b = int(m.site_bodyid[s])
-                sites_on.setdefault(b, []).append(sname)
-                if b != 0:
-                    par = anchor(b)
-                    length = float(np.linalg.norm(pos_of(sname) - pos_of(par)))
-                    links.append(Link(f"{par}-{sname}", par, sname, length, "link"))
-        kind, obj = self._platform
-        pbody = int(m.site_bodyid[obj]) if kind == "site" else obj
-        centre = "platform_centre"
-        points[centre] = (kind, obj) if kind == "site" else ("body", obj)
-        plat_pts = list(sites_on.get(pbody, []))
-        if m.body_jntnum[pbody] and m.jnt_type[m.body_jntadr[pbody]] != _FREE:
-            plat_pts.insert(0, anchor(pbody))  # the tree joint that carries the platform
-        plat = tuple(plat_pts) or (centre,)
-        return {
-            "points": points,
-            "links": tuple(links),
-            "slides": slides,
-            "base": tuple(base),
-            "platform": plat,
-            "centre": centre,
-        }
-
-
-def _world_rotvec(r: np.ndarray, r_target: np.ndarray) -> np.ndarray:
-    """Rotation vector (world frame), rad, of R R_target^T: the orientation error whose
-    Jacobian is the world angular-velocity Jacobian (to first order)."""
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(r @ r_target.T).ravel())
-    w = quat[0]
-    v = quat[1:]
-    sn = float(np.linalg.norm(v))
-    if sn < 1e-15:
-        return 2.0 * v
-    angle = 2.0 * np.arctan2(sn, w)
-    return angle * v / sn
+        return skeleton(self, q)

@@ -39,7 +39,7 @@ def _digest(path: Path, cache: dict[Path, str]) -> str:
 
 def _robot_files(robot: Mapping[str, Any]) -> list[Path]:
     """The files a config's robot section makes a run read, its ``file`` first."""
-    from ...core.errors import read_toml
+    from ...core.validation import read_toml
     from ...robots.mjcf.files import mjcf_input_files
 
     path = Path(robot["file"])

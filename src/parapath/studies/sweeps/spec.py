@@ -49,7 +49,8 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ...core.errors import ParapathInputError, read_toml
+from ...core.errors import ParapathInputError
+from ...core.validation import read_toml
 
 __all__ = [
     "AxisSpec",
@@ -163,7 +164,7 @@ class RunSpec:
         Position in the sweep's expansion (the table's order).
     key : str
         SHA-256 (hex) of the canonical JSON of the run's identity
-        (:func:`~parapath.studies.sweeps.inputs.run_identity`): the resolved config, every file
+        (:func:`~parapath.sweeps.inputs.run_identity`): the resolved config, every file
         the run reads by content, the parapath version and the kernel choice.
     config : dict
         The full resolved config (preset, base, ``[set]`` and the swept values merged).
