@@ -16,6 +16,7 @@ import pytest
 
 from _xml_compare import xml_differences
 from parapath.core.errors import ParapathInputError
+from parapath.studies.sweeps import load_sweep, parse_sweep
 from test_cli import run_cli
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,13 +69,12 @@ def test_deeply_nested_toml_is_one_line_exit_2(tmp_path, capsys, shape, command)
 
 
 def test_deeply_nested_base_config_and_mappings(tmp_path):
-    import parapath as pp
     from parapath.config import problem_from_config
 
     (tmp_path / "base.toml").write_text(_DEEP["arrays"])
     (tmp_path / "s.toml").write_text('base = "base.toml"\n')
     with pytest.raises(ParapathInputError, match=r"sweep base config .* 32 levels"):
-        pp.sweeps.load_sweep(tmp_path / "s.toml")
+        load_sweep(tmp_path / "s.toml")
     deep: dict = {}
     node = deep
     for _ in range(200):
@@ -83,7 +83,7 @@ def test_deeply_nested_base_config_and_mappings(tmp_path):
     with pytest.raises(ParapathInputError, match=r"^config nests .* 32 levels"):
         problem_from_config({"robot": deep})
     with pytest.raises(ParapathInputError, match=r"^sweep nests .* 32 levels"):
-        pp.sweeps.parse_sweep({"set": deep})
+        parse_sweep({"set": deep})
 
 
 def test_deeply_nested_json_of_a_result_or_manifest(tmp_path, capsys):
