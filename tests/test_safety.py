@@ -481,7 +481,7 @@ def test_torques_at_the_shortest_time_is_accurate(capsys):
 
 
 def test_no_runtime_warning_reaches_stderr(capsys, monkeypatch):
-    import parapath.robots.capaman.kinematics as kin
+    import parapath.robots.capaman.inverse_kinematics as kin
 
     real = kin.inverse_kinematics_position
 
