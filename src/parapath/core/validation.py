@@ -38,9 +38,11 @@ __all__ = [
     "check_mass",
     "check_n_ctrl",
     "check_n_samples",
+    "check_nesting",
     "check_options",
     "check_path_length",
     "check_real",
+    "check_regular_file",
     "check_seed",
     "check_travel_time",
     "check_weights",
@@ -48,6 +50,11 @@ __all__ = [
 
 #: Largest config or robot file read, bytes (the shipped files are about 2 KB).
 MAX_INPUT_FILE_BYTES = 1 << 20
+
+#: Deepest nesting of tables and arrays in a config, robot or sweep file, or a config
+#: mapping (the layouts nest at most 4 levels; Python's parsers recurse once per level, so a
+#: 1 kB file nested 500 deep would exhaust the interpreter's stack).
+MAX_NESTING = 32
 
 #: (lowest, highest, reason) of every bounded setting.
 LIMITS: dict[str, tuple[float, float, str]] = {
@@ -345,29 +352,56 @@ def check_design_array(x: Any, n_var: int, name: str = "design array") -> np.nda
     return arr
 
 
-def check_input_file(path: str | os.PathLike[str], what: str) -> str:
-    """Read a small UTF-8 text file (config, robot); returns its text.
+def check_nesting(data: Any, what: str, limit: int = MAX_NESTING) -> None:
+    """Refuse tables and arrays nested deeper than ``limit`` levels (one line naming
+    ``what``); walks the data without recursion."""
+    stack: list[tuple[Any, int]] = [(data, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if isinstance(node, Mapping):
+            children: Any = node.values()
+        elif isinstance(node, list | tuple):
+            children = node
+        else:
+            continue
+        if depth >= limit:
+            raise ParapathInputError(
+                f"{what} nests tables or arrays over {limit} levels deep (a config nests 4): "
+                "is it the right file?"
+            )
+        stack.extend((c, depth + 1) for c in children)
+
+
+def check_regular_file(path: Path, what: str, kind: str) -> os.stat_result:
+    """The ``stat`` of a regular file; one line naming a missing file, a directory
+    (``not a {kind} file``), a device or pipe, an unreadable path."""
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        raise ParapathInputError(f"{what} '{path}' does not exist") from None
+    except OSError as exc:
+        raise ParapathInputError(f"{what} '{path}' cannot be read: {exc.strerror}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise ParapathInputError(f"{what} '{path}' is a directory, not a {kind} file")
+    if not stat.S_ISREG(st.st_mode):
+        raise ParapathInputError(f"{what} '{path}' is not a regular file (a device or a pipe?)")
+    return st
+
+
+def check_input_file(path: str | os.PathLike[str], what: str, kind: str = "TOML") -> str:
+    """Read a small UTF-8 text file (config, robot, a sweep's CSV axis); returns its text.
 
     Refuses, with one line naming the file: a missing file, a folder, anything that is not
     a regular file (``/dev/zero``, a FIFO), a file over 1 MiB, an unreadable file, and
-    binary or non-UTF-8 content.
+    binary or non-UTF-8 content. ``kind`` names the format in the messages ("TOML", "CSV").
     """
     p = Path(path)
-    try:
-        st = p.stat()
-    except FileNotFoundError:
-        raise ParapathInputError(f"{what} '{p}' does not exist") from None
-    except OSError as exc:
-        raise ParapathInputError(f"{what} '{p}' cannot be read: {exc.strerror}") from None
-    if stat.S_ISDIR(st.st_mode):
-        raise ParapathInputError(f"{what} '{p}' is a directory, not a TOML file")
-    if not stat.S_ISREG(st.st_mode):
-        raise ParapathInputError(f"{what} '{p}' is not a regular file (a device or a pipe?)")
+    st = check_regular_file(p, what, kind)
     limit = MAX_INPUT_FILE_BYTES
     if st.st_size > limit:
         raise ParapathInputError(
             f"{what} '{p}' has {st.st_size} bytes, over the {limit} bytes allowed for a "
-            "TOML file (is it the right file?)"
+            f"{kind} file (is it the right file?)"
         )
     try:
         with p.open("rb") as fh:
@@ -381,7 +415,7 @@ def check_input_file(path: str | os.PathLike[str], what: str) -> str:
     if len(data) > limit:
         raise ParapathInputError(f"{what} '{p}' is over the {limit} bytes allowed")
     if b"\x00" in data:
-        raise ParapathInputError(f"{what} '{p}' is a binary file, not a TOML text file")
+        raise ParapathInputError(f"{what} '{p}' is a binary file, not a {kind} text file")
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -391,14 +425,21 @@ def check_input_file(path: str | os.PathLike[str], what: str) -> str:
 
 
 def read_toml(path: str | Path, what: str) -> dict[str, Any]:
-    """Parse a TOML file; a missing, unreadable, binary, huge or invalid file is a
-    ParapathInputError (see :func:`parapath.core.validation.check_input_file`).
+    """Parse a TOML file; a missing, unreadable, binary, huge, too deeply nested or invalid
+    file is a ParapathInputError (see :func:`check_input_file`).
 
     ``what`` names the file in the message (e.g. ``"robot file"``).
     """
     p = Path(path)
     text = check_input_file(p, what)
     try:
-        return tomllib.loads(text)
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ParapathInputError(f"{what} '{p}' is not valid TOML: {exc}") from None
+    except RecursionError:  # tomllib recurses once per level of nesting
+        raise ParapathInputError(
+            f"{what} '{p}' nests tables or arrays over {MAX_NESTING} levels deep: is it the "
+            "right file?"
+        ) from None
+    check_nesting(data, f"{what} '{p}'")
+    return data

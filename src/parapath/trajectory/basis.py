@@ -16,6 +16,8 @@ import numpy.typing as npt
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BSpline
 
+from ..core.errors import ParapathInputError
+
 DEGREE: int = 4
 """Polynomial degree of the spline (the paper's "4th order"; order = degree + 1 = 5)."""
 
@@ -37,23 +39,23 @@ def _as_int(value: Any, name: str, minimum: int) -> int:
     except TypeError:
         raise TypeError(f"{name} must be an integer, got {value!r}") from None
     if ivalue < minimum:
-        raise ValueError(f"{name} must be >= {minimum}, got {ivalue}")
+        raise ParapathInputError(f"{name} must be >= {minimum}, got {ivalue}")
     return ivalue
 
 
 def _check_derivative(derivative: Any, maximum: int = DEGREE) -> int:
     d = _as_int(derivative, "derivative", 0)
     if d > maximum:
-        raise ValueError(f"derivative must be in [0, {maximum}], got {d}")
+        raise ParapathInputError(f"derivative must be in [0, {maximum}], got {d}")
     return d
 
 
 def _check_unit_interval(u: ArrayLike, name: str = "u") -> FloatArray:
     arr = np.asarray(u, dtype=float)
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {arr!r}")
+        raise ParapathInputError(f"{name} must be finite, got {arr!r}")
     if arr.size and (arr.min() < 0.0 or arr.max() > 1.0):
-        raise ValueError(
+        raise ParapathInputError(
             f"{name} must lie in [0, 1], got values in [{arr.min()!r}, {arr.max()!r}]"
         )
     return arr
@@ -135,7 +137,7 @@ def basis_matrices(n_ctrl: int, u: ArrayLike, max_derivative: int = 3) -> FloatA
     dmax = _check_derivative(max_derivative)
     uu = _check_unit_interval(u)
     if uu.ndim != 1:
-        raise ValueError(f"u must be 1-D, got shape {uu.shape}")
+        raise ParapathInputError(f"u must be 1-D, got shape {uu.shape}")
     out = np.stack([_basis(m, uu, j) for j in range(dmax + 1)])
     return _readonly(out)
 
@@ -300,7 +302,7 @@ def banded_basis(n_ctrl: int, u: ArrayLike, max_derivative: int = 3) -> BandedBa
     dmax = _check_derivative(max_derivative)
     uu = _check_unit_interval(u)
     if uu.ndim != 1:
-        raise ValueError(f"u must be 1-D, got shape {uu.shape}")
+        raise ParapathInputError(f"u must be 1-D, got shape {uu.shape}")
     p = DEGREE
     knots = knot_vector(m)
     n_spans = m - p

@@ -19,8 +19,7 @@ import numpy as np
 
 from ...core.errors import ParapathInputError
 from ...optimizers import ParetoResult, Result
-from ...pick_place import CycleSummary
-from ...problem import TrajectoryProblem
+from ...problem import CycleSummary, TrajectoryProblem
 from .settings import DeltaStudySettings, settings_command
 
 __all__ = [
