@@ -12,6 +12,7 @@ once; and through a ``result.json`` written by ``parapath optimize``.
 from __future__ import annotations
 
 import json
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -104,12 +105,37 @@ def _merge(parts: list[dict]) -> dict:
 
 
 _MJCF_BASE = {"file": str(shipped_file("capaman.xml")), "actuated": list(CAPAMAN_ACTUATED)}
+_EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+_GRIPPER = Path(__file__).resolve().parent / "fixtures" / "robotiq_2f85" / "2f85.xml"
+#: The URDF five-bar of examples/five_bar_urdf.toml (tree + the tip's closure).
+_URDF_BASE = {
+    "file": str(_EXAMPLES / "robots" / "five_bar.urdf"),
+    "actuated": ["q1", "q2"],
+    "platform": "tip",
+    "closures": [{"frames": ["tip", "tip_r"], "type": "revolute"}],
+}
+_FILE_BASE = {"mjcf": _MJCF_BASE, "urdf": _URDF_BASE}
 #: The MJCF robot's options (file and actuated are required: the actuated joints are
 #: reordered; the platform a site instead of the body named platform).
 _MJCF_OPTIONS = {
     "actuated": {"actuated": [CAPAMAN_ACTUATED[i] for i in (1, 2, 0)]},
     "platform": {"platform": "platform_ball0"},
     "name": {"name": "my CaPaMan"},
+    "threads": {"threads": 2},
+    # The file's <motor> elements name the cranks (issue 23: actuators from the file).
+    "from-file": {"actuated": "from-file"},
+}
+#: Options that need another file: the Menagerie gripper, locked where its audit says.
+_MJCF_OTHER = {
+    "lock": {
+        "file": str(_GRIPPER),
+        "platform": "right_pad",
+        "lock": ["right_follower_joint", "left_follower_joint"],
+    },
+}
+_URDF_OPTIONS = {
+    "actuated": {"actuated": ["q2", "q1"]},
+    "name": {"name": "my five-bar"},
     "threads": {"threads": 2},
 }
 
@@ -121,9 +147,11 @@ CASES: dict[str, list[tuple[str, dict]]] = {
     "capaman": list(_options("capaman").items()),
     "delta": list({**_options("delta"), **_CONSTRUCTOR["delta"]}.items()),
     "mjcf": [(k, {**_MJCF_BASE, **v}) for k, v in _MJCF_OPTIONS.items()],
+    "urdf": [(k, {**_URDF_BASE, **v}) for k, v in _URDF_OPTIONS.items()],
 }
 for _kind, _cases in CASES.items():
-    _cases.append(("all", _merge([v for _, v in _cases])))
+    _cases.append(("all", _merge([v for _, v in _cases if v.get("actuated") != "from-file"])))
+CASES["mjcf"] += list(_MJCF_OTHER.items())
 PARAMS = [
     pytest.param(kind, cfg, id=f"{kind}-{name}") for kind in CASES for name, cfg in CASES[kind]
 ]
@@ -181,7 +209,7 @@ def test_robot_rebuilds_from_its_record(kind, overrides):
     robot = robot_model(kind, overrides)
     record = robot.to_config()
     json.loads(json.dumps(record))  # a JSON record (result.json)
-    default = robot_model(kind, _MJCF_BASE if kind == "mjcf" else None)
+    default = robot_model(kind, _FILE_BASE.get(kind))
     assert record != default.to_config()  # the option shows in the record
     back = robot_model(kind, record)
     assert back == robot
