@@ -248,6 +248,10 @@ def motion_chunk(
     Always returns ``stroke``; with ``mass`` also ``tau``, ``tau_p``, ``tau_m``; with
     ``full`` every kinematic quantity; with ``jacobians`` the stroke Jacobian ``js``;
     with ``singularity`` the Hadamard ratio ``det_ratio`` of the closure matrix.
+
+    One concept: the closed-form chain position -> rates -> torques of ``docs/dynamics.md``
+    written component-wise on (3, M) arrays; the intermediate quantities of each step feed
+    the next, so split functions would pass a dozen arrays back and forth.
     """
     p = position_chunk(c, a)
     ca, sa, ct = p["ca"], p["sa"], p["ct"]

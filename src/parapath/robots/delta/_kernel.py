@@ -75,7 +75,11 @@ def dynamics_chunk(
     rigid: bool,
     below: bool,
 ) -> dict[str, np.ndarray]:
-    """Torques and platform position of (3, M) joint states (NaN where not assembled)."""
+    """Torques and platform position of (3, M) joint states (NaN where not assembled).
+
+    One concept: the closed-form chain of ``docs/delta.md`` (sphere intersection, rates,
+    virtual power) component-wise on (3, M) arrays; each step's intermediates feed the next.
+    """
     big_l = c.big_l
     cs, sn = np.cos(th), np.sin(th)
     rho = c.offset + big_l * cs
