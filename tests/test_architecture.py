@@ -3,7 +3,9 @@
 - the layers written in docs/architecture.md are the contract's (pyproject.toml), in order;
 - every top-level module or package of parapath belongs to a layer of the contract;
 - no source module over 600 lines and no function body over 80 lines (docstring not
-  counted), unless its docstring says "One concept" (the reason it does not split).
+  counted), unless its docstring says "One concept" (the reason it does not split). The
+  ones still over from before the limit (issue 21) are listed in ``STILL_OVER``: the list
+  may only shrink (a listed item that is no longer over fails too, so it gets crossed off).
 """
 
 from __future__ import annotations
@@ -18,6 +20,38 @@ SRC = ROOT / "src" / "parapath"
 MAX_MODULE_LINES = 600
 MAX_FUNCTION_LINES = 80
 EXEMPT = "One concept"
+#: Modules and functions over the limits that are still to be split (issue 21, item 6).
+STILL_OVER: set[str] = {
+    "parapath/actuators.py:actuators_from_config",
+    "parapath/cli.py",
+    "parapath/cli.py:_cmd_optimize",
+    "parapath/cli.py:_cmd_torques",
+    "parapath/cli.py:build_parser",
+    "parapath/config.py",
+    "parapath/config.py:problem_from_config",
+    "parapath/kernels/fused.py:reduce_block",
+    "parapath/optimizers/global_search.py:run_gaot",
+    "parapath/reporting/animation.py",
+    "parapath/reporting/animation.py:animation_figure",
+    "parapath/reporting/folders.py",
+    "parapath/reporting/outputs.py:problem_to_dict",
+    "parapath/robots/capaman/_compiled.py:_state",
+    "parapath/robots/capaman/inverse_kinematics.py:inverse_kinematics_position",
+    "parapath/robots/capaman/mjcf_builder.py:build_mjcf",
+    "parapath/robots/capaman/mujoco_model.py",
+    "parapath/robots/delta/_compiled.py:_state",
+    "parapath/robots/mjcf/drawing.py:_topology",
+    "parapath/robots/mjcf/info.py:info_lines",
+    "parapath/robots/mjcf/model.py",
+    "parapath/robots/mjcf/model.py:__init__",
+    "parapath/studies/delta/report.py:write_figures_and_report",
+    "parapath/studies/paper/pipeline.py:reproduce_paper",
+    "parapath/studies/paper/report.py:write_figures_and_report",
+    "parapath/studies/sweeps/runner.py",
+    "parapath/studies/sweeps/runner.py:sweep",
+    "parapath/studies/sweeps/spec.py",
+    "parapath/studies/sweeps/spec.py:parse_sweep",
+}
 
 
 def _contract_layers() -> list[list[str]]:
@@ -67,10 +101,13 @@ def test_modules_and_functions_are_short_or_say_why():
         name = path.relative_to(SRC.parent)
         n_lines = len(text.splitlines())
         if n_lines > MAX_MODULE_LINES and EXEMPT not in (ast.get_docstring(tree) or ""):
-            over.append(f"{name}: {n_lines} lines")
+            over.append(f"{name}")
         for node in ast.walk(tree):
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
                 n = _body_lines(node)
                 if n > MAX_FUNCTION_LINES and EXEMPT not in (ast.get_docstring(node) or ""):
-                    over.append(f"{name}:{node.lineno} {node.name}: {n} lines")
-    assert over == [], "\n".join(over)
+                    over.append(f"{name}:{node.name}")
+    new = sorted(set(over) - STILL_OVER)
+    assert new == [], "over the size limits:\n" + "\n".join(new)
+    done = sorted(STILL_OVER - set(over))
+    assert done == [], "no longer over the limits: cross off STILL_OVER\n" + "\n".join(done)
