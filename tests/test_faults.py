@@ -212,7 +212,7 @@ def test_addresses_that_cannot_be_valid_are_refused_at_once(tmp_path, capsys, ad
 
 
 def test_valid_addresses_pass_the_check():
-    from parapath.studies.sweeps.runner import check_scheduler_address, check_scheduler_timeout
+    from parapath.studies.sweeps.scheduler import check_scheduler_address, check_scheduler_timeout
 
     assert check_scheduler_address("localhost:8786") == "tcp://localhost:8786"
     assert check_scheduler_address("tls://head-1.cluster.example:8786")

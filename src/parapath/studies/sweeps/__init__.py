@@ -11,8 +11,9 @@ sweep file's figures (:mod:`~parapath.studies.sweeps.studies`). See ``docs/sweep
 
 from __future__ import annotations
 
+from .expand import resolve_runs
 from .runner import RUN_FILES, SweepResult, run_task, sweep
-from .spec import AxisSpec, FigureSpec, RunSpec, SweepSpec, load_sweep, parse_sweep, resolve_runs
+from .spec import AxisSpec, FigureSpec, RunSpec, SweepSpec, load_sweep, parse_sweep
 from .table import METRIC_COLUMNS, TABLE_FILES
 
 __all__ = [
