@@ -25,7 +25,7 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from parapath.cli import main  # noqa: E402
-from parapath.config import _SCHEMA  # noqa: E402
+from parapath.config.presets import CONFIG_SCHEMA  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = {p.name: tomllib.loads(p.read_text()) for p in sorted(ROOT.glob("examples/*.toml"))}
@@ -99,7 +99,7 @@ VALUES = st.one_of(
     st.lists(SCALARS, min_size=1, max_size=3),
     st.dictionaries(st.sampled_from(["a", "file", "mass_kg"]), SCALARS, max_size=2),
 )
-KNOWN = [(s, k) for s, keys in _SCHEMA.items() for k in keys]
+KNOWN = [(s, k) for s, keys in CONFIG_SCHEMA.items() for k in keys]
 
 
 def _floats(lo: float, hi: float):
@@ -191,7 +191,7 @@ def mutated_config(draw) -> dict:
             else:
                 del data[section]
         else:
-            section = draw(st.sampled_from([*_SCHEMA, "preset", "bogus"]))
+            section = draw(st.sampled_from([*CONFIG_SCHEMA, "preset", "bogus"]))
             value = draw(VALUES)
             if section in data and isinstance(data[section], dict):
                 data[section]["no_such_key"] = value

@@ -28,14 +28,14 @@ def _canonical(config: Mapping[str, Any]) -> str:
 
 def _resolved(config: dict[str, Any]) -> dict[str, Any]:
     """The config with its preset merged in (what problem_from_config builds from)."""
-    from ...config import _DEFAULT_PRESET, PRESETS, _merge
+    from ...config import DEFAULT_PRESET, PRESETS, merge_config
 
     rob = config.get("robot", {})
     kind = rob.get("kind", "capaman") if isinstance(rob, Mapping) else "capaman"
-    preset = config.get("preset", _DEFAULT_PRESET.get(kind, "paper"))
+    preset = config.get("preset", DEFAULT_PRESET.get(kind, "paper"))
     if not isinstance(preset, str) or preset not in PRESETS:
         return copy.deepcopy(config)  # refused by problem_from_config, naming it
-    out = _merge(PRESETS[preset], {k: v for k, v in config.items() if k != "preset"})
+    out = merge_config(PRESETS[preset], {k: v for k, v in config.items() if k != "preset"})
     out["preset"] = preset
     user_task = config.get("task", {})
     if isinstance(user_task, Mapping) and user_task:

@@ -224,7 +224,7 @@ def config_key(key: str) -> tuple[str, ...]:
         An unknown section or key (robot keys are checked against the robot's data when a
         run's config is resolved).
     """
-    from ...config import _SCHEMA
+    from ...config import CONFIG_SCHEMA
 
     parts = tuple(key.split("."))
     if not key or any(not p for p in parts):
@@ -238,18 +238,18 @@ def config_key(key: str) -> tuple[str, ...]:
         if len(parts) == 1:
             raise _err(f"key {key!r}", "name a robot key, e.g. 'robot.geometry.crank_mm'")
         return parts
-    if top not in _SCHEMA:
-        allowed = ", ".join(sorted({"preset", "robot", *_SCHEMA}))
+    if top not in CONFIG_SCHEMA:
+        allowed = ", ".join(sorted({"preset", "robot", *CONFIG_SCHEMA}))
         raise _err(f"key {key!r}", f"unknown config section {top!r}; allowed: {allowed}")
-    if len(parts) != 2 or parts[1] not in _SCHEMA[top]:
-        allowed = ", ".join(f"{top}.{k}" for k in sorted(_SCHEMA[top]))
+    if len(parts) != 2 or parts[1] not in CONFIG_SCHEMA[top]:
+        allowed = ", ".join(f"{top}.{k}" for k in sorted(CONFIG_SCHEMA[top]))
         raise _err(f"key {key!r}", f"unknown config key; allowed in [{top}]: {allowed}")
     return parts
 
 
 def _check_value(key: str, value: Any, where: str) -> None:
     """The type of one value of a config key (the config's own type check)."""
-    from ...config import _check_types
+    from ...config import check_config_types
 
     parts = config_key(key)
     if parts[0] in ("preset", "robot"):
@@ -266,7 +266,7 @@ def _check_value(key: str, value: Any, where: str) -> None:
             raise _err(where, f"{key} = {value!r} has the wrong type")
         return
     try:
-        _check_types({parts[0]: {parts[1]: value}})
+        check_config_types({parts[0]: {parts[1]: value}})
     except ParapathInputError as exc:
         raise _err(where, str(exc)) from None
 
@@ -456,7 +456,7 @@ def parse_sweep(data: Mapping[str, Any], base_dir: str | Path = ".") -> SweepSpe
     ParapathInputError
         One line naming the key or axis and what is wrong with it.
     """
-    from ...config import _SCHEMA
+    from ...config import CONFIG_SCHEMA
     from ...core.validation import check_nesting
 
     check_nesting(data, "sweep")
@@ -489,7 +489,7 @@ def parse_sweep(data: Mapping[str, Any], base_dir: str | Path = ".") -> SweepSpe
         _check_value(key, value, f"set {key!r}")
         _set_key(base, config_key(key), value)
     for section in base:
-        if section not in ("preset", "robot", *_SCHEMA):
+        if section not in ("preset", "robot", *CONFIG_SCHEMA):
             raise _err("base", f"unknown config section {section!r}")
     axes_in = data.get("axis", [])
     if not isinstance(axes_in, list):
