@@ -72,9 +72,30 @@ _GUESS_STYLE: dict[str, Any] = {"linestyle": "--", "linewidth": 1.3, "alpha": 0.
 _OPT_STYLE: dict[str, Any] = {"linestyle": "-", "linewidth": 1.8}
 
 
-def _new_figure(figsize: tuple[float, float]) -> Figure:
-    """A fresh Figure attached to an Agg canvas (no pyplot)."""
-    fig = Figure(figsize=figsize, layout="constrained")
+#: Fixed margins (left, right, bottom, top) in inches of the 2-D figures of this module:
+#: room for the tick labels, the axis labels and a one-line title at the default font
+#: size. ``constrained_layout`` finds about the same margins but measures every text
+#: twice per save, which was 40 % of the time of a figure (``parapath paper``, issue 25).
+_MARGINS_IN = (0.85, 0.15, 0.55, 0.4)
+
+
+def _new_figure(figsize: tuple[float, float], *, fixed: bool = False) -> Figure:
+    """A fresh Figure attached to an Agg canvas (no pyplot).
+
+    ``fixed``: the margins of :data:`_MARGINS_IN` (and 0.75 in between stacked axes)
+    instead of ``constrained_layout``.
+    """
+    fig = Figure(figsize=figsize, layout=None if fixed else "constrained")
+    if fixed:
+        w, h = figsize
+        left, right, bottom, top = _MARGINS_IN
+        fig.subplots_adjust(
+            left=left / w,
+            right=1.0 - right / w,
+            bottom=bottom / h,
+            top=1.0 - top / h,
+            hspace=0.75 / (h / 2.0),
+        )
     FigureCanvasAgg(fig)
     return fig
 
@@ -125,7 +146,8 @@ def platform_path_figure(guess_xyz: ArrayLike, optimum_xyz: ArrayLike, *, title:
     """
     guess = _points(guess_xyz, "guess_xyz") * _M_TO_MM
     opt = _points(optimum_xyz, "optimum_xyz") * _M_TO_MM
-    fig = _new_figure((6.5, 5.5))
+    fig = _new_figure((6.5, 5.5), fixed=True)
+    fig.subplots_adjust(left=0.0, right=0.97, bottom=0.03, top=0.95)
     ax = fig.add_subplot(projection="3d")
     for xyz, colour, style, name in (
         (guess, "C7", _GUESS_STYLE, "guess"),
@@ -211,7 +233,7 @@ def time_series_figure(
     yg = _matrix(y_guess, "y_guess", tg.size, n)
     yo = _matrix(y_opt, "y_opt", to.size, n)
     kinds = [k for k in JointKind if any(j.kind is k for j in joints)]
-    fig = _new_figure((7.5, 4.5 if len(kinds) == 1 else 7.5))
+    fig = _new_figure((7.5, 4.5 if len(kinds) == 1 else 7.5), fixed=True)
     for row, kind in enumerate(kinds):
         scale, ylabel = quantity_label(quantity, kind)
         ax = fig.add_subplot(len(kinds), 1, row + 1)
@@ -277,7 +299,7 @@ def pareto_figure(
     if e.shape != t.shape:
         raise ValueError(f"energy and time must have the same shape, got {e.shape} and {t.shape}")
     order = np.argsort(t, kind="stable")
-    fig = _new_figure((6.5, 4.5))
+    fig = _new_figure((6.5, 4.5), fixed=True)
     ax = fig.add_subplot()
     ax.plot(
         t[order], e[order], "-o", color="C0", markersize=4, linewidth=1.2, label="Pareto front"
@@ -331,7 +353,7 @@ def convergence_figure(
     """
     if not histories:
         raise ValueError("histories must contain at least one run")
-    fig = _new_figure((6.5, 4.5))
+    fig = _new_figure((6.5, 4.5), fixed=True)
     ax = fig.add_subplot()
     for label, (n_eval, best_f) in histories.items():
         n = _vector(n_eval, f"histories[{label!r}] n_evaluations")
