@@ -15,7 +15,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -186,9 +186,10 @@ def reproduce_paper(
         Write into a folder that holds files parapath did not write, keeping them
         (``docs/outputs.md``, "Output folders").
     """
-    from ...reporting.folders import check_output_dir
+    from ...reporting.files import atomic_write_text
+    from ...reporting.folders import check_output_dir, output_files, staged_output_dir
     from ...reporting.outputs import result_to_dict, write_json
-    from .report import write_figures_and_report
+    from ...reporting.worker import Job, Worker
 
     st = settings or PaperSettings()
     check_output_dir(out_dir, force=force)  # before the work, not after it
@@ -196,52 +197,63 @@ def reproduce_paper(
     t0 = time.perf_counter()
     results: dict[tuple[str, tuple[float, float]], Result] = {}
     rows = []
-    for measure in MEASURES:
-        for w in PAPER_WEIGHTS:
-            problem = paper_problem(w, measure)
-            res = solve(problem, st, progress=progress)
-            results[(measure.value, w)] = res
-            rows.append(_row(problem, res))
-            say(
-                f"{measure.value:20s} w = ({w[0]:.1f}, {w[1]:.1f}): f = {res.f:.4f}, "
-                f"E = {res.energy:.5g} {problem.energy_unit}, T = {res.time:.3f} s, "
-                f"{res.n_evaluations} evaluations, {res.wall_time:.2f} s"
-            )
     key = (EnergyMeasure.MEAN_ABSOLUTE_POWER.value, PAPER_WEIGHTS[0])
-    main_problem: TrajectoryProblem = results[key].problem
-    gaot = minimize(
-        main_problem,
-        "gaot",
-        seed=st.seed,
-        options={"generations": st.gaot_generations},
-        progress=progress,
-    )
-    if gaot.interrupted:  # a Ctrl-C in one optimisation stops the whole run
-        raise KeyboardInterrupt
-    say(
-        f"gaot (the paper's GA as published), w = (0.8, 0.2): f = {gaot.f:.4f}, "
-        f"{gaot.n_evaluations} evaluations"
-    )
-    seeds = np.vstack(
-        [results[(EnergyMeasure.MEAN_ABSOLUTE_POWER.value, w)].x for w in PAPER_WEIGHTS]
-    )
-    front = pareto(
-        main_problem,
-        seed=st.seed,
-        pop_size=st.pareto_pop,
-        generations=st.pareto_generations,
-        seeds_x=seeds,
-        progress=progress,
-    )
-    say(f"Pareto front (NSGA-II): {len(front.energy)} non-dominated points")
-    checks = run_checks(main_problem.robot, seed=st.seed, mujoco=st.mujoco)
-    say("verification: " + ", ".join(f"{c.name} {c.value:.1e}" for c in checks))
-
-    from ...reporting.files import atomic_write_text
-    from ...reporting.folders import output_files, staged_output_dir
-
     files: list[Path] = []
-    with staged_output_dir(out_dir, force=force) as tmp:
+    # The worker process draws the figures and runs the checks while this one optimises
+    # (reporting.worker); it writes into the staging folder, and is stopped before the
+    # folder is removed on an error.
+    with staged_output_dir(out_dir, force=force) as tmp, Worker() as worker:
+        problems = {(m.value, w): paper_problem(w, m) for m in MEASURES for w in PAPER_WEIGHTS}
+        checks_job = worker.submit(_checks, problems[key].robot, st.seed, st.mujoco)
+        motion_job = None
+        for measure in MEASURES:
+            for w in PAPER_WEIGHTS:
+                problem = problems[(measure.value, w)]
+                res = solve(problem, st, progress=progress)
+                results[(measure.value, w)] = res
+                rows.append(_row(problem, res))
+                say(
+                    f"{measure.value:20s} w = ({w[0]:.1f}, {w[1]:.1f}): f = {res.f:.4f}, "
+                    f"E = {res.energy:.5g} {problem.energy_unit}, T = {res.time:.3f} s, "
+                    f"{res.n_evaluations} evaluations, {res.wall_time:.2f} s"
+                )
+                if (measure.value, w) == key:  # Figs. 5-10 need only the main case
+                    motion_job = worker.submit(
+                        _motion_figures,
+                        tmp,
+                        res.problem.robot,
+                        motion_states(res.problem, res.problem.x_guess),
+                        motion_states(res.problem, res.x),
+                    )
+        main_problem: TrajectoryProblem = results[key].problem
+        gaot = minimize(
+            main_problem,
+            "gaot",
+            seed=st.seed,
+            options={"generations": st.gaot_generations},
+            progress=progress,
+        )
+        if gaot.interrupted:  # a Ctrl-C in one optimisation stops the whole run
+            raise KeyboardInterrupt
+        say(
+            f"gaot (the paper's GA as published), w = (0.8, 0.2): f = {gaot.f:.4f}, "
+            f"{gaot.n_evaluations} evaluations"
+        )
+        seeds = np.vstack(
+            [results[(EnergyMeasure.MEAN_ABSOLUTE_POWER.value, w)].x for w in PAPER_WEIGHTS]
+        )
+        front = pareto(
+            main_problem,
+            seed=st.seed,
+            pop_size=st.pareto_pop,
+            generations=st.pareto_generations,
+            seeds_x=seeds,
+            progress=progress,
+        )
+        say(f"Pareto front (NSGA-II): {len(front.energy)} non-dominated points")
+        checks = checks_job.result()
+        say("verification: " + ", ".join(f"{c.name} {c.value:.1e}" for c in checks))
+
         atomic_write_text(tmp / "table2.csv", table2_csv(rows))
         atomic_write_text(tmp / "table2.md", table2_markdown(rows))
         for (measure_name, w), res in results.items():
@@ -265,7 +277,8 @@ def reproduce_paper(
             ),
         )
         wall = time.perf_counter() - t0
-        write_figures_and_report(
+        report_job = worker.submit(
+            _write_figures_and_report,
             tmp,
             results=results,
             rows=rows,
@@ -275,7 +288,10 @@ def reproduce_paper(
             settings=st,
             wall_time=wall,
             table2_md=table2_markdown(rows),
+            motion=cast(Job, motion_job).result(),
         )
+        report_job.result()
+        worker.close()
         files = output_files(tmp)
     out = Path(out_dir)
     return PaperRun(
@@ -288,3 +304,34 @@ def reproduce_paper(
         wall_time=time.perf_counter() - t0,
         files=[out / f for f in files],
     )
+
+
+def motion_states(problem: TrajectoryProblem, x: np.ndarray) -> dict[str, np.ndarray]:
+    """What the motion figures show of one design: :meth:`TrajectoryProblem.states` on 401
+    samples (t (N,) s; q ... tau (N, n) SI) and the platform centre ``xyz`` (N, 3), m."""
+    st = problem.states(x, 401)
+    st["xyz"] = problem.robot.platform_pose(st["q"])[0]
+    return st
+
+
+# The jobs of the worker process (reporting.worker): plotting is imported there only, so
+# this process never loads matplotlib or plotly.
+
+
+def _checks(robot: Any, seed: int, mujoco: bool) -> list[CheckResult]:
+    """The physics checks of the robot."""
+    return run_checks(robot, seed=seed, mujoco=mujoco)
+
+
+def _motion_figures(*args: Any) -> Any:
+    """:func:`.report.motion_figures`."""
+    from . import report
+
+    return report.motion_figures(*args)
+
+
+def _write_figures_and_report(out: Path, **kwargs: Any) -> list[Path]:
+    """:func:`.report.write_figures_and_report`."""
+    from . import report
+
+    return report.write_figures_and_report(out, **kwargs)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -23,13 +24,28 @@ from ...reporting.figures import (
     time_series_figure,
 )
 from ...reporting.files import atomic_write_text
-from ...reporting.html import FigureRef, ReportSection, Table, render_report
+from ...reporting.html import (
+    FigureRef,
+    InteractiveFigure,
+    ReportSection,
+    Table,
+    render_report,
+)
 from ...reporting.interactive import pareto_interactive, time_series_interactive
 from ...verification.physics import CheckResult
+from .pipeline import motion_states
 from .published import PAPER_E0, PAPER_T0, PAPER_TABLE2
 from .settings import settings_command
 
-__all__ = ["ANIMATION_FILE", "FIGURE_FILES", "write_figures_and_report"]
+__all__ = [
+    "ANIMATION_FILE",
+    "FIGURE_FILES",
+    "FrontFigures",
+    "MotionFigures",
+    "front_figures",
+    "motion_figures",
+    "write_figures_and_report",
+]
 
 #: The animation of the main case, (w1, w2) = (0.8, 0.2), guess beside optimum.
 ANIMATION_FILE = "animation.gif"
@@ -57,10 +73,158 @@ _SERIES: tuple[tuple[str, str, Quantity, str], ...] = (
 )
 
 
-def _states(problem: TrajectoryProblem, x: np.ndarray, n: int = 401) -> dict[str, np.ndarray]:
-    st = problem.states(x, n)
-    st["xyz"] = problem.robot.platform_pose(st["q"])[0]
-    return st
+#: The main case's label in titles.
+_TAG = "(w1, w2) = (0.8, 0.2), mean_absolute_power"
+#: Its key in the results.
+_MAIN = (EnergyMeasure.MEAN_ABSOLUTE_POWER.value, PAPER_WEIGHTS[0])
+
+
+@dataclass(frozen=True)
+class MotionFigures:
+    """Figs. 5-10, the animation and the interactive Figs. 6 and 10 of the main case."""
+
+    figures: tuple[Path, ...]
+    animation: Path
+    explore: tuple[InteractiveFigure, ...]
+
+
+@dataclass(frozen=True)
+class FrontFigures:
+    """pareto.png, convergence.png and the interactive front."""
+
+    pareto: Path
+    convergence: Path
+    explore: InteractiveFigure
+
+
+def motion_figures(
+    out: Path,
+    robot: Any,
+    guess: dict[str, np.ndarray],
+    opt: dict[str, np.ndarray],
+) -> MotionFigures:
+    """Write Figs. 5-10 and the animation of the main case into ``out``.
+
+    ``guess`` and ``opt`` are :func:`motion_states` of the guess and the optimum; ``robot``
+    the main problem's robot. Needs nothing else, so it can run in the worker process while
+    the optimisations go on (:mod:`parapath.reporting.worker`).
+    """
+    paths: list[Path] = []
+    fig = platform_path_figure(
+        guess["xyz"], opt["xyz"], title=f"Fig. 5: platform centre path, {_TAG}"
+    )
+    paths.append(save_figure(fig, out / FIGURE_FILES[0]))
+    for name, key_s, quantity, title in _SERIES:
+        fig = time_series_figure(
+            guess["t"],
+            guess[key_s],
+            opt["t"],
+            opt[key_s],
+            quantity=quantity,
+            title=f"{title}, {_TAG}",
+        )
+        paths.append(save_figure(fig, out / name))
+    anim = write_animation(
+        out / ANIMATION_FILE,
+        robot,
+        [Motion("guess", guess["t"], guess["q"].T), Motion("optimum", opt["t"], opt["q"].T)],
+        title=f"CaPaMan, {_TAG}",
+        fps=ANIMATION_FPS,
+        width_px=ANIMATION_SIZE_PX[0],
+        height_px=ANIMATION_SIZE_PX[1],
+        record=False,  # the staged folder's manifest lists it
+    )
+    labels = [j.label for j in robot.actuated]
+    explore = tuple(
+        time_series_interactive(
+            [("guess", guess["t"], guess[key_s], True), ("optimum", opt["t"], opt[key_s], False)],
+            ylabel=QUANTITY_LABELS[quantity][1],
+            scale=QUANTITY_LABELS[quantity][0],
+            joint_labels=labels,
+            title=f"{title}, {_TAG}",
+        )
+        for _, key_s, quantity, title in _SERIES
+        if quantity in ("angle", "torque")
+    )
+    return MotionFigures(figures=tuple(paths), animation=anim, explore=explore)
+
+
+def front_figures(
+    out: Path,
+    energy: np.ndarray,
+    time_s: np.ndarray,
+    *,
+    weighted: list[tuple[float, float, str]],
+    guess: tuple[float, float],
+    histories: dict[str, tuple[np.ndarray, np.ndarray]],
+    unit: str,
+) -> FrontFigures:
+    """Write pareto.png and convergence.png into ``out``; the interactive front.
+
+    ``energy``, ``time_s`` (K,): the front (unit, s); ``weighted``: (E, T, label) of the
+    weighted optima; ``guess``: (E, T) of the guess; ``histories``: label -> (evaluations,
+    best f) of the runs in the convergence plot.
+    """
+    fig = pareto_figure(
+        energy,
+        time_s,
+        energy_label="E, mean absolute power [W]",
+        weighted=weighted,
+        guess=guess,
+    )
+    pareto_png = save_figure(fig, out / "pareto.png")
+    fig = convergence_figure(histories, title="Convergence, mean_absolute_power")
+    convergence_png = save_figure(fig, out / "convergence.png")
+    explore = pareto_interactive(
+        energy,
+        time_s,
+        energy_label=f"E, mean absolute power [{unit}]",
+        weighted=list(weighted),
+        guess=guess,
+        title="Energy-time front (NSGA-II), mean_absolute_power",
+    )
+    return FrontFigures(pareto=pareto_png, convergence=convergence_png, explore=explore)
+
+
+def _front_inputs(
+    results: dict[tuple[str, tuple[float, float]], Result],
+    pareto: ParetoResult,
+    gaot: Result,
+    settings: Any,
+) -> dict[str, Any]:
+    """The arguments of :func:`front_figures` (after ``out``) from the run's results."""
+    problem: TrajectoryProblem = results[_MAIN].problem
+    mean = EnergyMeasure.MEAN_ABSOLUTE_POWER.value
+    hist = {
+        f"{settings.method}, w = ({w[0]}, {w[1]})": (
+            res.history.n_evaluations,
+            res.history.best_f,
+        )
+        for (m, w), res in results.items()
+        if m == mean
+    }
+    hist["gaot (the paper's GA), w = (0.8, 0.2)"] = (
+        gaot.history.n_evaluations,
+        gaot.history.best_f,
+    )
+    return {
+        "energy": pareto.energy,
+        "time_s": pareto.time,
+        "weighted": _weighted(results),
+        "guess": (problem.energy_guess, problem.time_guess),
+        "histories": hist,
+        "unit": problem.energy_unit,
+    }
+
+
+def _weighted(
+    results: dict[tuple[str, tuple[float, float]], Result],
+) -> list[tuple[float, float, str]]:
+    return [
+        (res.energy, res.time, f"w = ({w[0]}, {w[1]})")
+        for (m, w), res in results.items()
+        if m == EnergyMeasure.MEAN_ABSOLUTE_POWER.value
+    ]
 
 
 def write_figures_and_report(
@@ -74,90 +238,27 @@ def write_figures_and_report(
     settings: Any,
     wall_time: float,
     table2_md: str,
+    motion: MotionFigures | None = None,
 ) -> list[Path]:
-    """Write the eight figures and report.html into ``out``; returns the figure paths."""
-    key = (EnergyMeasure.MEAN_ABSOLUTE_POWER.value, PAPER_WEIGHTS[0])
-    main = results[key]
-    problem: TrajectoryProblem = main.problem
-    guess = _states(problem, problem.x_guess)
-    opt = _states(problem, main.x)
-    paths: list[Path] = []
-    tag = "(w1, w2) = (0.8, 0.2), mean_absolute_power"
-    fig = platform_path_figure(
-        guess["xyz"], opt["xyz"], title=f"Fig. 5: platform centre path, {tag}"
-    )
-    paths.append(save_figure(fig, out / FIGURE_FILES[0]))
-    for name, key_s, quantity, title in _SERIES:
-        fig = time_series_figure(
-            guess["t"],
-            guess[key_s],
-            opt["t"],
-            opt[key_s],
-            quantity=quantity,
-            title=f"{title}, {tag}",
-        )
-        paths.append(save_figure(fig, out / name))
-    weighted = [
-        (res.energy, res.time, f"w = ({w[0]}, {w[1]})")
-        for (m, w), res in results.items()
-        if m == EnergyMeasure.MEAN_ABSOLUTE_POWER.value
-    ]
-    fig = pareto_figure(
-        pareto.energy,
-        pareto.time,
-        energy_label="E, mean absolute power [W]",
-        weighted=weighted,
-        guess=(problem.energy_guess, problem.time_guess),
-    )
-    paths.append(save_figure(fig, out / "pareto.png"))
-    hist = {
-        f"{settings.method}, w = ({w[0]}, {w[1]})": (
-            res.history.n_evaluations,
-            res.history.best_f,
-        )
-        for (m, w), res in results.items()
-        if m == EnergyMeasure.MEAN_ABSOLUTE_POWER.value
-    }
-    hist["gaot (the paper's GA), w = (0.8, 0.2)"] = (
-        gaot.history.n_evaluations,
-        gaot.history.best_f,
-    )
-    fig = convergence_figure(hist, title="Convergence, mean_absolute_power")
-    paths.append(save_figure(fig, out / "convergence.png"))
-    anim = write_animation(
-        out / ANIMATION_FILE,
-        problem.robot,
-        [Motion("guess", guess["t"], guess["q"].T), Motion("optimum", opt["t"], opt["q"].T)],
-        title=f"CaPaMan, {tag}",
-        fps=ANIMATION_FPS,
-        width_px=ANIMATION_SIZE_PX[0],
-        height_px=ANIMATION_SIZE_PX[1],
-        record=False,  # the staged folder's manifest lists it
-    )
-    unit = problem.energy_unit
-    labels = [j.label for j in problem.robot.actuated]
-    explore = [
-        time_series_interactive(
-            [("guess", guess["t"], guess[key_s], True), ("optimum", opt["t"], opt[key_s], False)],
-            ylabel=QUANTITY_LABELS[quantity][1],
-            scale=QUANTITY_LABELS[quantity][0],
-            joint_labels=labels,
-            title=f"{title}, {tag}",
-        )
-        for _, key_s, quantity, title in _SERIES
-        if quantity in ("angle", "torque")
-    ]
-    explore.append(
-        pareto_interactive(
-            pareto.energy,
-            pareto.time,
-            energy_label=f"E, mean absolute power [{unit}]",
-            weighted=[(e, t, lbl) for e, t, lbl in weighted],
-            guess=(problem.energy_guess, problem.time_guess),
-            title="Energy-time front (NSGA-II), mean_absolute_power",
-        )
-    )
+    """Write the eight figures and report.html into ``out``; returns the figure paths.
 
+    ``motion``: Figs. 5-10 and the animation already drawn (:func:`motion_figures`, by the
+    worker process while the optimisations went on); None: drawn here.
+    """
+    main = results[_MAIN]
+    problem: TrajectoryProblem = main.problem
+    if motion is None:
+        motion = motion_figures(
+            out,
+            problem.robot,
+            motion_states(problem, problem.x_guess),
+            motion_states(problem, main.x),
+        )
+    front = front_figures(out, **_front_inputs(results, pareto, gaot, settings))
+    paths = [*motion.figures, front.pareto, front.convergence]
+    anim = motion.animation
+    explore = [*motion.explore, front.explore]
+    weighted = _weighted(results)
     distances = [(label, pareto.distance(e, t)) for e, t, label in weighted]
     sections = [
         ReportSection(
