@@ -8,7 +8,9 @@ and ``report.html``). This module holds the parts that are the same in each.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar, cast
@@ -19,7 +21,14 @@ from ..optimizers.api import METHODS, Method
 from ..optimizers.base import package_versions
 from ..problem import TrajectoryProblem
 
-__all__ = ["StudySettings", "run_record", "solve", "write_guess_folder", "write_result_folder"]
+__all__ = [
+    "StudySettings",
+    "kernel_threads",
+    "run_record",
+    "solve",
+    "write_guess_folder",
+    "write_result_folder",
+]
 
 
 @dataclass(frozen=True)
@@ -103,3 +112,25 @@ def run_record(command: str, st: StudySettings, **extra: Any) -> dict[str, Any]:
         "versions": package_versions(),
         **extra,
     }
+
+
+@contextlib.contextmanager
+def kernel_threads(n: int) -> Iterator[None]:
+    """numba's thread count set to ``n`` for the block (the compiled kernels' parallel
+    driver is used only with more than one thread: ``docs/kernels.md``).
+
+    A study whose worker process draws the figures meanwhile runs its kernels on one
+    thread: the second core is the worker's, and a single-threaded study never compiles
+    the parallel driver (6-9 s of a first run).
+    """
+    try:
+        import numba
+    except ImportError:  # the numpy kernels: nothing to set
+        yield
+        return
+    old = numba.get_num_threads()
+    numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))
+    try:
+        yield
+    finally:
+        numba.set_num_threads(old)

@@ -9,6 +9,7 @@ interrupted or failed run leaves nothing behind.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import time
@@ -23,7 +24,13 @@ from ...config import PAPER_WEIGHTS, paper_problem
 from ...optimizers import ParetoResult, Result, minimize, pareto
 from ...problem import EnergyMeasure, TrajectoryProblem
 from ...verification.physics import CheckResult, run_checks
-from ..common import run_record, solve, write_guess_folder, write_result_folder
+from ..common import (
+    kernel_threads,
+    run_record,
+    solve,
+    write_guess_folder,
+    write_result_folder,
+)
 from .published import PAPER_E0, PAPER_T0, PAPER_TABLE2
 from .settings import PaperSettings
 
@@ -202,7 +209,11 @@ def reproduce_paper(
     # The worker process draws the figures and runs the checks while this one optimises
     # (reporting.worker); it writes into the staging folder, and is stopped before the
     # folder is removed on an error.
-    with staged_output_dir(out_dir, force=force) as tmp, Worker() as worker:
+    with (
+        staged_output_dir(out_dir, force=force) as tmp,
+        Worker() as worker,
+        kernel_threads(1) if worker.forked else contextlib.nullcontext(),
+    ):
         problems = {(m.value, w): paper_problem(w, m) for m in MEASURES for w in PAPER_WEIGHTS}
         checks_job = worker.submit(_checks, problems[key].robot, st.seed, st.mujoco)
         motion_job = None
