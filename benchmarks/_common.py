@@ -7,6 +7,7 @@ as JSON (``--json``, default ``benchmarks/results/<name>.json``) and prints rich
 from __future__ import annotations
 
 import argparse
+import contextlib
 import datetime
 import json
 import os
@@ -46,28 +47,35 @@ def parser(name: str, description: str) -> argparse.ArgumentParser:
 
 
 def machine() -> dict[str, Any]:
-    """The machine and software the numbers were measured on."""
+    """The machine and software the numbers were measured on.
+
+    CPU model, cores, clock, the load average now and when the benchmark started (other
+    processes share the CPUs: the numbers are noisier when it is high), Python and package
+    versions, and numba's threads (the compiled kernels' parallel driver uses them).
+    """
     from parapath.optimizers.base import package_versions
 
-    threads = None
-    try:
-        from parapath.robots.capaman import _kernel
-
-        threads = _kernel._threads()
-    except Exception:  # pragma: no cover - informative only
-        pass
     return {
         "platform": platform.platform(),
         "machine": platform.machine(),
-        "processor": platform.processor() or _cpu_model(),
+        "processor": _cpu_model() or platform.processor(),
         "cpu_count": os.cpu_count(),
+        "cpus_usable": _cpus_usable(),
+        "cpu_mhz": _cpu_mhz(),
         "python": sys.version.split()[0],
         "numpy": np.__version__,
         "versions": package_versions(),
-        "parapath_threads": threads,
+        "numba_threads": _numba_threads(),
+        "NUMBA_NUM_THREADS": os.environ.get("NUMBA_NUM_THREADS"),
+        "numpy_kernel_threads": _numpy_kernel_threads(),
         "PARAPATH_THREADS": os.environ.get("PARAPATH_THREADS"),
         "load_average_1_5_15min": load_average(),
+        "load_average_at_start": LOAD_AT_START,
     }
+
+
+#: The load average when this module was imported (a benchmark's start).
+LOAD_AT_START: list[float] | None = None
 
 
 def load_average() -> list[float] | None:
@@ -76,6 +84,9 @@ def load_average() -> list[float] | None:
         return [round(x, 2) for x in os.getloadavg()]
     except OSError:  # pragma: no cover - not on every platform
         return None
+
+
+LOAD_AT_START = load_average()
 
 
 def _cpu_model() -> str:
@@ -87,6 +98,50 @@ def _cpu_model() -> str:
     except OSError:
         pass
     return ""
+
+
+def _cpus_usable() -> int | None:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # pragma: no cover - not on every platform
+        return os.cpu_count()
+
+
+def _cpu_mhz() -> dict[str, float | None]:
+    """Current clock (mean over the cores, /proc/cpuinfo) and the maximum (cpufreq), MHz."""
+    now: list[float] = []
+    try:
+        with open("/proc/cpuinfo") as fh:
+            now = [float(line.split(":", 1)[1]) for line in fh if line.startswith("cpu MHz")]
+    except (OSError, ValueError):
+        pass
+    top = None
+    with contextlib.suppress(OSError, ValueError):
+        top = int(Path("/sys/devices/system/cpu/cpu0/cpufreq/cpuinfo_max_freq").read_text()) / 1e3
+    return {"current": round(sum(now) / len(now), 1) if now else None, "max": top}
+
+
+def _numpy_kernel_threads() -> int | None:
+    """Threads of the numpy kernels' chunk pool (``PARAPATH_THREADS``)."""
+    try:
+        from parapath.core.chunks import _threads
+
+        return _threads()
+    except Exception:  # pragma: no cover - informative only
+        return None
+
+
+def _numba_threads() -> dict[str, Any] | None:
+    try:
+        import numba
+    except ImportError:  # pragma: no cover - numba is a dependency
+        return None
+    return {
+        "version": numba.__version__,
+        "threads": numba.get_num_threads(),
+        "max": numba.config.NUMBA_NUM_THREADS,
+        "layer": numba.config.THREADING_LAYER,
+    }
 
 
 def time_call(
@@ -147,6 +202,7 @@ def write_json(path: str | Path, name: str, args: argparse.Namespace, payload: d
     with p.open("w") as fh:
         json.dump(record, fh, indent=2, default=_json_default)
         fh.write("\n")
+    console().print(f"measured on: {machine_line(record['machine'])}; {record['date']}")
     return p
 
 
@@ -169,9 +225,14 @@ def si(x: float) -> str:
 
 
 def machine_line(m: dict[str, Any]) -> str:
-    """One-line description of the machine for the console."""
+    """One-line description of the machine for the console (what every table names)."""
+    mhz = m.get("cpu_mhz") or {}
+    nb = m.get("numba_threads") or {}
     return (
-        f"{m['platform']} | {m['processor']} | {m['cpu_count']} CPUs | python {m['python']}"
-        f" | numpy {m['numpy']} | parapath threads {m['parapath_threads']}"
+        f"{m['processor']} | {m['cpu_count']} CPUs ({m.get('cpus_usable')} usable)"
+        f" | {mhz.get('current')} MHz (max {mhz.get('max')}) | {m['platform']}"
+        f" | python {m['python']} | numpy {m['numpy']} | numba {nb.get('version')}"
+        f" {nb.get('threads')} threads | numpy kernels {m.get('numpy_kernel_threads')} threads"
         f" | load avg {m['load_average_1_5_15min']}"
+        f" (at start {m.get('load_average_at_start')})"
     )
