@@ -3,7 +3,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean report-check
+.PHONY: demo test lint bench bench-quick clean report-check
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -38,6 +38,11 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_delta.py
 	$(BIN)/python benchmarks/bench_mjcf.py
 	$(BIN)/python benchmarks/bench_sweep.py
+
+# The headline table (evaluations/s, inverse dynamics, Table 2, parapath paper warm and
+# cold) in one run of about 3 min, as ratios to the reference machine (docs/kernels.md).
+bench-quick: $(STAMP)
+	$(BIN)/python benchmarks/bench_quick.py
 
 clean:
 	rm -rf $(VENV) results build src/*.egg-info .pytest_cache .ruff_cache

@@ -22,8 +22,10 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import queue
 import signal
 import sys
+import threading
 import traceback
 from collections.abc import Callable
 from typing import Any
@@ -101,6 +103,25 @@ class Worker:
             )
             self._process.start()
             child.close()
+            # Jobs are sent by a thread: a large job sent while the worker sends back a
+            # large result would otherwise fill both directions of the pipe and block both
+            # processes for good.
+            self._outbox: queue.SimpleQueue[Any] = queue.SimpleQueue()
+            self._sender = threading.Thread(
+                target=self._send_all, name="parapath-worker-sender", daemon=True
+            )
+            self._sender.start()
+
+    def _send_all(self) -> None:
+        """The sender thread: every queued call to the worker, None last."""
+        while True:
+            call = self._outbox.get()
+            try:
+                self._conn.send(call)
+            except (OSError, ValueError):  # the worker was stopped
+                return
+            if call is None:
+                return
 
     @property
     def forked(self) -> bool:
@@ -111,7 +132,7 @@ class Worker:
         """Queue ``fn(*args, **kwargs)``; ``fn`` must be a module-level function."""
         job = Job(self, (fn, args, kwargs))
         if self._process is not None:
-            self._conn.send(job._call)
+            self._outbox.put(job._call)
             job._call = None
         self._queue.append(job)
         return job
@@ -148,13 +169,15 @@ class Worker:
             if not kill:
                 if self._queue:
                     self._collect(self._queue[-1])
-                self._conn.send(None)
+                self._outbox.put(None)
                 self._process.join()
         finally:
             if self._process.is_alive():
                 self._process.kill()
                 self._process.join()
+            self._outbox.put(None)
             self._conn.close()
+            self._sender.join(timeout=1.0)
             self._process = None
             self._queue.clear()
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import dataclasses
 import io
 import time
 from collections.abc import Callable
@@ -203,7 +204,6 @@ def reproduce_paper(
     say = log or (lambda msg: None)
     t0 = time.perf_counter()
     results: dict[tuple[str, tuple[float, float]], Result] = {}
-    rows = []
     key = (EnergyMeasure.MEAN_ABSOLUTE_POWER.value, PAPER_WEIGHTS[0])
     files: list[Path] = []
     # The worker process draws the figures and runs the checks while this one optimises
@@ -216,26 +216,28 @@ def reproduce_paper(
     ):
         problems = {(m.value, w): paper_problem(w, m) for m in MEASURES for w in PAPER_WEIGHTS}
         checks_job = worker.submit(_checks, problems[key].robot, st.seed, st.mujoco)
+        away: dict[tuple[str, tuple[float, float]], Job] = {}
         motion_job = None
-        for measure in MEASURES:
-            for w in PAPER_WEIGHTS:
-                problem = problems[(measure.value, w)]
-                res = solve(problem, st, progress=progress)
-                results[(measure.value, w)] = res
-                rows.append(_row(problem, res))
-                say(
-                    f"{measure.value:20s} w = ({w[0]:.1f}, {w[1]:.1f}): f = {res.f:.4f}, "
-                    f"E = {res.energy:.5g} {problem.energy_unit}, T = {res.time:.3f} s, "
-                    f"{res.n_evaluations} evaluations, {res.wall_time:.2f} s"
+        for case, problem in problems.items():
+            if case in away:
+                continue
+            results[case] = res = solve(problem, st, progress=progress)
+            say(_case_line(problem, res))
+            if case == key and worker.forked:
+                # The absolute cases (Table 2's second half) in the worker, now that the
+                # kernels are compiled (and cached); then Figs. 5-10, which need only this
+                # case. The front needs only the paper preset's cases, solved here.
+                for c in problems:
+                    if c[0] != EnergyMeasure.MEAN_ABSOLUTE_POWER.value:
+                        away[c] = worker.submit(_solve, c, st)
+            if case == key:
+                motion_job = worker.submit(
+                    _motion_figures,
+                    tmp,
+                    res.problem.robot,
+                    motion_states(res.problem, res.problem.x_guess),
+                    motion_states(res.problem, res.x),
                 )
-                if (measure.value, w) == key:  # Figs. 5-10 need only the main case
-                    motion_job = worker.submit(
-                        _motion_figures,
-                        tmp,
-                        res.problem.robot,
-                        motion_states(res.problem, res.problem.x_guess),
-                        motion_states(res.problem, res.x),
-                    )
         main_problem: TrajectoryProblem = results[key].problem
         gaot = minimize(
             main_problem,
@@ -246,6 +248,11 @@ def reproduce_paper(
         )
         if gaot.interrupted:  # a Ctrl-C in one optimisation stops the whole run
             raise KeyboardInterrupt
+        for case, job in away.items():  # the result, with this process's problem
+            results[case] = dataclasses.replace(job.result(), problem=problems[case])
+            say(_case_line(problems[case], results[case]))
+        results = {case: results[case] for case in problems}  # Table 2's order
+        rows = [_row(problems[case], res) for case, res in results.items()]
         say(
             f"gaot (the paper's GA as published), w = (0.8, 0.2): f = {gaot.f:.4f}, "
             f"{gaot.n_evaluations} evaluations"
@@ -327,6 +334,27 @@ def motion_states(problem: TrajectoryProblem, x: np.ndarray) -> dict[str, np.nda
 
 # The jobs of the worker process (reporting.worker): plotting is imported there only, so
 # this process never loads matplotlib or plotly.
+
+
+def _case_line(problem: TrajectoryProblem, res: Result) -> str:
+    """The progress line of one weighted case."""
+    w = problem.weights
+    return (
+        f"{problem.energy_measure.value:20s} w = ({w[0]:.1f}, {w[1]:.1f}): f = {res.f:.4f}, "
+        f"E = {res.energy:.5g} {problem.energy_unit}, T = {res.time:.3f} s, "
+        f"{res.n_evaluations} evaluations, {res.wall_time:.2f} s"
+    )
+
+
+def _solve(case: tuple[str, tuple[float, float]], st: PaperSettings) -> Result:
+    """One weighted case (energy measure, weights), on one kernel thread (the main process
+    has the other core).
+
+    The problem is built here, not sent: numba types an unpickled array as another
+    signature (read-only), which it would compile again instead of loading.
+    """
+    with kernel_threads(1):
+        return solve(paper_problem(case[1], case[0]), st)
 
 
 def _checks(robot: Any, seed: int, mujoco: bool) -> list[CheckResult]:
