@@ -87,8 +87,7 @@ from .core.validation import (
     check_weights,
     read_toml,
 )
-from .path import PathLimits
-from .problem import EnergyMeasure, Limits, Task, TrajectoryProblem
+from .problem import EnergyMeasure, Limits, PathLimits, Task, TrajectoryProblem
 from .robots import JointKind, RobotModel, _mjcf_model, load_robot_model, robot_model
 from .robots.capaman.model import (
     PAPER_ALPHA_END,
@@ -591,6 +590,9 @@ def problem_from_config(
         Unknown keys, wrong types, inverted bounds, bad weights, too few control points,
         endpoints outside the limits: a one-line message naming key, value and range.
     """
+    from .core.validation import check_nesting
+
+    check_nesting(config, "config")
     config = dict(config or {})
     rob_in = config.get("robot", {})
     kind = rob_in.get("kind", "capaman") if isinstance(rob_in, Mapping) else "capaman"

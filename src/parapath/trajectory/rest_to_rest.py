@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..core.errors import ParapathInputError
 from .basis import _MIN_CTRL, _ORDER, DEGREE, FloatArray, _as_int, _readonly, knot_vector
 from .spline import SplineTrajectory
 
@@ -17,9 +18,9 @@ from .spline import SplineTrajectory
 def _as_joint_vector(value: ArrayLike, name: str) -> FloatArray:
     arr = np.asarray(value, dtype=float)
     if arr.ndim != 1 or arr.size < 1:
-        raise ValueError(f"{name} must have shape (J,), got shape {arr.shape}")
+        raise ParapathInputError(f"{name} must have shape (J,), got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite, got {arr!r}")
+        raise ParapathInputError(f"{name} must be finite, got {arr!r}")
     return _readonly(arr.copy())
 
 
@@ -65,7 +66,7 @@ class RestToRest:
         a_s = _as_joint_vector(self.alpha_start, "alpha_start")
         a_e = _as_joint_vector(self.alpha_end, "alpha_end")
         if a_s.shape != a_e.shape:
-            raise ValueError(
+            raise ParapathInputError(
                 f"alpha_start and alpha_end must have the same shape, got {a_s.shape} "
                 f"and {a_e.shape}"
             )
@@ -73,7 +74,7 @@ class RestToRest:
         m = _as_int(self.n_ctrl, "n_ctrl", 0)
         n_fixed = 3 if zero_acc else 2
         if m - 2 * n_fixed < 1:
-            raise ValueError(
+            raise ParapathInputError(
                 f"rest-to-rest with zero_acceleration={zero_acc} needs n_ctrl >= "
                 f"{2 * n_fixed + 1} (at least one free control point per joint), got n_ctrl={m}"
             )
@@ -125,7 +126,7 @@ class RestToRest:
         f = np.asarray(free, dtype=float)
         expected = (self.n_joints, self.n_free)
         if f.ndim < 2 or f.shape[-2:] != expected:
-            raise ValueError(
+            raise ParapathInputError(
                 f"free must have shape (..., {expected[0]}, {expected[1]}), got shape {f.shape}"
             )
         out = np.empty((*f.shape[:-1], self.n_ctrl))
@@ -143,7 +144,7 @@ class RestToRest:
         cp = np.asarray(control_points, dtype=float)
         expected = (self.n_joints, self.n_ctrl)
         if cp.ndim < 2 or cp.shape[-2:] != expected:
-            raise ValueError(
+            raise ParapathInputError(
                 f"control_points must have shape (..., {expected[0]}, "
                 f"{expected[1]}), got shape {cp.shape}"
             )
@@ -206,13 +207,13 @@ def polynomial_guess(
     a_s = _as_joint_vector(alpha_start, "alpha_start")
     a_e = _as_joint_vector(alpha_end, "alpha_end")
     if a_s.shape != a_e.shape:
-        raise ValueError(
+        raise ParapathInputError(
             f"alpha_start and alpha_end must have the same shape, got {a_s.shape} and {a_e.shape}"
         )
     m = _as_int(n_ctrl, "n_ctrl", _MIN_CTRL)
     c = float(shape_c)
     if not np.isfinite(c):
-        raise ValueError(f"shape_c must be finite, got {shape_c!r}")
+        raise ParapathInputError(f"shape_c must be finite, got {shape_c!r}")
     # P(u) = (3 + c) u^2 - (2 + 2c) u^3 + c u^4, ascending coefficients
     coef = np.array([0.0, 0.0, 3.0 + c, -2.0 - 2.0 * c, c])
     shape = _blossom_control_points(coef, m)  # (m,), from 0 to 1
@@ -259,10 +260,12 @@ def control_point_bounds_hold(
     """
     cp = np.asarray(control_points, dtype=float)
     if cp.ndim < 2:
-        raise ValueError(f"control_points must have shape (..., J, m), got shape {cp.shape}")
+        raise ParapathInputError(
+            f"control_points must have shape (..., J, m), got shape {cp.shape}"
+        )
     lo = np.asarray(lower, dtype=float)
     hi = np.asarray(upper, dtype=float)
     if np.any(lo > hi):
-        raise ValueError(f"lower must be <= upper, got lower={lo!r}, upper={hi!r}")
+        raise ParapathInputError(f"lower must be <= upper, got lower={lo!r}, upper={hi!r}")
     inside = (cp >= lo[..., None]) & (cp <= hi[..., None])
     return np.all(inside, axis=(-2, -1))

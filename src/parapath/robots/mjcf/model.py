@@ -27,7 +27,6 @@ import threading
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -130,10 +129,11 @@ class MjcfModel:
         lock: Sequence[str] = (),
         closures: Sequence[Closure | Mapping[str, Any]] = (),
     ) -> None:
-        self.file = Path(path).resolve()
+        from .files import check_mjcf_file
+
         self.kind = "urdf" if urdf else "mjcf"
-        if not self.file.is_file():
-            raise ParapathInputError(f"{self.kind.upper()} file {str(path)!r} does not exist")
+        # A folder, a device, a file too large, an XML bomb: refused before MuJoCo reads it.
+        self.file = check_mjcf_file(path)
         self.lock = read_lock(lock)
         self.closures = read_closures(list(closures))
         names = [] if isinstance(actuated, str) or actuated is None else list(actuated)
@@ -208,6 +208,12 @@ class MjcfModel:
         probe = mujoco.MjData(m)
         mujoco.mj_fwdPosition(m, probe)
         self._nrows = int(probe.nefc)
+        if m.neq == 0 or self._nrows == 0:
+            raise ParapathInputError(
+                f"{self.kind.upper()} file {self.file.name} has no loop closure (no active "
+                "<equality> connect or weld): parapath's MJCF robots are closed chains; add "
+                "the equalities that close the loops (docs/mjcf.md)"
+            )
         jp0 = self._jac(probe)[:, self._pdof]
         self._chol_floor = 1e-14 * float(np.sum(jp0 * jp0)) / max(min(jp0.shape), 1) + 1e-300
         self._home = self._find_home()
