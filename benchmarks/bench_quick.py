@@ -43,17 +43,18 @@ NAME = "bench_quick"
 #: The published headline figures (README, docs/kernels.md) and the machine they came from.
 #: Rerun this benchmark on the machine the tests run on before publishing new ones.
 REFERENCE: dict[str, Any] = {
-    "machine": "AMD EPYC, 2 CPUs, 2.45 GHz (load 5-7: shared with other jobs)",
-    "date": "2026-12-21",
+    "machine": "AMD EPYC, 2 CPUs at 2.45 GHz, idle (load about 1)",
+    "date": "2026-12-16",
+    "source": "docs/kernels.md, Numbers (bench_compiled.py, make demo)",
     "values": {
-        "evaluations_per_s_numpy": 6.2e3,
-        "evaluations_per_s_compiled_1": 24.2e3,
-        "evaluations_per_s_compiled_all": 43.7e3,
-        "inverse_dynamics_states_per_s_numpy": None,
-        "inverse_dynamics_states_per_s_compiled": None,
-        "table2_solve_wall_s": None,
-        "paper_warm_wall_s": None,
-        "paper_cold_wall_s": None,
+        "evaluations_per_s_numpy": 11.6e3,
+        "evaluations_per_s_compiled_1": 79e3,
+        "evaluations_per_s_compiled_all": 142e3,
+        "inverse_dynamics_states_per_s_numpy": 1.67e6,
+        "inverse_dynamics_states_per_s_compiled": 29.9e6,
+        "table2_solve_wall_s": None,  # not published before this benchmark
+        "paper_warm_wall_s": 7.0,  # before the animation and the interactive figures
+        "paper_cold_wall_s": 16.9,
     },
 }
 
