@@ -2,14 +2,21 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+DEV_STAMP := $(VENV)/.installed-dev
 
 .PHONY: demo test lint bench bench-quick clean report-check
 
+# What make demo needs: parapath and its dependencies, without byte-compiling them all
+# (Python compiles what a run imports, once; most of plotly's and dask's files never are).
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[dev]'
+	$(BIN)/pip install --quiet --no-compile -e .
 	touch $(STAMP)
+
+# make test also needs the dev tools (pytest, ruff, mypy, hypothesis, import-linter).
+$(DEV_STAMP): $(STAMP)
+	$(BIN)/pip install --quiet -e '.[dev]'
+	touch $(DEV_STAMP)
 
 demo: $(STAMP)
 	$(BIN)/parapath paper --out results/paper
@@ -20,7 +27,7 @@ report-check: $(STAMP)
 	@test -f results/paper/report.html || $(MAKE) demo
 	$(BIN)/python -m parapath.reporting.browser_check $(REPORTS)
 
-test: $(STAMP)
+test: $(DEV_STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/mypy
