@@ -95,7 +95,7 @@ def compiled_violations(
 ) -> tuple[np.ndarray, np.ndarray]:
     """:func:`group_violations` from the compiled kernel's results: ``n_ok`` (P,)
     assembled samples out of ``n_samples`` and ``cmax`` (P, len(constraints)), the largest
-    excess of each constraint (:func:`parapath.compiled.pack_constraints` order)."""
+    excess of each constraint (:func:`parapath.kernels.pack_constraints` order)."""
     excess_max = [cmax[:, k] for k in range(len(constraints))]
     return group_violations(names, constraints, limits, T, 1.0 - n_ok / n_samples, excess_max)
 

@@ -41,7 +41,7 @@ ROBOT_KINDS: tuple[str, ...] = ("capaman", "delta")
 MODEL_KINDS: tuple[str, ...] = (*ROBOT_KINDS, "mjcf", "urdf")
 #: Robots from the user's file (MjcfModel), their config keys.
 FILE_KINDS: tuple[str, ...] = ("mjcf", "urdf")
-_MJCF_KEYS = ("file", "actuated", "platform", "name", "lock", "closures")
+_MJCF_KEYS = ("file", "actuated", "platform", "name", "lock", "closures", "threads")
 
 
 def _check_kind(kind: Any) -> str:
@@ -57,8 +57,9 @@ def _mjcf_model(
 ) -> RobotModel:
     """``kind = "mjcf"`` or ``"urdf"``: ``file`` (relative to ``base_dir``), optional
     ``actuated`` (joint names, or ``"from-file"``: the default when the file has
-    ``<actuator>`` elements), ``platform``, ``name``, ``lock`` (passive joints) and
-    ``closures`` (``[{frames = [a, b], type = "ball"}, ...]``)."""
+    ``<actuator>`` elements), ``platform``, ``name``, ``lock`` (passive joints),
+    ``closures`` (``[{frames = [a, b], type = "ball"}, ...]``) and ``threads`` (of
+    :meth:`MjcfModel.motion`, default 1)."""
     from .mjcf import MjcfModel
 
     unknown = sorted(set(over) - set(_MJCF_KEYS))
@@ -86,11 +87,18 @@ def _mjcf_model(
     for key in ("platform", "name"):
         if key in over and not isinstance(over[key], str):
             raise ParapathInputError(f"{kind} robot '{key}' = {over[key]!r} must be a string")
+    threads = over.get("threads", 1)
+    if isinstance(threads, bool) or not isinstance(threads, int) or not 1 <= threads <= 1024:
+        raise ParapathInputError(
+            f"{kind} robot 'threads' = {threads!r} must be a whole number in [1, 1024] (worker "
+            "threads of the inverse dynamics; 1 is the default)"
+        )
     return MjcfModel(
         path,
         actuated if actuated is None or isinstance(actuated, str) else list(actuated),
         over.get("platform"),
         over.get("name"),
+        threads=threads,
         urdf=kind == "urdf",
         lock=over.get("lock") or (),
         closures=over.get("closures") or (),
@@ -106,8 +114,9 @@ def robot_model(kind: str = "capaman", overrides: Mapping[str, Any] | None = Non
     overrides : mapping, optional
         The robot's config section without ``kind``: any subset of its TOML keys
         (``docs/robots.md``); for the Delta also ``forearm_model = "rigid" | "lumped"``;
-        for ``"mjcf"`` ``file``, ``actuated`` and optionally ``platform``, ``name``
-        (``docs/mjcf.md``).
+        for ``"mjcf"`` and ``"urdf"`` ``file`` and optionally ``actuated``, ``platform``,
+        ``name``, ``lock``, ``closures``, ``threads`` (``docs/mjcf.md``).
+        ``robot_model(robot.kind, robot.to_config())`` rebuilds any robot.
     """
     kind = _check_kind(kind)
     over = dict(overrides or {})

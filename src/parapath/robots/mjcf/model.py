@@ -501,7 +501,8 @@ class MjcfModel:
         return f"MjcfModel({str(self.file)!r}, actuated={names!r}, name={self.name!r})"
 
     def to_config(self) -> dict[str, Any]:
-        """``{"file": <absolute path>, "actuated": [...], "platform": ..., "name": ...}``."""
+        """``{"file": <absolute path>, "actuated": [...] or "from-file", "lock": [...],
+        "closures": [...], "platform": ..., "name": ..., "threads": ...}``."""
         acts: Any = "from-file" if self._from_file else [j.name for j in self.actuated]
         out: dict[str, Any] = {"file": str(self.file), "actuated": acts}
         if self.lock:
@@ -511,6 +512,7 @@ class MjcfModel:
         if self._platform_name is not None:
             out["platform"] = self._platform_name
         out["name"] = self.name
+        out["threads"] = self._threads
         return out
 
     # -- per-state machinery ----------------------------------------------------------

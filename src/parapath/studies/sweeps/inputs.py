@@ -58,7 +58,7 @@ def _robot_files(robot: Mapping[str, Any]) -> list[Path]:
 
 
 def _kernel() -> str:
-    from ...compiled import kernel_choice, numba_available
+    from ...kernels import kernel_choice, numba_available
 
     try:
         choice = kernel_choice()
