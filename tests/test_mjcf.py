@@ -121,7 +121,7 @@ def test_jdot_by_differences_matches_mj_jacdot(tmp_path):
     the peak torque; tolerance 1e-7)."""
     exact = mjcf_capaman()
     fd = mjcf_capaman()
-    fd._jdot_mode = "fd"
+    fd._layout.jdot_exact = False
     q, qd, qdd = capaman_random(12, 3)
     assert rel_error(exact.motion(q, qd, qdd).tau, fd.motion(q, qd, qdd).tau) < 1e-7
 

@@ -8,6 +8,7 @@ import mujoco
 import numpy as np
 
 from ...core.errors import ParapathInputError
+from .closure import new_work
 
 if TYPE_CHECKING:
     from .model import MjcfModel
@@ -76,7 +77,7 @@ def inverse_kinematics(
         else f", angles {np.round(np.degrees(np.asarray(orientation)), 3).tolist()} deg"
     )
     m = robot.model
-    work = robot._new_work(robot._home)
+    work = new_work(m, robot._home)
     qa = robot._home[robot._aqpos].copy()
     if reference is not None:
         ref = np.asarray(reference, dtype=float)
@@ -106,7 +107,7 @@ def inverse_kinematics(
         rows = [jacp] if rot_t is None else [jacp, jacr]
         jpose = np.vstack([j[:, robot._adof] + j[:, robot._pdof] @ gp for j in rows])
         step = -np.linalg.lstsq(jpose, e, rcond=_RCOND)[0]
-        big = float(np.max(np.abs(step * robot._act_scale)))
+        big = float(np.max(np.abs(step * robot._layout.act_scale)))
         if big > 0.2:
             step *= 0.2 / big
         qa = qa + step

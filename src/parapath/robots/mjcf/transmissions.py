@@ -14,13 +14,18 @@ equals the coordinate's, and ``forcerange`` bounds ``tau`` to ``r * forcerange``
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
 
 from ...core.errors import ParapathInputError
+from .dynamics import passive_solve, positions
 
-__all__ = ["FileActuator", "moment_rows", "read_actuators"]
+if TYPE_CHECKING:
+    from .model import MjcfModel
+
+__all__ = ["FileActuator", "coordinate_transmissions", "moment_rows", "read_actuators"]
 
 _TRN_JOINT = int(mujoco.mjtTrn.mjTRN_JOINT)
 _TRN_TENDON = int(mujoco.mjtTrn.mjTRN_TENDON)
@@ -109,3 +114,54 @@ def moment_rows(m: mujoco.MjModel, acts: tuple[FileActuator, ...]) -> np.ndarray
             for w in range(m.tendon_adr[t], m.tendon_adr[t] + m.tendon_num[t]):
                 out[k, m.jnt_dofadr[m.wrap_objid[w]]] += a.gear * float(m.wrap_prm[w])
     return out
+
+
+def coordinate_transmissions(
+    robot: MjcfModel,
+) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
+    """Transmission ratios r (n,) of the robot's file actuators (ones for named joints) and
+    the effort limits at the coordinates (forcerange x r; for named joints the joints'
+    ``actuatorfrcrange``, a URDF's effort limit), or None.
+
+    The ratios are ``A G`` at the home pose and five poses along the check region's
+    diagonal; an actuator that moves another coordinate, or with a ratio that changes with
+    the pose, is refused.
+    """
+    lay = robot._layout
+    m, n = lay.model, robot.n
+    if not robot.file_actuators:
+        ids = [robot._joint_id(j.name) for j in robot.actuated]
+        if all(m.jnt_actfrclimited[j] for j in ids):
+            lim = np.array([m.jnt_actfrcrange[j] for j in ids], dtype=float)
+            return np.ones(n), (lim[:, 0].copy(), lim[:, 1].copy())
+        return np.ones(n), None
+    rows = moment_rows(m, robot.file_actuators)
+    lo, hi = robot.check_region
+    qa = lo + np.linspace(0.0, 1.0, 5)[:, None] * (hi - lo)
+    home = robot._home_state
+    b = positions(lay, robot._pool, np.vstack([home.qpos[lay.aqpos], qa]))
+    gp = passive_solve(lay, b, -b.jac[:, :, lay.adof], None, home.n_internal)
+    g = np.zeros((gp.shape[0], m.nv, n))
+    g[:, lay.adof] = np.eye(n)
+    g[:, lay.pdof] = gp
+    ag = np.einsum("kv,mva->mka", rows, g)[b.ok]
+    ratio = ag[0].diagonal().copy()
+    off = ag - ratio[None, :, None] * np.eye(n)
+    scale = float(np.abs(ratio).max(initial=0.0))
+    for k, a in enumerate(robot.file_actuators):
+        if not abs(ratio[k]) > 1e-9 * scale or float(np.abs(off[:, k]).max()) > 1e-9 * scale:
+            moved = [
+                robot.actuated[j].name
+                for j in range(n)
+                if np.abs(ag[:, k, j]).max() > 1e-9 * scale
+            ]
+            raise ParapathInputError(
+                f"robot file {robot.file.name}: actuator {a.name!r} ({a.transmission} "
+                f"{a.target!r}) moves the coordinates {moved}, not {a.joint!r} alone, or with "
+                "a ratio that changes with the pose; parapath needs one coordinate per "
+                "actuator: name the actuated joints instead (actuated = [...])"
+            )
+    if not all(a.forcerange for a in robot.file_actuators):
+        return ratio, None
+    fr = np.array([a.forcerange for a in robot.file_actuators], dtype=float) * ratio[:, None]
+    return ratio, (fr.min(axis=1), fr.max(axis=1))
