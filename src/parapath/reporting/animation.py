@@ -33,6 +33,7 @@ from matplotlib.animation import FFMpegWriter, FuncAnimation, writers
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
+from matplotlib.ticker import ScalarFormatter
 
 from ..core.errors import ParapathInputError
 from ..robots.skeleton import Skeleton
@@ -219,6 +220,25 @@ def _limits(drawn: Sequence[_Drawn]) -> np.ndarray:
     return np.stack([mid - half, mid + half], axis=1)
 
 
+def _axes(fig: Figure, n_panels: int, i: int, lim: np.ndarray) -> Any:
+    """Panel i of n_panels: 3D axes with the cube ``lim`` (3, 2), mm, equal aspect, and
+    tick labels in absolute millimetres (no offset: a CAD model far from the world origin
+    would otherwise be labelled relative to an offset printed apart from the ticks)."""
+    ax = fig.add_subplot(1, n_panels, i + 1, projection="3d")
+    ax.set_xlim(*lim[0])
+    ax.set_ylim(*lim[1])
+    ax.set_zlim(*lim[2])
+    ax.set_box_aspect((1.0, 1.0, 1.0))
+    for axis, name in ((ax.xaxis, "x"), (ax.yaxis, "y"), (ax.zaxis, "z")):
+        axis.set_major_formatter(ScalarFormatter(useOffset=False))
+        axis.set_label_text(f"{name} [mm]", fontsize=7)
+        axis.labelpad = -8
+    ax.tick_params(labelsize=6, pad=-3)
+    ax.locator_params(nbins=3)  # fewer tick labels: a third less drawing per frame
+    ax.view_init(elev=22.0, azim=-60.0)
+    return ax
+
+
 @dataclass(frozen=True, eq=False)
 class AnimationFrames:
     """An animation ready to be drawn frame by frame.
@@ -337,18 +357,7 @@ def animation_figure(
     FigureCanvasAgg(fig)
     n_panels = len(drawn) if layout == "side" else 1
     fig.subplots_adjust(left=0.0, right=1.0, bottom=0.07, top=0.9, wspace=0.0)
-    axes = [fig.add_subplot(1, n_panels, i + 1, projection="3d") for i in range(n_panels)]
-    for ax in axes:
-        ax.set_xlim(*lim[0])
-        ax.set_ylim(*lim[1])
-        ax.set_zlim(*lim[2])
-        ax.set_box_aspect((1.0, 1.0, 1.0))
-        ax.set_xlabel("x [mm]", fontsize=7, labelpad=-8)
-        ax.set_ylabel("y [mm]", fontsize=7, labelpad=-8)
-        ax.set_zlabel("z [mm]", fontsize=7, labelpad=-8)
-        ax.tick_params(labelsize=6, pad=-3)
-        ax.locator_params(nbins=3)  # fewer tick labels: a third less drawing per frame
-        ax.view_init(elev=22.0, azim=-60.0)
+    axes = [_axes(fig, n_panels, i, lim) for i in range(n_panels)]
     fig.suptitle(title or f"{getattr(robot, 'name', 'robot')}", fontsize=10, y=0.985)
 
     artists: list[tuple[_Drawn, dict[str, Any]]] = []

@@ -35,23 +35,9 @@ def info_lines(robot: MjcfModel, seed: int = 0) -> list[str]:
         f"assembled poses (passive block {a.rank_passive_home} / {a.rank_passive_generic})",
         f"degrees of freedom: {dof} = {robot.n} actuated + {n_int} free internal motion(s)",
         "actuated: " + "; ".join(_joint_line(j) for j in robot.actuated),
+        *_actuator_lines(robot),
+        "passive (limited): " + ("; ".join(_joint_line(j) for j in robot.passive) or "none"),
     ]
-    if robot.file_actuators:
-        lim = robot.effort_limits
-        for k, act in enumerate(robot.file_actuators):
-            fr = "" if act.forcerange is None else f", forcerange {act.forcerange[0]:.6g} .. "
-            if act.forcerange is not None and lim is not None:
-                fr += f"{act.forcerange[1]:.6g} (at the joint {lim[0][k]:.6g} .. {lim[1][k]:.6g})"
-            out.append(
-                f"  actuator {act.name}: {act.transmission} {act.target!r} -> coordinate "
-                f"{act.joint}, gear {act.gear:.6g}, ratio {robot.transmission_ratios[k]:.6g}{fr}"
-            )
-    elif robot.effort_limits is not None:
-        lo, hi = robot.effort_limits
-        out.append(f"  effort limits of the file (joints): {lo.tolist()} .. {hi.tolist()}")
-    out.append(
-        "passive (limited): " + ("; ".join(_joint_line(j) for j in robot.passive) or "none")
-    )
     if robot.lock:
         out.append(f"locked at their reference positions: {', '.join(robot.lock)}")
     if robot.closures:
@@ -68,8 +54,39 @@ def info_lines(robot: MjcfModel, seed: int = 0) -> list[str]:
     else:
         out.append("free internal motions: none (the closure determines every passive joint)")
     out.append("floating bases: none")
+    return out + _pose_lines(robot, seed)
+
+
+def _actuator_lines(robot: MjcfModel) -> list[str]:
+    """The file's actuators (transmission, gear, ratio, forcerange) or the joints' limits."""
+    out = []
+    lim = robot.effort_limits
+    for k, act in enumerate(robot.file_actuators):
+        fr = "" if act.forcerange is None else f", forcerange {act.forcerange[0]:.6g} .. "
+        if act.forcerange is not None and lim is not None:
+            fr += f"{act.forcerange[1]:.6g} (at the joint {lim[0][k]:.6g} .. {lim[1][k]:.6g})"
+        out.append(
+            f"  actuator {act.name}: {act.transmission} {act.target!r} -> coordinate "
+            f"{act.joint}, gear {act.gear:.6g}, ratio {robot.transmission_ratios[k]:.6g}{fr}"
+        )
+    if not robot.file_actuators and lim is not None:
+        out.append(f"  effort limits of the file (joints): {lim[0].tolist()} .. {lim[1].tolist()}")
+    return out
+
+
+def _pose_lines(robot: MjcfModel, seed: int) -> list[str]:
+    """Platform, holding efforts, singularity measure, reachable box and task keys."""
     qa = robot._home[robot._aqpos]
     pos, ang = robot.platform_pose(qa)
+    pname = f"{robot._platform[0]} '{_platform_name(robot)}'"
+    out = []
+    if robot.platform_default is not None:
+        out.append(
+            f"platform: {pname}, chosen as {robot.platform_default} (the file has no body "
+            'named "platform"); pick another with [robot] platform = "<site or body name>"'
+        )
+    else:
+        out.append(f'platform: {pname} (another: [robot] platform = "<site or body name>")')
     out.append(
         f"platform at home: {np.round(pos * 1e3, 3).tolist()} mm, Z-Y-X angles "
         f"{np.round(np.degrees(ang), 3).tolist()} deg"
@@ -110,7 +127,7 @@ def info_lines(robot: MjcfModel, seed: int = 0) -> list[str]:
     out.append(
         f"task keys: [task] {grp}_start_{unit} / {grp}_end_{unit} (actuated coordinates, home "
         f"= {np.round(home_disp, 3).tolist()}), or position_start_mm / position_end_mm (the "
-        f"platform {robot._platform[0]} '{_platform_name(robot)}', inside the box above)"
+        f"platform {pname}, inside the box above)"
         + (" with orientation_start_deg / orientation_end_deg" if robot.n >= 6 else "")
     )
     return out

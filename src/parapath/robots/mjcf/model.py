@@ -37,14 +37,57 @@ from .dynamics import Batch, Home, WorkPool, closure, passive_solve, positions, 
 from .ik import euler_zyx_from_matrix
 from .transmissions import FileActuator, coordinate_transmissions, read_actuators
 
-__all__ = ["MjcfModel"]
+__all__ = ["MjcfModel", "default_platform"]
 
 _HINGE = int(mujoco.mjtJoint.mjJNT_HINGE)
 _SLIDE = int(mujoco.mjtJoint.mjJNT_SLIDE)
 _FREE = int(mujoco.mjtJoint.mjJNT_FREE)
 
+_CONNECT = int(mujoco.mjtEq.mjEQ_CONNECT)
+_WELD = int(mujoco.mjtEq.mjEQ_WELD)
+_OBJ_SITE = int(mujoco.mjtObj.mjOBJ_SITE)
+
 #: Relative singular-value cut-off of the structural rank.
 _RCOND = 1e-9
+
+
+def _closure_bodies(m: Any) -> list[int]:
+    """Bodies (ids) that the file's active connect and weld equalities join (site
+    equalities: the sites' bodies), the world excluded."""
+    out = []
+    for e in range(m.neq):
+        if int(m.eq_type[e]) not in (_CONNECT, _WELD) or not m.eq_active0[e]:
+            continue
+        for o in (int(m.eq_obj1id[e]), int(m.eq_obj2id[e])):
+            b = int(m.site_bodyid[o]) if int(m.eq_objtype[e]) == _OBJ_SITE else o
+            if b > 0:
+                out.append(b)
+    return out
+
+
+def default_platform(m: Any) -> tuple[int, str]:
+    """The platform body of a file with no body named ``platform``, and why it was chosen.
+
+    Of the bodies the loop closures join, the one deepest in the tree (most bodies between
+    it and the world); ties go to the one carrying the largest subtree mass (it holds the
+    end effector), then to the first in the file. A file with no connect or weld closure:
+    its last body.
+    """
+    cands = sorted(set(_closure_bodies(m)))
+    if not cands:
+        return m.nbody - 1, "the file's last body (no connect or weld closure names a body)"
+
+    def depth(b: int) -> int:
+        k = 0
+        while b > 0:
+            b, k = int(m.body_parentid[b]), k + 1
+        return k
+
+    best = max(cands, key=lambda b: (depth(b), float(m.body_subtreemass[b]), -b))
+    return best, (
+        f"the body deepest in the tree ({depth(best)} bodies from the world) of those the loop "
+        "closures join, with the largest mass below it"
+    )
 
 
 class MjcfModel:
@@ -63,7 +106,8 @@ class MjcfModel:
         file has ``<actuator>`` elements) takes the file's actuators.
     platform : str, optional
         A site or body name whose frame is the task's platform pose (position and Z-Y-X
-        angles). Default: the body named ``platform``, else :func:`default_platform`.
+        angles). Default: the body named ``platform``, else :func:`default_platform` (a
+        body the loop closures join).
     name : str, optional
         Display name (default: the MJCF ``model`` attribute).
     threads : int, optional
@@ -211,7 +255,6 @@ class MjcfModel:
             )
         self._home = d.qpos.copy()
         lay.rows = equality_rows(lay, d)
-        self._connect = lay.rows.connect
         jac = jacobian(lay, d).copy()
         mass = np.zeros((m.nv, m.nv))
         mujoco.mj_fullM(m, d, mass)
@@ -304,13 +347,13 @@ class MjcfModel:
 
     def _read_platform(self, platform: str | None) -> tuple[str, int]:
         m = self.model
+        #: How the platform was chosen when the config names none (``parapath info``).
+        self.platform_default: str | None = None
         if platform is None:
             b = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "platform"))
             if b < 0:
-                raise ParapathInputError(
-                    f"MJCF file {self.file.name}: no body named 'platform'; give platform = "
-                    '"<site or body name>" (the frame of the task pose)'
-                )
+                b, why = default_platform(m)
+                self.platform_default = why
             return "body", b
         if not isinstance(platform, str):
             raise ParapathInputError(f"MJCF robot: platform = {platform!r} must be a name")
