@@ -23,9 +23,8 @@ import parapath.studies.delta.pipeline as pipeline_mod
 import parapath.studies.delta.report as report_mod
 from parapath.cli import main
 from parapath.config import load_config
-from parapath.continuous import DENSE_RTOL
 from parapath.core.errors import ParapathInputError
-from parapath.path import box_signed_distance
+from parapath.problem import DENSE_RTOL, box_signed_distance
 from parapath.reporting.browser_check import check_media
 from parapath.reporting.folders import MANIFEST_NAME
 from parapath.reporting.outputs import problem_to_dict, trajectory_columns

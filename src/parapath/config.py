@@ -87,8 +87,7 @@ from .core.validation import (
     check_weights,
     read_toml,
 )
-from .path import PathLimits
-from .problem import EnergyMeasure, Limits, Task, TrajectoryProblem
+from .problem import EnergyMeasure, Limits, PathLimits, Task, TrajectoryProblem
 from .robots import JointKind, RobotModel, _mjcf_model, load_robot_model, robot_model
 from .robots.capaman.model import (
     PAPER_ALPHA_END,

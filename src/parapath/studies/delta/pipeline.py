@@ -1,7 +1,7 @@
 """The Delta cycle study: solve out and back for each weighting, the front, one folder.
 
 :func:`run_delta_study` solves the outbound and the return move of the Adept cycle
-(:func:`.settings.study_problem`, :func:`parapath.pick_place.return_problem`) for every
+(:func:`.settings.study_problem`, :func:`parapath.problem.return_problem`) for every
 weighting of :data:`.settings.STUDY_WEIGHTS`, each move by its own optimiser run. Without
 friction the efforts are invariant under time reversal (``docs/robots.md``, section 5), so
 the reversed optimum of one move is a design of the other with the same cost, energy, time
@@ -21,8 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ...optimizers import Result, pareto
-from ...pick_place import cycle_summary, return_problem
-from ...problem import TrajectoryProblem
+from ...problem import TrajectoryProblem, cycle_summary, return_problem
 from ..common import run_record, solve, write_guess_folder, write_result_folder
 from .cases import (
     PARETO_COLUMNS,
