@@ -54,7 +54,7 @@ def skeleton(robot: MjcfModel, q: np.ndarray) -> Skeleton:
     robot._map(one, count)
     return Skeleton(
         points=pts,
-        links=topo.links,
+        links=tuple(topo.links),
         base=topo.base,
         platform=topo.platform,
         centre=topo.centre,
