@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 import parapath as pp
+from _xml_compare import xml_differences
 from parapath.config import problem_from_config
 from parapath.core.errors import ParapathInputError
 from parapath.problem import TrajectoryProblem
@@ -59,9 +60,10 @@ def rel_error(ref: np.ndarray, got: np.ndarray) -> float:
 
 def test_shipped_files_are_the_generated_ones():
     """The data files cannot drift from the generators (regenerate: python -m
-    parapath.robots.mjcf.shipped)."""
-    assert shipped_file("capaman.xml").read_text() == capaman_xml()
-    assert shipped_file("delta.xml").read_text() == delta_xml()
+    parapath.robots.mjcf.shipped). Parsed numbers within tests/_xml_compare's stated
+    tolerance, not the text: the last digits of generated floats depend on the CPU."""
+    assert xml_differences(capaman_xml(), shipped_file("capaman.xml").read_text()) == []
+    assert xml_differences(delta_xml(), shipped_file("delta.xml").read_text()) == []
 
 
 def test_capaman_agrees_with_the_closed_form(capaman):
@@ -255,8 +257,10 @@ def test_clear_errors(tmp_path: Path):
         MjcfModel.from_file(ok, act, platform="lid")
     with pytest.raises(ParapathInputError, match="does not exist"):
         MjcfModel.from_file(tmp_path / "missing.xml", act)
-    with pytest.raises(ParapathInputError, match="MuJoCo cannot load it"):
+    with pytest.raises(ParapathInputError, match="is not valid XML"):  # parapath's check
         MjcfModel.from_file(_edit(tmp_path, "</mujoco>", ""), act)
+    with pytest.raises(ParapathInputError, match="MuJoCo cannot load it"):  # valid XML
+        MjcfModel.from_file(_edit(tmp_path, "</mujoco>", "<no_such_element/></mujoco>"), act)
     # No 'actuated': the file's <actuator> elements (motors on the cranks, gear 1).
     from_file = robot_model("mjcf", {"file": str(ok)})
     assert [j.name for j in from_file.actuated] == act

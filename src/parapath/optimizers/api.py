@@ -48,6 +48,23 @@ MAX_REFINE_ROUNDS = 8
 
 
 @contextlib.contextmanager
+def one_blas_thread() -> Iterator[None]:
+    """BLAS (and OpenMP) pools limited to one thread (threadpoolctl), as a context manager
+    or a decorator.
+
+    A multi-threaded BLAS sums in another order: values differ in the 8th to 10th digit
+    and the optimiser's path may then part, so a result would depend on the machine's
+    thread settings. :func:`minimize`, :func:`pareto`, ``parapath optimize`` and every run
+    of a sweep use it, so a sweep row is bit for bit what ``parapath optimize`` gives on
+    the same config and machine (docs/sweeps.md).
+    """
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        yield
+
+
+@contextlib.contextmanager
 def _progress_display(enabled: bool, description: str) -> Iterator[Callable | None]:
     """A rich progress line (generation, evaluations, best f, violation), or nothing."""
     if not enabled:
@@ -83,6 +100,7 @@ def _progress_display(enabled: bool, description: str) -> Iterator[Callable | No
         yield update
 
 
+@one_blas_thread()
 def minimize(
     problem: OptimizationProblem,
     method: Method = "hybrid",
@@ -127,12 +145,15 @@ def minimize(
         Frozen; ``Ctrl-C`` during a run returns the best point so far with
         ``stopped_early=True``.
     """
-    if method not in METHODS:
+    _check_problem(problem, "minimize")
+    if not isinstance(method, str) or method not in METHODS:
         raise ParapathInputError(
             f"method = {method!r} is not known; use one of: {', '.join(METHODS)}"
         )
     seed = check_seed(seed)  # parapath.core.validation: one-line errors with the ranges
     budget = check_budget(budget)
+    if callback is not None and not callable(callback):
+        raise ParapathInputError(f"callback = {callback!r} must be callable or None")
     opts = check_options(method, options)
     with _progress_display(progress, method) as show:
         counter = EvaluationCounter(problem, budget=budget, callback=callback, on_record=show)
@@ -376,6 +397,18 @@ class ParetoResult:
         return float(d.min())
 
 
+def _check_problem(problem: Any, what: str) -> None:
+    """``problem`` is an optimisation problem (``pp.minimize("paper")`` names the mistake)."""
+    need = ("n_var", "lower", "upper", "x_guess", "evaluate")
+    missing = [a for a in need if not hasattr(problem, a)]
+    if missing:
+        raise ParapathInputError(
+            f"{what}: problem = {problem!r:.60} is not an optimisation problem (it has no "
+            f"{', '.join(missing)}): give a TrajectoryProblem, e.g. pp.paper_problem() or "
+            "pp.load_config('examples/paper.toml')[0]"
+        )
+
+
 def _bounds(key: str) -> tuple[int, int, str]:
     lo, hi, why = LIMITS[key]
     return int(lo), int(hi), why
@@ -439,6 +472,7 @@ def _dense_front(
     }
 
 
+@one_blas_thread()
 def pareto(
     problem: OptimizationProblem,
     *,
@@ -467,6 +501,7 @@ def pareto(
     ParetoResult
         The feasible non-dominated set, sorted by time.
     """
+    _check_problem(problem, "pareto")
     seed = check_seed(seed)  # parapath.core.validation: one-line errors with the ranges
     pop_size = check_int("pop_size", pop_size, *_bounds("pop_size"))
     generations = check_int("generations", generations, *_bounds("generations"))

@@ -21,7 +21,7 @@ from .dynamics import ForearmModel, mechanical_energy
 from .kinematics import forward_kinematics, inverse_kinematics, singularity_measure
 
 if TYPE_CHECKING:
-    from ...compiled import CompiledKernel
+    from ...kernels import CompiledKernel
 from .model import DeltaRobot, default_delta, delta_to_config
 
 __all__ = ["DeltaModel", "default_delta_model"]
@@ -196,8 +196,9 @@ class DeltaModel:
         )
 
     def to_config(self) -> dict[str, Any]:
-        """The ``delta.toml`` layout (mm, deg)."""
-        return delta_to_config(self.data)
+        """The ``delta.toml`` layout (mm, deg) and ``forearm_model``: what
+        ``robot_model("delta", ...)`` rebuilds this robot from."""
+        return {**delta_to_config(self.data), "forearm_model": self.forearm_model}
 
     @property
     def check_move(self) -> tuple[np.ndarray, np.ndarray]:

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 import mujoco
@@ -31,63 +30,21 @@ from ...core.errors import ParapathInputError
 from ..base import Joint, JointKind, RobotMotion
 from ..skeleton import Skeleton
 from .audit import audit, refusal
-from .build import Closure, build_model, read_closures, read_lock
+from .build import Closure, build_model, default_platform, read_closures, read_lock
 from .closure import Layout, Work, assemble, equality_rows, jacobian, new_work, newton, residual
 from .dynamics import Batch, Home, WorkPool, closure, passive_solve, positions, singularity
 from .ik import euler_zyx_from_matrix
 from .transmissions import FileActuator, coordinate_transmissions, read_actuators
 
-__all__ = ["MjcfModel", "default_platform"]
+__all__ = ["MjcfModel"]
 
 _HINGE = int(mujoco.mjtJoint.mjJNT_HINGE)
 _SLIDE = int(mujoco.mjtJoint.mjJNT_SLIDE)
 _FREE = int(mujoco.mjtJoint.mjJNT_FREE)
 
-_CONNECT = int(mujoco.mjtEq.mjEQ_CONNECT)
-_WELD = int(mujoco.mjtEq.mjEQ_WELD)
-_OBJ_SITE = int(mujoco.mjtObj.mjOBJ_SITE)
 
 #: Relative singular-value cut-off of the structural rank.
 _RCOND = 1e-9
-
-
-def _closure_bodies(m: Any) -> list[int]:
-    """Bodies (ids) that the file's active connect and weld equalities join (site
-    equalities: the sites' bodies), the world excluded."""
-    out = []
-    for e in range(m.neq):
-        if int(m.eq_type[e]) not in (_CONNECT, _WELD) or not m.eq_active0[e]:
-            continue
-        for o in (int(m.eq_obj1id[e]), int(m.eq_obj2id[e])):
-            b = int(m.site_bodyid[o]) if int(m.eq_objtype[e]) == _OBJ_SITE else o
-            if b > 0:
-                out.append(b)
-    return out
-
-
-def default_platform(m: Any) -> tuple[int, str]:
-    """The platform body of a file with no body named ``platform``, and why it was chosen.
-
-    Of the bodies the loop closures join, the one deepest in the tree (most bodies between
-    it and the world); ties go to the one carrying the largest subtree mass (it holds the
-    end effector), then to the first in the file. A file with no connect or weld closure:
-    its last body.
-    """
-    cands = sorted(set(_closure_bodies(m)))
-    if not cands:
-        return m.nbody - 1, "the file's last body (no connect or weld closure names a body)"
-
-    def depth(b: int) -> int:
-        k = 0
-        while b > 0:
-            b, k = int(m.body_parentid[b]), k + 1
-        return k
-
-    best = max(cands, key=lambda b: (depth(b), float(m.body_subtreemass[b]), -b))
-    return best, (
-        f"the body deepest in the tree ({depth(best)} bodies from the world) of those the loop "
-        "closures join, with the largest mass below it"
-    )
 
 
 class MjcfModel:
@@ -106,7 +63,7 @@ class MjcfModel:
         file has ``<actuator>`` elements) takes the file's actuators.
     platform : str, optional
         A site or body name whose frame is the task's platform pose (position and Z-Y-X
-        angles). Default: the body named ``platform``, else :func:`default_platform` (a
+        angles). Default: the body named ``platform``, else :func:`.build.default_platform` (a
         body the loop closures join).
     name : str, optional
         Display name (default: the MJCF ``model`` attribute).
@@ -138,10 +95,11 @@ class MjcfModel:
         lock: Sequence[str] = (),
         closures: Sequence[Closure | Mapping[str, Any]] = (),
     ) -> None:
-        self.file = Path(path).resolve()
+        from .files import check_mjcf_file
+
         self.kind = "urdf" if urdf else "mjcf"
-        if not self.file.is_file():
-            raise ParapathInputError(f"{self.kind.upper()} file {str(path)!r} does not exist")
+        # A folder, a device, a file too large, an XML bomb: refused before MuJoCo reads it.
+        self.file = check_mjcf_file(path)
         self.lock = read_lock(lock)
         self.closures = read_closures(list(closures))
         names = [] if isinstance(actuated, str) or actuated is None else list(actuated)
@@ -214,6 +172,12 @@ class MjcfModel:
                 rot[a : a + 3] = False
         probe = mujoco.MjData(m)
         mujoco.mj_fwdPosition(m, probe)
+        if m.neq == 0 or int(probe.nefc) == 0:
+            raise ParapathInputError(
+                f"{self.kind.upper()} file {self.file.name} has no loop closure (no active "
+                "<equality> connect or weld): parapath's MJCF robots are closed chains; add "
+                "the equalities that close the loops (docs/mjcf.md)"
+            )
         lay = Layout(
             model=m,
             nrows=int(probe.nefc),
@@ -450,7 +414,8 @@ class MjcfModel:
         return f"MjcfModel({str(self.file)!r}, actuated={names!r}, name={self.name!r})"
 
     def to_config(self) -> dict[str, Any]:
-        """``{"file": <absolute path>, "actuated": [...], "platform": ..., "name": ...}``."""
+        """``{"file": <absolute path>, "actuated": [...] or "from-file", "lock": [...],
+        "closures": [...], "platform": ..., "name": ..., "threads": ...}``."""
         acts: Any = "from-file" if self._from_file else [j.name for j in self.actuated]
         out: dict[str, Any] = {"file": str(self.file), "actuated": acts}
         if self.lock:
@@ -460,6 +425,7 @@ class MjcfModel:
         if self._platform_name is not None:
             out["platform"] = self._platform_name
         out["name"] = self.name
+        out["threads"] = self._threads
         return out
 
     # -- the per-state and batch functions, bound to this robot ------------------------

@@ -151,7 +151,7 @@ class SweepSpec:
     @property
     def n_runs(self) -> int:
         """How many runs the axes expand to."""
-        return len(_combinations(self))
+        return _count_runs(self)
 
 
 @dataclass(frozen=True)
@@ -163,7 +163,9 @@ class RunSpec:
     index : int
         Position in the sweep's expansion (the table's order).
     key : str
-        SHA-256 (hex) of the canonical JSON of the resolved config: the run's identity.
+        SHA-256 (hex) of the canonical JSON of the run's identity
+        (:func:`~parapath.sweeps.inputs.run_identity`): the resolved config, every file
+        the run reads by content, the parapath version and the kernel choice.
     config : dict
         The full resolved config (preset, base, ``[set]`` and the swept values merged).
     swept : dict
@@ -260,6 +262,8 @@ def _check_value(key: str, value: Any, where: str) -> None:
             else _is_number(value)
             or isinstance(value, str | bool)
             or (isinstance(value, list) and all(_is_number(v) for v in value))
+            # names: an MJCF robot's actuated joints
+            or (isinstance(value, list) and all(isinstance(v, str) for v in value))
         )
         if not ok:
             raise _err(where, f"{key} = {value!r} has the wrong type")
@@ -295,7 +299,7 @@ def _flatten(table: Mapping[str, Any], prefix: str = "") -> list[tuple[str, Any]
 def _read_csv(where: str, path: Path, columns: Sequence[str] | None) -> list[Any]:
     from ...core.validation import check_input_file
 
-    text = check_input_file(path, f"{where} csv file")
+    text = check_input_file(path, f"{where} csv file", kind="CSV")
     rows = list(csv.reader(text.splitlines()))
     rows = [r for r in rows if r and any(c.strip() for c in r)]
     if len(rows) < 2:
@@ -369,6 +373,9 @@ def _parse_axis(i: int, raw: Any, base_dir: Path) -> AxisSpec:
             [_clean(c)] if _is_number(c) else _linspace(f"{where} grid component {k + 1}", c)
             for k, c in enumerate(comps)
         ]
+        n = math.prod(len(a) for a in axes)
+        if n > MAX_RUNS:  # counted before the points are made and checked
+            raise _err(where, f"the grid has {n} points, over the {MAX_RUNS} runs allowed")
         values = [list(v) for v in itertools.product(*axes)]
     else:
         if not isinstance(raw["csv"], str):
@@ -453,7 +460,9 @@ def parse_sweep(data: Mapping[str, Any], base_dir: str | Path = ".") -> SweepSpe
         One line naming the key or axis and what is wrong with it.
     """
     from ...config import _SCHEMA
+    from ...core.validation import check_nesting
 
+    check_nesting(data, "sweep")
     base_dir = Path(base_dir)
     unknown = [k for k in data if k not in _TOP_KEYS]
     if unknown:
@@ -517,7 +526,7 @@ def parse_sweep(data: Mapping[str, Any], base_dir: str | Path = ".") -> SweepSpe
         figures=figures,
         description=desc,
     )
-    n = len(_combinations(spec))
+    n = _count_runs(spec)
     if n > MAX_RUNS:
         raise _err("axes", f"expand to {n} runs, over the {MAX_RUNS} allowed: split the sweep")
     from .table import METRIC_COLUMNS
@@ -558,6 +567,17 @@ def _groups(spec: SweepSpec) -> list[list[AxisSpec]]:
     return list(out.values())
 
 
+def _count_runs(spec: SweepSpec) -> int:
+    """How many runs the axes expand to, without expanding them."""
+    groups = _groups(spec)
+    if not groups:
+        return 1
+    lengths = [len(g[0].values) for g in groups]
+    if spec.mode == "zip":
+        return len(_combinations(spec))  # checks the lengths; at most one axis long
+    return math.prod(lengths)
+
+
 def _combinations(spec: SweepSpec) -> list[list[tuple[list[AxisSpec], int]]]:
     """Every run as a list of (group, value index) pairs."""
     groups = _groups(spec)
@@ -577,13 +597,6 @@ def _combinations(spec: SweepSpec) -> list[list[tuple[list[AxisSpec], int]]]:
 
 def _canonical(config: Mapping[str, Any]) -> str:
     return json.dumps(config, sort_keys=True, separators=(",", ":"), allow_nan=False)
-
-
-def _file_digest(path: Path) -> str:
-    try:
-        return hashlib.sha256(path.read_bytes()).hexdigest()
-    except OSError:
-        return "missing"
 
 
 def _resolved(config: dict[str, Any]) -> dict[str, Any]:
@@ -620,8 +633,8 @@ def _check_robot_keys(config: Mapping[str, Any]) -> None:
         return
     layout = robot_model(kind).to_config()
     for section, keys in rob.items():
-        if section in ("kind", "forearm_model"):
-            continue
+        if section in ("kind", "forearm_model", "actuators"):
+            continue  # the drives: checked per run (problem_from_config), naming the key
         if section not in layout or not isinstance(keys, Mapping):
             raise ParapathInputError(
                 f"sweep key 'robot.{section}': not a section of the {kind} robot; "
@@ -652,8 +665,10 @@ def resolve_runs(spec: SweepSpec, *, check: bool = True) -> list[RunSpec]:
         Unknown robot keys, or every run refused (the first run's error).
     """
     from ...config import problem_from_config
+    from .inputs import run_identity
 
     runs = []
+    digests: dict[Path, str] = {}
     robot_keys_checked = False
     for index, combo in enumerate(_combinations(spec)):
         config = copy.deepcopy(spec.base)
@@ -675,11 +690,8 @@ def resolve_runs(spec: SweepSpec, *, check: bool = True) -> list[RunSpec]:
         rob = resolved.get("robot", {})
         if isinstance(rob, dict) and isinstance(rob.get("file"), str):
             rob["file"] = str((spec.base_dir / rob["file"]).resolve())
-        identity = copy.deepcopy(resolved)
-        rob = identity.get("robot", {})
-        if isinstance(rob, dict) and isinstance(rob.get("file"), str):
-            # A robot file is named by its content: the sweep may move, the key stays.
-            rob["file"] = {"sha256": _file_digest(Path(rob["file"]))}
+        # Every input by content (robot, included and mesh files), the version, the kernel.
+        identity = run_identity(resolved, digests)
         key = hashlib.sha256(_canonical(identity).encode()).hexdigest()
         error = None
         if check:
