@@ -132,6 +132,27 @@ _MJCF_OTHER = {
         "platform": "right_pad",
         "lock": ["right_follower_joint", "left_follower_joint"],
     },
+    # No platform and no body named platform: the default (the deepest closure body).
+    "default-platform": {
+        "file": str(_EXAMPLES / "robots" / "five_bar.xml"),
+        "actuated": ["q1", "q2"],
+    },
+}
+#: Closures of other types (tests/fixtures/urdf/: a welded effector, a gimbal elbow).
+_URDF_OTHER = {
+    "weld": {
+        **_URDF_BASE,
+        "file": str(
+            Path(__file__).resolve().parent / "fixtures" / "urdf" / "five_bar_welded.urdf"
+        ),
+        "closures": [{"frames": ["tip", "effector"], "type": "weld"}],
+    },
+    "gimbal-revolute": {
+        **_URDF_BASE,
+        "file": str(
+            Path(__file__).resolve().parent / "fixtures" / "urdf" / "five_bar_gimbal.urdf"
+        ),
+    },
 }
 _URDF_OPTIONS = {
     "actuated": {"actuated": ["q2", "q1"]},
@@ -152,6 +173,7 @@ CASES: dict[str, list[tuple[str, dict]]] = {
 for _kind, _cases in CASES.items():
     _cases.append(("all", _merge([v for _, v in _cases if v.get("actuated") != "from-file"])))
 CASES["mjcf"] += list(_MJCF_OTHER.items())
+CASES["urdf"] += list(_URDF_OTHER.items())
 PARAMS = [
     pytest.param(kind, cfg, id=f"{kind}-{name}") for kind in CASES for name, cfg in CASES[kind]
 ]
