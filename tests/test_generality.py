@@ -12,7 +12,7 @@ import pytest
 from scipy.integrate import simpson
 
 import parapath as pp
-import parapath.config
+import parapath.config.loader
 import parapath.robots
 from _fake_robots import G, SixSliders, TwoLinkArm
 from parapath.config import problem_from_config
@@ -30,7 +30,7 @@ FAKES = {"fake2r": TwoLinkArm, "fake6p": SixSliders}
 @pytest.fixture
 def fakes(monkeypatch):
     """Configs and the CLI build the fakes by kind ("fake2r", "fake6p")."""
-    real_model, real_load = parapath.config.robot_model, parapath.robots.load_robot_model
+    real_model, real_load = parapath.config.loader.robot_model, parapath.robots.load_robot_model
 
     def model(kind="capaman", overrides=None):
         return FAKES[kind]() if kind in FAKES else real_model(kind, overrides)
@@ -38,7 +38,7 @@ def fakes(monkeypatch):
     def load(spec=None):
         return FAKES[spec]() if spec in FAKES else real_load(spec)
 
-    monkeypatch.setattr(parapath.config, "robot_model", model)
+    monkeypatch.setattr(parapath.config.loader, "robot_model", model)
     monkeypatch.setattr(parapath.robots, "load_robot_model", load)
 
 
