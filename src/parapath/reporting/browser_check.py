@@ -12,7 +12,8 @@ Two parts (``docs/reports.md``):
   ``complete`` and ``naturalWidth``, the page's text length and size, the plotly figures
   drawn) into a ``<pre>`` element; headless Chromium renders it with the network blocked
   (``--dump-dom``) and the element is parsed. It fails on a console error, a missing or
-  undecodable image, an interactive figure not drawn, or a blank page.
+  undecodable image, an interactive figure not drawn, a 3D view (a figure with frames) that
+  has no WebGL canvas or does not play to its last frame, or a blank page.
 
 Command line::
 
@@ -79,8 +80,46 @@ _INJECT = f"""<script>
     found.push("console.error: " + Array.prototype.slice.call(arguments).join(" "));
     return ce.apply(console, arguments);
   }};
+  // Every figure with frames (the 3D view) is played to its end: it plays if the moving
+  // traces' data and the slider changed, and it draws in 3D if it holds a WebGL canvas.
+  function playAll() {{
+    var gds = Array.prototype.filter.call(document.querySelectorAll(".js-plotly-plot"),
+      function (d) {{ return d._transitionData && (d._transitionData._frames || []).length; }});
+    return Promise.all(gds.map(function (d) {{
+      var frames = d._transitionData._frames, k = frames[frames.length - 1].traces[0];
+      var before = JSON.stringify(d.data[k].x);
+      var canvas = d.querySelector("canvas");
+      var gl = canvas !== null && (canvas.getContext("webgl") || canvas.getContext("webgl2"));
+      // The play button's call, to the last frame. In headless Chromium's virtual time a
+      // sequence of several frames may stall and the promise of Plotly.animate may never
+      // settle, so one frame is played and the slider polled.
+      var last = frames.length - 1, tries = 0;
+      Plotly.animate(d, [frames[last].name], {{mode: "immediate",
+        frame: {{duration: 0, redraw: true}}, transition: {{duration: 0}}}});
+      return new Promise(function (resolve) {{
+        (function poll() {{
+          var sl = (d._fullLayout.sliders || [])[0], at = sl ? sl.active : -1;
+          var buttons = ((d._fullLayout.updatemenus || [])[0] || {{}}).buttons || [];
+          var moved = JSON.stringify(d.data[k].x) !== before;
+          if ((at === last && moved) || ++tries > 40) {{
+            resolve({{frames: frames.length, webgl: !!gl, slider_at: at, moved: moved,
+                      play: buttons.some(function (b) {{ return b.method === "animate"; }})}});
+          }} else {{
+            setTimeout(poll, 200);
+          }}
+        }})();
+      }});
+    }}));
+  }}
   window.addEventListener("load", function () {{
     setTimeout(function () {{
+      (typeof Plotly === "undefined" ? Promise.resolve([]) : playAll()).then(
+        function (a) {{ report(a); }},
+        function (e) {{ found.push("animation failed: " + String(e)); report([]); }});
+    }}, 500);
+  }});
+  function report(animations) {{
+    {{
       var imgs = Array.prototype.map.call(document.images, function (i) {{
         return {{src: i.src.slice(0, 40), complete: i.complete, width: i.naturalWidth,
                  height: i.naturalHeight}};
@@ -98,14 +137,15 @@ _INJECT = f"""<script>
         plots: document.querySelectorAll("script.{PLOTLY_CLASS}").length,
         plots_drawn: Array.prototype.filter.call(
           document.querySelectorAll(".js-plotly-plot"),
-          function (d) {{ return d.querySelector(".main-svg") !== null; }}).length
+          function (d) {{ return d.querySelector(".main-svg") !== null; }}).length,
+        animations: animations
       }};
       var pre = document.createElement("pre");
       pre.id = "{_RESULT_ID}";
       pre.textContent = JSON.stringify(res);
       document.body.appendChild(pre);
-    }}, 500);
-  }});
+    }}
+  }}
 }})();
 </script>
 """
@@ -256,6 +296,9 @@ def _chromium(extra: Sequence[str], url: str, timeout_s: float) -> subprocess.Co
             "--headless",
             "--no-sandbox",
             "--disable-gpu",
+            # WebGL (the 3D views) on the CPU: SwiftShader, no longer chosen automatically
+            "--use-angle=swiftshader",
+            "--enable-unsafe-swiftshader",
             "--no-first-run",
             f"--user-data-dir={profile}",
             "--host-resolver-rules=MAP * ~NOTFOUND",  # no network: a self-contained page
@@ -277,7 +320,8 @@ class BrowserReport:
         The pure-Python check of the same page.
     result : dict
         The injected script's findings (errors, images, text_chars, width_px, height_px,
-        plots, plots_drawn); empty if the page never finished loading.
+        plots, plots_drawn, and per figure with frames: frames, webgl, moved, slider_at);
+        empty if the page never finished loading.
     problems : list of str
         Empty when the page passes.
     warnings : list of str
@@ -301,7 +345,9 @@ class BrowserReport:
         head = (
             f"{'PASS' if self.ok else 'FAIL'} {self.report}: {len(r.get('images', []))} images "
             f"({len(self.media.gif_frames)} animated), {r.get('plots_drawn', 0)}/"
-            f"{r.get('plots', 0)} interactive figures drawn, {r.get('text_chars', 0)} "
+            f"{r.get('plots', 0)} interactive figures drawn, "
+            f"{sum(a['moved'] for a in r.get('animations', []))}/"
+            f"{len(r.get('animations', []))} 3D views played, {r.get('text_chars', 0)} "
             f"characters, {r.get('width_px', 0)} x {r.get('height_px', 0)} px, "
             f"{len(r.get('errors', []))} console errors"
         )
@@ -357,6 +403,12 @@ def check_in_browser(report: str | os.PathLike[str], timeout_s: float = 120.0) -
     if res["plots_drawn"] < res["plots"]:
         drawn, total = res["plots_drawn"], res["plots"]
         out.problems.append(f"only {drawn} of {total} interactive figures drawn")
+    for i, a in enumerate(res.get("animations", []), start=1):
+        if not (a["webgl"] and a["play"] and a["moved"] and a["slider_at"] == a["frames"] - 1):
+            out.problems.append(
+                f"3D view {i} did not play: WebGL {a['webgl']}, play button {a['play']}, "
+                f"moved {a['moved']}, slider at step {a['slider_at']} of {a['frames'] - 1}"
+            )
     if res["width_px"] > res["window_px"]:
         out.warnings.append(
             f"the page is {res['width_px']} px wide in a {res['window_px']} px window "

@@ -1,7 +1,9 @@
 """Self-contained HTML reports.
 
-:func:`render_report` turns a title, a short "markdown-ish" introduction and a sequence of
-:class:`ReportSection` into ONE HTML page. Figures are read from their PNG files and embedded as
+:func:`render_report` turns a title, a Markdown introduction and a sequence of
+:class:`ReportSection` into ONE HTML page. Every text fragment of a section (paragraphs and notes)
+and the introduction is Markdown (CommonMark with tables, rendered by markdown-it-py; raw HTML
+is escaped, not passed through). Figures are read from their PNG files and embedded as
 base64 ``data:`` URIs, so the page still works when it is moved or mailed alone; each figure also
 carries its file name (``data-file`` attribute and caption) so the report can be traced back to
 the files on disk. All user text is escaped with :func:`html.escape`.
@@ -9,7 +11,7 @@ the files on disk. All user text is escaped with :func:`html.escape`.
 Output-folder ownership and staging live in :mod:`parapath.reporting.folders`, atomic file
 writes in :mod:`parapath.reporting.files`.
 
-This module depends only on the standard library (no matplotlib); a report with
+This module depends only on the standard library and markdown-it-py (no matplotlib); a report with
 :class:`InteractiveFigure` sections inlines plotly.js from the plotly package
 (:mod:`parapath.reporting.interactive`), once per page.
 """
@@ -24,6 +26,8 @@ from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
 
+from markdown_it import MarkdownIt
+
 from ..core.version import __version__
 
 __all__ = [
@@ -31,6 +35,7 @@ __all__ = [
     "InteractiveFigure",
     "ReportSection",
     "Table",
+    "markdown_html",
     "plotly_js",
     "render_report",
 ]
@@ -143,16 +148,20 @@ class InteractiveFigure:
         Caption shown under the figure.
     height_px : int
         Height of the figure's box, pixels.
+    hint : str, optional
+        How to use it, shown in brackets after the caption.
     """
 
     spec: str
     caption: str
     height_px: int = 450
+    hint: str = "interactive: drag to zoom, hover for values, double-click to reset"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "spec", str(self.spec))
         object.__setattr__(self, "caption", str(self.caption))
         object.__setattr__(self, "height_px", int(self.height_px))
+        object.__setattr__(self, "hint", str(self.hint))
 
 
 @dataclass(frozen=True)
@@ -164,9 +173,12 @@ class ReportSection:
     heading : str
         Section heading.
     paragraphs : tuple of str, optional
-        Plain-text paragraphs (escaped, no markup).
+        Markdown fragments shown under the heading (raw HTML in them is escaped).
     tables : tuple of Table, optional
     figures : tuple of FigureRef, optional
+    notes : tuple of str, optional
+        Markdown fragments shown after the tables and figures (e.g. the caveats under a
+        table).
     code : tuple of str, optional
         Preformatted blocks (commands, JSON, logs), shown verbatim.
     interactive : tuple of InteractiveFigure, optional
@@ -180,11 +192,13 @@ class ReportSection:
     figures: tuple[FigureRef, ...] = ()
     code: tuple[str, ...] = ()
     interactive: tuple[InteractiveFigure, ...] = ()
+    notes: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "heading", str(self.heading))
         object.__setattr__(self, "paragraphs", _as_str_tuple(self.paragraphs, "paragraphs"))
         object.__setattr__(self, "code", _as_str_tuple(self.code, "code"))
+        object.__setattr__(self, "notes", _as_str_tuple(self.notes, "notes"))
         tables = (self.tables,) if isinstance(self.tables, Table) else tuple(self.tables)
         figures = (self.figures,) if isinstance(self.figures, FigureRef) else tuple(self.figures)
         for t in tables:
@@ -222,6 +236,7 @@ th { background: #f3f3f3; }
 tbody tr:nth-child(even) { background: #fafafa; }
 figure { margin: 1.2rem 0; }
 figure img { max-width: 100%; height: auto; border: 1px solid #eee; }
+figure.animation img { width: 100%; }
 figcaption { font-size: .9rem; color: #444; }
 .file { font-family: ui-monospace, Menlo, Consolas, monospace; color: #777; }
 pre { background: #f6f8fa; border: 1px solid #e1e4e8; padding: .6rem .8rem; overflow-x: auto;
@@ -269,30 +284,27 @@ def _data_uri(path: Path) -> str:
     return f"data:{mime};base64,{base64.b64encode(data).decode('ascii')}"
 
 
-def _inline(escaped: str) -> str:
-    """Apply ``code`` and **bold** markup to already escaped text."""
-    escaped = re.sub(r"`([^`]+)`", r"<code>\1</code>", escaped)
-    return re.sub(r"\*\*(.+?)\*\*", r"<strong>\1</strong>", escaped)
+@cache
+def _markdown_it() -> MarkdownIt:
+    """CommonMark with tables; raw HTML escaped (``html=False``), no typographic changes."""
+    return MarkdownIt("commonmark", {"html": False}).enable("table")
 
 
-def _markdownish(text: str) -> str:
-    """Convert a tiny markdown subset to HTML.
+def markdown_html(text: str) -> str:
+    """Render a Markdown fragment as HTML (CommonMark with tables, markdown-it-py).
 
-    Blank lines separate blocks; a block whose lines all start with ``- `` or ``* `` is a bulleted
-    list; other blocks are paragraphs. Inline ```code``` and ``**bold**`` are supported. The text
-    is escaped before any markup is added.
+    Parameters
+    ----------
+    text : str
+        Markdown: paragraphs, lists, inline ``code``, emphasis, links, tables. Raw HTML in
+        it is escaped, not passed through.
+
+    Returns
+    -------
+    str
+        The HTML fragment (block elements such as ``<p>``, ``<ul>``, ``<table>``).
     """
-    out: list[str] = []
-    for block in re.split(r"\n\s*\n", text.strip()):
-        lines = [ln.strip() for ln in block.strip().splitlines() if ln.strip()]
-        if not lines:
-            continue
-        if all(ln.startswith(("- ", "* ")) for ln in lines):
-            items = "".join(f"<li>{_inline(_esc(ln[2:].strip()))}</li>" for ln in lines)
-            out.append(f"<ul>{items}</ul>")
-        else:
-            out.append(f"<p>{_inline(_esc(' '.join(lines)))}</p>")
-    return "\n".join(out)
+    return _markdown_it().render(text.strip()).strip()
 
 
 def _render_table(table: Table) -> str:
@@ -317,9 +329,12 @@ def _render_figure(fig: FigureRef) -> str:
         caption = f'<span class="file">{_esc(name)}</span>'
     else:
         caption = f"{_esc(fig.caption)} {file_span}"
+    uri = _data_uri(fig.path)
+    # An animation (GIF) takes the page width; a still figure keeps its own size at most.
+    cls = ' class="animation"' if uri.startswith("data:image/gif") else ""
     return (
-        f'<figure data-file="{_esc(name)}">\n'
-        f'<img src="{_data_uri(fig.path)}" alt="{_esc(fig.alt)}">\n'
+        f'<figure{cls} data-file="{_esc(name)}">\n'
+        f'<img src="{uri}" alt="{_esc(fig.alt)}">\n'
         f"<figcaption>{caption}</figcaption>\n"
         "</figure>"
     )
@@ -332,8 +347,9 @@ PLOTLY_CLASS = "parapath-plotly"
 _PLOTLY_BOOT = f"""
 document.querySelectorAll("script.{PLOTLY_CLASS}").forEach(function (el) {{
   var spec = JSON.parse(el.textContent);
-  Plotly.newPlot(document.getElementById(el.dataset.target), spec.data, spec.layout,
-                 {{responsive: true, displaylogo: false}});
+  Plotly.newPlot(document.getElementById(el.dataset.target), {{data: spec.data,
+    layout: spec.layout, frames: spec.frames || [],
+    config: {{responsive: true, displaylogo: false}}}});
 }});
 """.strip()
 
@@ -346,16 +362,16 @@ def _render_interactive(fig: InteractiveFigure, ident: str) -> str:
         f'<div id="{ident}" style="width:100%;height:{fig.height_px}px"></div>\n'
         f'<script type="application/json" class="{PLOTLY_CLASS}" data-target="{ident}">'
         f"{spec}</script>\n"
-        f"<figcaption>{_esc(fig.caption)} (interactive: drag to zoom, hover for values, "
-        "double-click to reset)</figcaption>\n</figure>"
+        f"<figcaption>{_esc(fig.caption)} ({_esc(fig.hint)})</figcaption>\n</figure>"
     )
 
 
 def _render_section(section: ReportSection, slug: str) -> str:
     parts = [f'<section id="{slug}">', f"<h2>{_esc(section.heading)}</h2>"]
-    parts.extend(f"<p>{_esc(p)}</p>" for p in section.paragraphs)
+    parts.extend(markdown_html(p) for p in section.paragraphs)
     parts.extend(_render_table(t) for t in section.tables)
     parts.extend(_render_figure(f) for f in section.figures)
+    parts.extend(f'<div class="notes">{markdown_html(n)}</div>' for n in section.notes)
     parts.extend(
         _render_interactive(f, f"{slug}-plot-{i + 1}") for i, f in enumerate(section.interactive)
     )
@@ -372,8 +388,7 @@ def render_report(*, title: str, intro_markdownish: str, sections: Sequence[Repo
     title : str
         Page title (``<title>`` and ``<h1>``).
     intro_markdownish : str
-        Introduction in a tiny markdown subset: blank-line separated paragraphs, ``- `` bullet
-        lists, inline ```code``` and ``**bold**``. Escaped before markup is applied.
+        Introduction, Markdown (:func:`markdown_html`; raw HTML in it is escaped).
     sections : sequence of ReportSection
         Sections in display order; a table of contents links to them.
 
@@ -398,7 +413,7 @@ def render_report(*, title: str, intro_markdownish: str, sections: Sequence[Repo
     slugs = [_slug(s.heading, used) for s in sections]
     body: list[str] = [f"<h1>{_esc(title)}</h1>"]
     if intro_markdownish.strip():
-        body.append(_markdownish(intro_markdownish))
+        body.append(markdown_html(intro_markdownish))
     if len(sections) > 1:
         links = "".join(
             f'<li><a href="#{slug}">{_esc(s.heading)}</a></li>'

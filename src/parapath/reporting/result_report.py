@@ -14,9 +14,11 @@ import numpy as np
 from ..optimizers.base import Result
 from ..problem import TrajectoryProblem
 from ..robots.base import JointKind
+from .animation import Motion
 from .figures import Quantity, save_figure, time_series_figure
 from .files import atomic_write_text
 from .html import FigureRef, ReportSection, Table, render_report
+from .view3d import skeleton_view
 
 __all__ = ["REPORT_FILES", "write_result_report"]
 
@@ -115,6 +117,23 @@ def write_result_report(
         sections=[
             ReportSection(heading="Result", tables=(summary, per_joint)),
             ReportSection(heading="Trajectories", figures=tuple(figures)),
+            ReportSection(
+                heading="The motion in 3D",
+                paragraphs=(
+                    "The mechanism along the guess (grey) and the optimum: turn it, zoom, "
+                    "scrub the time or play it. `parapath animate` makes a GIF of it.",
+                ),
+                interactive=(
+                    skeleton_view(
+                        robot,
+                        [
+                            Motion("guess", guess["t"], guess["q"].T),
+                            Motion("optimum", opt["t"], opt["q"].T),
+                        ],
+                        title=f"{robot.name}: guess (grey) and optimum",
+                    ),
+                ),
+            ),
         ],
     )
     paths.insert(0, atomic_write_text(out / "report.html", html))

@@ -19,6 +19,7 @@ from ...reporting.figures import _new_figure, save_figure
 from ...reporting.files import atomic_write_text
 from ...reporting.html import FigureRef, ReportSection, Table, render_report
 from ...reporting.interactive import pareto_interactive, time_series_interactive
+from ...reporting.view3d import skeleton_view
 from .settings import DeltaStudySettings, settings_command, study_problem
 
 if TYPE_CHECKING:
@@ -269,6 +270,11 @@ def write_figures_and_report(
         title="Delta: the cycle, out and back",
         record=False,  # the staged folder's manifest lists it
     )
+    view = skeleton_view(
+        guess_out.robot,
+        [_motion("guess", curves[0][1]), _motion(main_label, main_states)],
+        title=f"Delta: the cycle, out and back, guess (grey) and {main_label}",
+    )
     series = [(label, st["t"], st, style is _GUESS) for label, st, style in curves]
     explore = [
         time_series_interactive(
@@ -337,9 +343,11 @@ def write_figures_and_report(
             paragraphs=(
                 f"The whole robot over the cycle in real time, the guess beside {main_label}: "
                 "base, upper arms, both rods of each forearm parallelogram, the platform and "
-                "the trace of its centre.",
+                "the trace of its centre. Below it the same cycle in 3D: turn it, zoom, scrub "
+                "the time or play it.",
             ),
             figures=(FigureRef(path=anim, caption=ANIMATION_FILE, alt="animation"),),
+            interactive=(view,),
         ),
         ReportSection(
             heading="Explore: joint curves, torques and the front",

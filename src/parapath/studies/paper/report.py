@@ -25,6 +25,7 @@ from ...reporting.figures import (
 from ...reporting.files import atomic_write_text
 from ...reporting.html import FigureRef, ReportSection, Table, render_report
 from ...reporting.interactive import pareto_interactive, time_series_interactive
+from ...reporting.view3d import skeleton_view
 from ...verification.physics import CheckResult
 from .published import PAPER_E0, PAPER_T0, PAPER_TABLE2
 from .settings import settings_command
@@ -134,6 +135,11 @@ def write_figures_and_report(
         height_px=ANIMATION_SIZE_PX[1],
         record=False,  # the staged folder's manifest lists it
     )
+    view = skeleton_view(
+        problem.robot,
+        [Motion("guess", guess["t"], guess["q"].T), Motion("optimum", opt["t"], opt["q"].T)],
+        title=f"CaPaMan, {tag}: guess (grey) and optimum",
+    )
     unit = problem.energy_unit
     labels = [j.label for j in problem.robot.actuated]
     explore = [
@@ -214,7 +220,10 @@ def write_figures_and_report(
                     ),
                 ),
             ),
-            code=(table2_md.split("## What can and cannot be compared")[-1].strip(),),
+            notes=(
+                "**What can and cannot be compared**\n\n"
+                + table2_md.split("## What can and cannot be compared")[-1].strip(),
+            ),
         ),
         ReportSection(
             heading="The motion (w1 = 0.8, w2 = 0.2, paper preset)",
@@ -222,9 +231,11 @@ def write_figures_and_report(
                 "The whole mechanism in real time, guess (T0 = 2 s) beside the optimum: base "
                 "and frame links, cranks, followers, couplers, prismatic strokes, connecting "
                 "bars, the platform and the trace of its centre. parapath animate "
-                "RESULT_DIR makes the same animation of any result folder.",
+                "RESULT_DIR makes the same animation of any result folder. Below it the same "
+                "motion in 3D: turn it, zoom, scrub the time or play it.",
             ),
             figures=(FigureRef(path=anim, caption=ANIMATION_FILE, alt="animation"),),
+            interactive=(view,),
         ),
         ReportSection(
             heading="Explore: joint curves, torques and the front",
