@@ -3,12 +3,12 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean report-check
+.PHONY: demo test lint bench clean report-check docs
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[dev]'
+	$(BIN)/pip install --quiet -e '.[dev,docs]'
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -19,6 +19,12 @@ REPORTS ?= results/paper
 report-check: $(STAMP)
 	@test -f results/paper/report.html || $(MAKE) demo
 	$(BIN)/python -m parapath.reporting.browser_check $(REPORTS)
+
+# The documentation site into site/, offline and strict (mkdocs.yml): a broken link, a missing
+# reference or a docstring warning fails. It runs the tutorial notebook (docs/hooks.py).
+# make test builds it too (tests/test_docs.py).
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
 
 test: $(STAMP)
 	$(BIN)/ruff check .
@@ -40,4 +46,4 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_sweep.py
 
 clean:
-	rm -rf $(VENV) results build src/*.egg-info .pytest_cache .ruff_cache
+	rm -rf $(VENV) results build site src/*.egg-info .pytest_cache .ruff_cache

@@ -103,6 +103,7 @@ _INJECT = f"""<script>
           var moved = JSON.stringify(d.data[k].x) !== before;
           if ((at === last && moved) || ++tries > 40) {{
             resolve({{frames: frames.length, webgl: !!gl, slider_at: at, moved: moved,
+                      top: Math.round(d.closest("figure").getBoundingClientRect().top),
                       play: buttons.some(function (b) {{ return b.method === "animate"; }})}});
           }} else {{
             setTimeout(poll, 200);
@@ -472,7 +473,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     p.add_argument("--screenshot", metavar="PNG", help="also save a small PNG of the first one")
     p.add_argument(
-        "--section", default="", help="id of the section the screenshot starts at (default top)"
+        "--section",
+        default="",
+        help="id of the section the screenshot starts at (default top); 3d: the first 3D view",
     )
     args = p.parse_args(argv)
     try:
@@ -480,7 +483,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         for r in reports:
             print(r.summary())
         if args.screenshot:
-            tops = reports[0].result.get("sections", {})
+            tops = dict(reports[0].result.get("sections", {}))
+            views = reports[0].result.get("animations", [])
+            if views:
+                tops["3d"] = views[0]["top"]
             if args.section and args.section not in tops:
                 raise ParapathInputError(
                     f"--section {args.section!r} is not a section of {reports[0].report}; "

@@ -126,12 +126,15 @@ def skeleton_view(
     everything = [p.reshape(-1, 3) for p in paths]
     for i, (m, parts, path) in enumerate(zip(motions, drawn, paths, strict=True)):
         faint = i < len(motions) - 1
-        opacity = 0.55 if faint else 1.0
-        group = {"legendgroup": m.label, "opacity": opacity, "hoverinfo": "skip"}
+        # A faint motion is one legend entry (its centre path's); the last one, one per part.
+        group = {"opacity": 0.55 if faint else 1.0, "hoverinfo": "skip"}
+        if faint:
+            group["legendgroup"] = m.label
         traces.append(
             {
                 "type": "scatter3d",
-                "name": f"{m.label}: centre path (T = {m.duration:.3f} s)",
+                "name": f"{m.label} (T = {m.duration:.3f} s)"
+                + (", grey" if faint else ": centre path"),
                 "mode": "lines",
                 "line": {"color": "#aaaaaa", "width": 2, "dash": "dot"},
                 **group,
@@ -148,7 +151,7 @@ def skeleton_view(
                 {
                     "type": "scatter3d",
                     "name": f"{m.label}: {part}",
-                    "showlegend": part != "centre",
+                    "showlegend": not faint and part != "centre",
                     **group,
                     **_style(part, colour, faint),
                     **_xyz(arr[0]),
@@ -180,7 +183,7 @@ def skeleton_view(
         "margin": {"l": 0, "r": 0, "t": 50, "b": 70},
         "uirevision": "keep",  # the camera stays where the reader turned it
         "scene": {**axes, "aspectmode": "cube", "camera": {"eye": _EYE}},
-        "legend": {"itemclick": "toggleothers", "groupclick": "togglegroup"},
+        "legend": {"font": {"size": 11}},
         "updatemenus": [
             {
                 "type": "buttons",
@@ -227,5 +230,5 @@ def skeleton_view(
         caption=caption or f"{heading} in 3D",
         height_px=height_px,
         hint="drag to turn, scroll to zoom, the slider or play for the motion; a click on a "
-        "legend entry shows only that part, a double click shows all",
+        "legend entry hides or shows that part",
     )

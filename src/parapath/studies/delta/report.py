@@ -273,7 +273,7 @@ def write_figures_and_report(
     view = skeleton_view(
         guess_out.robot,
         [_motion("guess", curves[0][1]), _motion(main_label, main_states)],
-        title=f"Delta: the cycle, out and back, guess (grey) and {main_label}",
+        title=f"Delta cycle: guess (grey) and {main_label}",
     )
     series = [(label, st["t"], st, style is _GUESS) for label, st, style in curves]
     explore = [

@@ -138,7 +138,7 @@ def write_figures_and_report(
     view = skeleton_view(
         problem.robot,
         [Motion("guess", guess["t"], guess["q"].T), Motion("optimum", opt["t"], opt["q"].T)],
-        title=f"CaPaMan, {tag}: guess (grey) and optimum",
+        title="CaPaMan, (w1, w2) = (0.8, 0.2): guess (grey) and optimum",
     )
     unit = problem.energy_unit
     labels = [j.label for j in problem.robot.actuated]
