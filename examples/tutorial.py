@@ -40,7 +40,7 @@ HERE = Path.cwd()  # the notebook runs in examples/
 # ## 1. The paper's problem
 #
 # Oliveira, Saramago, Carvalho & Ceccarelli plan a rest-to-rest move of CaPaMan with
-# degree-4 B-splines and minimise $f = w_1 E/E_0 + w_2 T/T_0$. `paper_problem` builds
+# degree-4 B-splines and minimise `f = w1 E/E0 + w2 T/T0`. `paper_problem` builds
 # that problem; `mean_absolute_power` is the energy measure that reproduces their Table 2
 # (`docs/problem.md`, section 7).
 
