@@ -41,6 +41,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_optimizers.py
 	$(BIN)/python benchmarks/bench_time_optimal.py
 	$(BIN)/python benchmarks/bench_animation.py
+	$(BIN)/python benchmarks/bench_view3d.py
 	$(BIN)/python benchmarks/bench_delta.py
 	$(BIN)/python benchmarks/bench_mjcf.py
 	$(BIN)/python benchmarks/bench_sweep.py

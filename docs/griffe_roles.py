@@ -88,14 +88,21 @@ def _resolve(
     obj: griffe.Object, pkg: griffe.Module, name: str, lazy: dict[str, str]
 ) -> tuple[str | None, bool]:
     """(full path or None, whether the name points into parapath)."""
-    name = re.sub(r"\s+", "", name).lstrip(".")
+    name = re.sub(r"\s+", "", name)
+    if name.startswith("."):  # Sphinx: relative to the enclosing modules, nearest first
+        name = name.lstrip(".")
+        scope: Any = obj.module
+        while scope is not None:
+            if _exists(pkg, f"{scope.path}.{name}"):
+                return f"{scope.path}.{name}", True
+            scope = scope.parent
     top = name.removeprefix(_ROOT + ".")
     if top in lazy:
         name = f"{_ROOT}.{lazy[top]}.{top}"
     if name == _ROOT or name.startswith(_ROOT + "."):
         return (name if _exists(pkg, name) else None), True
     head, _, rest = name.partition(".")
-    scope: Any = obj
+    scope = obj
     while scope is not None:
         try:
             full = scope.resolve(head)

@@ -31,7 +31,7 @@ import numpy as np
 
 import parapath as pp
 from parapath.config import load_config
-from parapath.pick_place import cycle_summary, return_problem
+from parapath.problem import cycle_summary, return_problem
 
 BUDGET = 400  # evaluations per optimisation: small, for a quick tour
 HERE = Path.cwd()  # the notebook runs in examples/
