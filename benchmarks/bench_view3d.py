@@ -22,11 +22,10 @@ import numpy as np
 from rich.table import Table
 
 from _common import console, machine, machine_line, parser, verdict, write_json
-from parapath.config import load_config, paper_problem
+from bench_animation import cases as animation_cases
+from parapath.config import load_config
 from parapath.reporting.animation import Motion
 from parapath.reporting.view3d import skeleton_view
-from parapath.robots import robot_model
-from parapath.robots.delta.mujoco_model import cycle_states
 
 NAME = "bench_view3d"
 TARGET_S = 0.5  # the paper report's view
@@ -34,18 +33,13 @@ EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 
 def cases():
-    problem = paper_problem((0.8, 0.2))
-    st = problem.states(problem.x_guess, 401)
-    capaman = [Motion("guess", st["t"], st["q"].T), Motion("slower", 1.5 * st["t"], st["q"].T)]
-    delta = robot_model("delta")
-    q = cycle_states(delta.data, 201)[0].T
-    t = np.linspace(0.0, 2.0, 201)
-    cyc = [Motion("guess", t, q), Motion("optimum", t, q[:, ::-1].copy())]
+    """The animation benchmark's CaPaMan and Delta motions, and the five-bar's guess."""
+    capaman, _, delta = animation_cases()  # (label, robot, motions, fps, size, targeted)
     five_bar, _ = load_config(EXAMPLES / "five_bar.toml")
     fb = five_bar.states(five_bar.x_guess, 401)
     return [
-        ("CaPaMan, paper report", problem.robot, capaman, True),
-        ("Delta, delta report", delta, cyc, False),
+        ("CaPaMan, paper report", capaman[1], capaman[2], True),
+        ("Delta, delta report", delta[1], delta[2], False),
         (
             "five-bar (MJCF), optimize --report",
             five_bar.robot,

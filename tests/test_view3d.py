@@ -120,7 +120,7 @@ def test_view_draws_and_plays_in_chromium(paper_motions, tmp_path):
     rep = check_in_browser(tmp_path)
     assert rep.ok, rep.summary()
     (anim,) = rep.result["animations"]
-    assert anim["webgl"] and anim["moved"] and anim["slider_at"] == 8
+    assert anim["webgl"] and anim["moved"] and anim["slider_at"] == anim["target"] == 4
 
 
 # ------------------------------------------------------------------------------ Markdown

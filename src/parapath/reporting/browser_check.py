@@ -80,29 +80,34 @@ _INJECT = f"""<script>
     found.push("console.error: " + Array.prototype.slice.call(arguments).join(" "));
     return ce.apply(console, arguments);
   }};
-  // Every figure with frames (the 3D view) is played to its end: it plays if the moving
-  // traces' data and the slider changed, and it draws in 3D if it holds a WebGL canvas.
+  // Every figure with frames (the 3D view) is played to its middle frame (a cycle ends where
+  // it starts): it plays if the slider got there and the moving traces' data changed, and it
+  // draws in 3D if it holds a WebGL canvas.
   function playAll() {{
     var gds = Array.prototype.filter.call(document.querySelectorAll(".js-plotly-plot"),
       function (d) {{ return d._transitionData && (d._transitionData._frames || []).length; }});
     return Promise.all(gds.map(function (d) {{
-      var frames = d._transitionData._frames, k = frames[frames.length - 1].traces[0];
-      var before = JSON.stringify(d.data[k].x);
+      var frames = d._transitionData._frames, moving = frames[0].traces;
+      function xs() {{
+        return JSON.stringify(moving.map(function (k) {{ return d.data[k].x; }}));
+      }}
+      var before = xs();
       var canvas = d.querySelector("canvas");
       var gl = canvas !== null && (canvas.getContext("webgl") || canvas.getContext("webgl2"));
-      // The play button's call, to the last frame. In headless Chromium's virtual time a
+      // The play button's call, to one frame. In headless Chromium's virtual time a
       // sequence of several frames may stall and the promise of Plotly.animate may never
       // settle, so one frame is played and the slider polled.
-      var last = frames.length - 1, tries = 0;
-      Plotly.animate(d, [frames[last].name], {{mode: "immediate",
+      var target = Math.round((frames.length - 1) / 2), tries = 0;
+      Plotly.animate(d, [frames[target].name], {{mode: "immediate",
         frame: {{duration: 0, redraw: true}}, transition: {{duration: 0}}}});
       return new Promise(function (resolve) {{
         (function poll() {{
           var sl = (d._fullLayout.sliders || [])[0], at = sl ? sl.active : -1;
           var buttons = ((d._fullLayout.updatemenus || [])[0] || {{}}).buttons || [];
-          var moved = JSON.stringify(d.data[k].x) !== before;
-          if ((at === last && moved) || ++tries > 40) {{
-            resolve({{frames: frames.length, webgl: !!gl, slider_at: at, moved: moved,
+          var moved = xs() !== before;
+          if ((at === target && moved) || ++tries > 40) {{
+            resolve({{frames: frames.length, webgl: !!gl, slider_at: at, target: target,
+                      moved: moved,
                       top: Math.round(d.closest("figure").getBoundingClientRect().top),
                       play: buttons.some(function (b) {{ return b.method === "animate"; }})}});
           }} else {{
@@ -321,7 +326,8 @@ class BrowserReport:
         The pure-Python check of the same page.
     result : dict
         The injected script's findings (errors, images, text_chars, width_px, height_px,
-        plots, plots_drawn, and per figure with frames: frames, webgl, moved, slider_at);
+        plots, plots_drawn, and per figure with frames: frames, webgl, play, target,
+        slider_at, moved, top);
         empty if the page never finished loading.
     problems : list of str
         Empty when the page passes.
@@ -405,10 +411,11 @@ def check_in_browser(report: str | os.PathLike[str], timeout_s: float = 120.0) -
         drawn, total = res["plots_drawn"], res["plots"]
         out.problems.append(f"only {drawn} of {total} interactive figures drawn")
     for i, a in enumerate(res.get("animations", []), start=1):
-        if not (a["webgl"] and a["play"] and a["moved"] and a["slider_at"] == a["frames"] - 1):
+        if not (a["webgl"] and a["play"] and a["moved"] and a["slider_at"] == a["target"]):
             out.problems.append(
                 f"3D view {i} did not play: WebGL {a['webgl']}, play button {a['play']}, "
-                f"moved {a['moved']}, slider at step {a['slider_at']} of {a['frames'] - 1}"
+                f"moved {a['moved']}, slider at step {a['slider_at']} (played to step "
+                f"{a['target']} of {a['frames'] - 1})"
             )
     if res["width_px"] > res["window_px"]:
         out.warnings.append(
