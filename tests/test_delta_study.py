@@ -277,7 +277,9 @@ def test_report_html(out_dir):
     assert "numpy" in html and "cycles per minute" in html
     rep = check_media(html)  # every image (each GIF frame) decodes, every figure's JSON parses
     assert rep.ok, rep.problems
-    assert len(rep.gif_frames) == 1 and rep.gif_frames[0] > 2 and rep.plots == 3
+    assert len(rep.gif_frames) == 1 and rep.gif_frames[0] > 2
+    assert rep.plots == 4  # angles, torques, front and the 3D view (with its frames)
+    assert html.count('"frames":[{') == 1
 
 
 def test_run_json(out_dir):

@@ -249,9 +249,12 @@ def test_report_html(out_dir):
 
 def test_report_media_decode(out_dir):
     # Every embedded image decodes (each GIF frame), every interactive figure's JSON parses.
-    rep = check_media((out_dir / "report.html").read_text())
+    page = (out_dir / "report.html").read_text()
+    rep = check_media(page)
     assert rep.ok, rep.problems
-    assert rep.images == len(FIGURE_FILES) + 1 and rep.plots == 3  # angles, torques, front
+    assert rep.images == len(FIGURE_FILES) + 1
+    assert rep.plots == 4  # angles, torques, front and the 3D view (with its frames)
+    assert page.count('"frames":[{') == 1
     # The animation plays in real time: the longer of T0 = 2 s and the optimum's T.
     main_case = case_folder("mean_absolute_power", (0.8, 0.2))
     t_opt = json.loads((out_dir / main_case / "result.json").read_text())["result"]["time_s"]
