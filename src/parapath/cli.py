@@ -4,8 +4,9 @@ delta | animate | sweep``.
 Angles and lengths are in degrees and millimetres here; bad input gives a one-line error
 (exit code 2) naming the value and the allowed range, never a traceback. Exit codes
 (README, "Command line"): 0 success, 1 a verification check failed, 2 bad input, 3 the
-result is infeasible, 4 an operating-system error (reading or writing files, memory), 70
-an internal error, 130 interrupted (SIGINT, Ctrl-C), 143 terminated (SIGTERM).
+result is infeasible, 4 an operating-system error (reading or writing files, memory), 5 a
+sweep finished but some of its runs failed, 70 an internal error, 130 interrupted
+(SIGINT, Ctrl-C), 143 terminated (SIGTERM).
 
 Only the standard library is imported at start-up, so that Ctrl-C while numpy loads is
 one line too.
@@ -33,6 +34,7 @@ __all__ = [
     "EXIT_INTERRUPTED",
     "EXIT_OK",
     "EXIT_OS_ERROR",
+    "EXIT_RUNS_FAILED",
     "EXIT_TERMINATED",
     "main",
 ]
@@ -42,6 +44,7 @@ EXIT_FAILED_CHECK = 1
 EXIT_INPUT = 2
 EXIT_INFEASIBLE = 3
 EXIT_OS_ERROR = 4
+EXIT_RUNS_FAILED = 5
 EXIT_INTERNAL = 70
 EXIT_INTERRUPTED = 130
 EXIT_TERMINATED = 143
@@ -428,6 +431,20 @@ _OPTIMIZE_FILES = ("trajectory.csv", "result.json")
 _PARETO_FILES = ("pareto.csv", "pareto.json", "pareto.png")
 
 
+def _one_blas_thread(command):
+    """The command with one BLAS thread (:func:`parapath.optimizers.api.one_blas_thread`):
+    the bits of a sweep's run of the same config."""
+
+    def run(args: argparse.Namespace) -> int:
+        from .optimizers.api import one_blas_thread
+
+        with one_blas_thread():
+            return int(command(args))
+
+    return run
+
+
+@_one_blas_thread
 def _cmd_optimize(args: argparse.Namespace) -> int:
     from .config import load_config
     from .core.validation import METHOD_OPTIONS, check_options
@@ -512,13 +529,14 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
                 f"f on the optimiser's grid {dense.f_grid:.6f}",
             )
         )
-    con.print(_table(f"{method} on {args.config}", ("quantity", "value"), rows))
-    if res.stopped_early:
-        con.print(f"stopped early ({res.message}): saved the best design found so far")
-    con.print(
-        f"wrote {out}/trajectory.csv and {out}/result.json"
-        + (f" and {out}/report.html" if args.report else "")
-    )
+    if not args.quiet:  # --quiet: nothing on stdout (errors and infeasibility on stderr)
+        con.print(_table(f"{method} on {args.config}", ("quantity", "value"), rows))
+        if res.stopped_early:
+            con.print(f"stopped early ({res.message}): saved the best design found so far")
+        con.print(
+            f"wrote {out}/trajectory.csv and {out}/result.json"
+            + (f" and {out}/report.html" if args.report else "")
+        )
     if not res.feasible:
         bad = ", ".join(f"{k} {v:.3g}" for k, v in res.violations.items() if v > 0)
         if dense is not None and not bad:
@@ -530,6 +548,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
     return 0
 
 
+@_one_blas_thread
 def _cmd_pareto(args: argparse.Namespace) -> int:
     from .config import load_config
     from .optimizers import pareto
@@ -702,23 +721,44 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
             force=args.force,
             progress=_interactive(args),
             log=log,
+            scheduler_timeout=args.scheduler_timeout,
         )
     except KeyboardInterrupt as exc:
         name = _signal_name(exc)
         out = args.out or Path("results") / Path(args.sweep).stem
-        print(
-            f"parapath: interrupted ({name}): the finished runs and their table are kept in "
-            f"'{out}'; run the same command again to resume",
-            file=sys.stderr,
-        )
+        if (Path(out) / "table" / "results.csv").is_file():
+            what = (
+                f"the finished runs and their table are kept in '{out}'; run the same "
+                "command again to resume"
+            )
+        else:  # while reading the sweep or connecting: nothing was written
+            what = "before any run was written: nothing was written"
+        print(f"parapath: interrupted ({name}): {what}", file=sys.stderr)
         return EXIT_TERMINATED if name == "SIGTERM" else EXIT_INTERRUPTED
     for fig in res.figures:
         con.print(f"figure: {fig}", markup=False)
-    if res.n_failed:
+    n_total, n_broken = len(res.rows), res.n_failed - res.n_refused
+    if res.n_refused and not args.quiet:
         con.print(
-            f"{res.n_failed} run(s) failed: their errors are in the 'error' column of {res.table}",
+            f"{res.n_refused} run(s) refused before they started (their configs: the 'error' "
+            f"column of {res.table})",
             markup=False,
         )
+    if res.n_os_errors:
+        print(
+            f"parapath: error: operating system: {res.n_os_errors} of {n_total} runs failed "
+            f"({res.os_error}); free space or lift the limit, then run the same command "
+            "again: the failed runs are run again",
+            file=sys.stderr,
+        )
+        return EXIT_OS_ERROR
+    if n_broken:
+        print(
+            f"parapath: error: {n_broken} of {n_total} runs failed: their errors are in the "
+            f"'error' column of {res.table}",
+            file=sys.stderr,
+        )
+        return EXIT_RUNS_FAILED
     return 0
 
 
@@ -885,6 +925,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="ADDRESS",
         help="a Dask scheduler (tcp://HOST:PORT), or 'sequential' (in this process); "
         "default: a local cluster",
+    )
+    sp.add_argument(
+        "--scheduler-timeout",
+        type=_number,
+        metavar="S",
+        help="longest wait for the --scheduler to answer (connection and handshake), s "
+        "(default $PARAPATH_SCHEDULER_TIMEOUT, else 20)",
     )
     sp.add_argument(
         "--workers", type=_count, metavar="N", help="local cluster size (default: one per core)"

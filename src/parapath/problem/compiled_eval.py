@@ -4,7 +4,7 @@
 on the robot's compiled kernel or on the numpy reference (``docs/kernels.md``);
 :func:`run_compiled` packs the problem (basis, quadrature weights, constraint tables, drive
 model) and makes the kernel's one fused pass. This is the only module of the package that
-imports :mod:`parapath.compiled`.
+imports :mod:`parapath.kernels`.
 """
 
 from __future__ import annotations
@@ -13,7 +13,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..compiled import (
+from ..core.errors import ParapathInputError
+from ..kernels import (
     KEY_ROWS,
     MAX_DRIVES,
     CompiledKernel,
@@ -23,7 +24,6 @@ from ..compiled import (
     pack_constraints,
     pack_drive,
 )
-from ..core.errors import ParapathInputError
 from .energy import simpson_weights
 
 if TYPE_CHECKING:
@@ -76,7 +76,7 @@ def run_compiled(
     samples (and the constraint points), with absolute smoothing ``eps`` (W).
 
     Returns the kernel's results (``energy``, ``exact``, ``peak``, ``n_ok``, ``cmax``,
-    ``g``: :meth:`parapath.compiled.CompiledKernel.evaluate`) and the number of samples
+    ``g``: :meth:`parapath.kernels.CompiledKernel.evaluate`) and the number of samples
     the limits were checked on (N + K).
     """
     sampling = problem.sampling

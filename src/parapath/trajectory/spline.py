@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -9,6 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.interpolate import BSpline
 
+from ..core.errors import ParapathInputError
 from .basis import (
     _MIN_CTRL,
     DEGREE,
@@ -22,10 +24,15 @@ from .basis import (
     uniform_grid,
 )
 
-
 # --------------------------------------------------------------------------------------------
 # Value objects
 # --------------------------------------------------------------------------------------------
+#: Most samples :meth:`SplineTrajectory.sample` takes (10 kHz over a 1000 s move), and most
+#: values per output array (batch x N x J float64: 1 GiB).
+MAX_SAMPLE_POINTS = 10**7
+MAX_SAMPLE_VALUES = 1 << 27
+
+
 @dataclass(frozen=True, eq=False)
 class TrajectorySamples:
     """Joint trajectory sampled on a time grid.
@@ -90,25 +97,31 @@ class SplineTrajectory:
     def __post_init__(self) -> None:
         cp = np.asarray(self.control_points, dtype=float)
         if cp.ndim < 2:
-            raise ValueError(f"control_points must have shape (..., J, m), got shape {cp.shape}")
+            raise ParapathInputError(
+                f"control_points must have shape (..., J, m), got shape {cp.shape}"
+            )
         n_joints, m = cp.shape[-2:]
         if n_joints < 1:
-            raise ValueError(f"control_points must have at least 1 joint, got J={n_joints}")
+            raise ParapathInputError(
+                f"control_points must have at least 1 joint, got J={n_joints}"
+            )
         if m < _MIN_CTRL:
-            raise ValueError(
+            raise ParapathInputError(
                 f"number of control points m must be >= {_MIN_CTRL} for a degree-{DEGREE} "
                 f"clamped spline, got m={m}"
             )
         if not np.all(np.isfinite(cp)):
-            raise ValueError("control_points must be finite")
+            raise ParapathInputError("control_points must be finite")
         dur = np.asarray(self.duration, dtype=float)
         if not np.all(np.isfinite(dur) & (dur > 0.0)):
             bad = dur[~(np.isfinite(dur) & (dur > 0.0))]
-            raise ValueError(f"duration T must be finite and > 0 (s), got {bad.ravel()[:5]!r}")
+            raise ParapathInputError(
+                f"duration T must be finite and > 0 (s), got {bad.ravel()[:5]!r}"
+            )
         try:
             batch = np.broadcast_shapes(cp.shape[:-2], dur.shape)
         except ValueError:
-            raise ValueError(
+            raise ParapathInputError(
                 f"duration shape {dur.shape} does not broadcast against the batch shape "
                 f"{cp.shape[:-2]} of control_points {cp.shape}"
             ) from None
@@ -164,7 +177,7 @@ class SplineTrajectory:
     # --- knots / scipy interop --------------------------------------------------------------
     def _require_unbatched(self, what: str) -> None:
         if self.is_batched:
-            raise ValueError(
+            raise ParapathInputError(
                 f"{what} needs a single trajectory, got batch shape {self.batch_shape}; "
                 "select one with traj[i]"
             )
@@ -210,8 +223,8 @@ class SplineTrajectory:
         Parameters
         ----------
         n_samples : int
-            Number of samples ``N >= 2``; ``t = u * T`` with ``u = linspace(0, 1, N)``, both ends
-            included.
+            Number of samples ``N`` in ``[2, 10^7]``; ``t = u * T`` with ``u = linspace(0, 1,
+            N)``, both ends included. At most 2^27 values (1 GiB) per array: batch x N x J.
 
         Returns
         -------
@@ -220,6 +233,19 @@ class SplineTrajectory:
             Derivatives with respect to real time follow from the chain rule
             ``d^j alpha / dt^j = (B_j @ P) / T^j``; the evaluation is vectorised over the batch.
         """
+        from ..core.validation import check_int
+
+        n_samples = check_int(
+            "n_samples", n_samples, 2, MAX_SAMPLE_POINTS, reason="memory grows with N"
+        )
+        total = math.prod(self.batch_shape) * n_samples * self.n_joints
+        if total > MAX_SAMPLE_VALUES:
+            raise ParapathInputError(
+                f"n_samples = {n_samples} for a batch of {math.prod(self.batch_shape)} "
+                f"trajectories of {self.n_joints} joints is {total} values per array, over "
+                f"the {MAX_SAMPLE_VALUES} allowed (1 GiB): sample fewer points or fewer "
+                "trajectories at a time"
+            )
         basis = uniform_basis_matrices(self.n_ctrl, n_samples, 3)
         derivs = [self._combine(basis[j], j) for j in range(4)]
         t = uniform_grid(n_samples) * self.duration[..., None]
@@ -268,19 +294,19 @@ class SplineTrajectory:
         d = _check_derivative(derivative)
         tt = np.asarray(t, dtype=float)
         if tt.ndim < 1:
-            raise ValueError(f"t must have shape (N,) or (..., N), got shape {tt.shape}")
+            raise ParapathInputError(f"t must have shape (N,) or (..., N), got shape {tt.shape}")
         if not np.all(np.isfinite(tt)):
-            raise ValueError(f"t must be finite, got {tt!r}")
+            raise ParapathInputError(f"t must be finite, got {tt!r}")
         T = self.duration[..., None]
         try:
             tt, T = np.broadcast_arrays(tt, T)
         except ValueError:
-            raise ValueError(
+            raise ParapathInputError(
                 f"t shape {tt.shape} does not broadcast against batch shape {self.batch_shape}"
             ) from None
         outside = (tt < 0.0) | (tt > T)
         if np.any(outside):
-            raise ValueError(
+            raise ParapathInputError(
                 f"t must lie in [0, T]; got t={tt[outside].ravel()[:5]!r} s outside "
                 f"for T={T[outside].ravel()[:5]!r} s"
             )
