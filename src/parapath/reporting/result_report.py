@@ -13,7 +13,7 @@ import numpy as np
 
 from ..optimizers.base import Result
 from ..problem import TrajectoryProblem
-from ..robots.base import JointKind
+from ..robots.base import JointKind, RobotModel
 from .animation import Motion
 from .figures import Quantity, save_figure, time_series_figure
 from .files import atomic_write_text
@@ -33,6 +33,23 @@ REPORT_FILES = ("report.html", *(s[0] for s in _SERIES))
 
 def _effort_unit(kind: JointKind) -> str:
     return "N m" if kind is JointKind.REVOLUTE else "N"
+
+
+def _motion_section(
+    robot: RobotModel, guess: dict[str, np.ndarray], opt: dict[str, np.ndarray]
+) -> ReportSection:
+    """The 3D view of the guess and the optimum (``problem.states`` of each)."""
+    motions = [Motion("guess", guess["t"], guess["q"].T), Motion("optimum", opt["t"], opt["q"].T)]
+    return ReportSection(
+        heading="The motion in 3D",
+        paragraphs=(
+            "The mechanism along the guess (grey) and the optimum: turn it, zoom, scrub the "
+            "time or play it. `parapath animate` makes a GIF of it.",
+        ),
+        interactive=(
+            skeleton_view(robot, motions, title=f"{robot.name}: guess (grey) and optimum"),
+        ),
+    )
 
 
 def write_result_report(
@@ -117,23 +134,7 @@ def write_result_report(
         sections=[
             ReportSection(heading="Result", tables=(summary, per_joint)),
             ReportSection(heading="Trajectories", figures=tuple(figures)),
-            ReportSection(
-                heading="The motion in 3D",
-                paragraphs=(
-                    "The mechanism along the guess (grey) and the optimum: turn it, zoom, "
-                    "scrub the time or play it. `parapath animate` makes a GIF of it.",
-                ),
-                interactive=(
-                    skeleton_view(
-                        robot,
-                        [
-                            Motion("guess", guess["t"], guess["q"].T),
-                            Motion("optimum", opt["t"], opt["q"].T),
-                        ],
-                        title=f"{robot.name}: guess (grey) and optimum",
-                    ),
-                ),
-            ),
+            _motion_section(robot, guess, opt),
         ],
     )
     paths.insert(0, atomic_write_text(out / "report.html", html))

@@ -71,6 +71,104 @@ def _style(part: str, colour: dict[str, str], faint: bool) -> dict[str, Any]:
     return {"mode": "lines", "line": {"color": "#999999" if faint else c, "width": width}}
 
 
+def _traces(
+    motions: Sequence[Motion], drawn: list[dict[str, np.ndarray]], paths: list[np.ndarray]
+) -> tuple[list[dict[str, Any]], list[tuple[int, np.ndarray]]]:
+    """Every trace at frame 0, and the moving ones: (trace index, (F, P, 3) mm)."""
+    groups = sorted({g for d in drawn for g in d} - {"base", "platform", "centre"})
+    colour = {g: _COLOURS[i % len(_COLOURS)] for i, g in enumerate(groups)}
+    traces: list[dict[str, Any]] = []
+    moving: list[tuple[int, np.ndarray]] = []
+    for i, (m, parts, path) in enumerate(zip(motions, drawn, paths, strict=True)):
+        faint = i < len(motions) - 1
+        # A faint motion is one legend entry (its centre path's); the last one, one per part.
+        group = {"opacity": 0.55 if faint else 1.0, "hoverinfo": "skip"}
+        if faint:
+            group["legendgroup"] = m.label
+        traces.append(
+            {
+                "type": "scatter3d",
+                "name": f"{m.label} (T = {m.duration:.3f} s)"
+                + (", grey" if faint else ": centre path"),
+                "mode": "lines",
+                "line": {"color": "#aaaaaa", "width": 2, "dash": "dot"},
+                **group,
+                **_xyz(path),
+            }
+        )
+        for part in ("base", *groups, "platform", "centre"):
+            if part not in parts:
+                continue
+            arr = parts[part]
+            traces.append(
+                {
+                    "type": "scatter3d",
+                    "name": f"{m.label}: {part}",
+                    "showlegend": not faint and part != "centre",
+                    **group,
+                    **_style(part, colour, faint),
+                    **_xyz(arr[0]),
+                }
+            )
+            if not np.allclose(arr, arr[:1], atol=1e-9, equal_nan=True):
+                moving.append((len(traces) - 1, arr))
+    return traces, moving
+
+
+def _scene(points: list[np.ndarray]) -> dict[str, Any]:
+    """A cube of equal axes around every point (each (..., 3) mm), the GIF's camera."""
+    allp = np.concatenate([p.reshape(-1, 3) for p in points])
+    lo, hi = np.nanmin(allp, axis=0), np.nanmax(allp, axis=0)
+    mid, half = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo)) * 1.05 + 1e-9
+    axes = {
+        f"{a}axis": {"range": [mid[k] - half, mid[k] + half], "title": {"text": f"{a} [mm]"}}
+        for k, a in enumerate("xyz")
+    }
+    return {**axes, "aspectmode": "cube", "camera": {"eye": _EYE}}
+
+
+def _controls(names: list[str], step_ms: int) -> dict[str, Any]:
+    """The play and pause buttons and the time slider (one step per frame name)."""
+    play = {"frame": {"duration": step_ms, "redraw": True}, "transition": {"duration": 0}}
+    still = {**play, "mode": "immediate"}
+    buttons = [
+        {"label": "play", "method": "animate", "args": [None, {**play, "fromcurrent": True}]},
+        {"label": "pause", "method": "animate", "args": [[None], still]},
+    ]
+    return {
+        "updatemenus": [
+            {
+                "type": "buttons",
+                "direction": "left",
+                "x": 0.0,
+                "y": 0.0,
+                "xanchor": "left",
+                "yanchor": "top",
+                "pad": {"t": 10},
+                "buttons": buttons,
+            }
+        ],
+        "sliders": [
+            {
+                "x": 0.15,
+                "len": 0.85,
+                "y": 0.0,
+                "yanchor": "top",
+                "pad": {"t": 0},
+                # the time is shown above the slider; one tick label per frame would overlap
+                "font": {"color": "rgba(0,0,0,0)"},
+                "currentvalue": {
+                    "prefix": "t = ",
+                    "suffix": " s",
+                    "xanchor": "right",
+                    "font": {"color": "#222222"},
+                },
+                "steps": [{"label": n, "method": "animate", "args": [[n], still]} for n in names],
+            }
+        ],
+    }
+
+
 def skeleton_view(
     robot: Any,
     motions: Sequence[Motion],
@@ -118,111 +216,22 @@ def skeleton_view(
     times = np.linspace(0.0, span, n_frames)
     drawn = [_parts(robot.skeleton(m.at(times))) for m in motions]
     paths = [robot.platform_pose(m.q.T)[0] * _M_TO_MM for m in motions]
-    groups = sorted({g for d in drawn for g in d} - {"base", "platform", "centre"})
-    colour = {g: _COLOURS[i % len(_COLOURS)] for i, g in enumerate(groups)}
-
-    traces: list[dict[str, Any]] = []
-    moving: list[tuple[int, np.ndarray]] = []  # (trace index, (F, P, 3))
-    everything = [p.reshape(-1, 3) for p in paths]
-    for i, (m, parts, path) in enumerate(zip(motions, drawn, paths, strict=True)):
-        faint = i < len(motions) - 1
-        # A faint motion is one legend entry (its centre path's); the last one, one per part.
-        group = {"opacity": 0.55 if faint else 1.0, "hoverinfo": "skip"}
-        if faint:
-            group["legendgroup"] = m.label
-        traces.append(
-            {
-                "type": "scatter3d",
-                "name": f"{m.label} (T = {m.duration:.3f} s)"
-                + (", grey" if faint else ": centre path"),
-                "mode": "lines",
-                "line": {"color": "#aaaaaa", "width": 2, "dash": "dot"},
-                **group,
-                **_xyz(path),
-            }
-        )
-        for part in ("base", *groups, "platform", "centre"):
-            if part not in parts:
-                continue
-            arr = parts[part]
-            everything.append(arr.reshape(-1, 3))
-            still = bool(np.allclose(arr, arr[:1], atol=1e-9, equal_nan=True))
-            traces.append(
-                {
-                    "type": "scatter3d",
-                    "name": f"{m.label}: {part}",
-                    "showlegend": not faint and part != "centre",
-                    **group,
-                    **_style(part, colour, faint),
-                    **_xyz(arr[0]),
-                }
-            )
-            if not still:
-                moving.append((len(traces) - 1, arr))
-
-    allp = np.concatenate(everything)
-    lo, hi = np.nanmin(allp, axis=0), np.nanmax(allp, axis=0)
-    mid, half = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo)) * 1.05 + 1e-9
-    axes = {
-        f"{a}axis": {"range": [mid[k] - half, mid[k] + half], "title": {"text": f"{a} [mm]"}}
-        for k, a in enumerate("xyz")
-    }
+    traces, moving = _traces(motions, drawn, paths)
     names = [f"{t:.3f}" for t in times]
-    heading = title or str(getattr(robot, "name", "robot"))
     index = [k for k, _ in moving]
     frames = [
         {"name": names[f], "traces": index, "data": [_xyz(arr[f]) for _, arr in moving]}
         for f in range(n_frames)
     ]
-    step_ms = max(_MIN_FRAME_MS, round(1e3 * span / (n_frames - 1)))
-    play = {"frame": {"duration": step_ms, "redraw": True}, "transition": {"duration": 0}}
-    still_args = {**play, "mode": "immediate"}
+    heading = title or str(getattr(robot, "name", "robot"))
     layout = {
         "title": {"text": heading},
         "height": height_px,
         "margin": {"l": 0, "r": 0, "t": 50, "b": 70},
         "uirevision": "keep",  # the camera stays where the reader turned it
-        "scene": {**axes, "aspectmode": "cube", "camera": {"eye": _EYE}},
+        "scene": _scene([*paths, *(a for d in drawn for a in d.values())]),
         "legend": {"font": {"size": 11}},
-        "updatemenus": [
-            {
-                "type": "buttons",
-                "direction": "left",
-                "x": 0.0,
-                "y": 0.0,
-                "xanchor": "left",
-                "yanchor": "top",
-                "pad": {"t": 10},
-                "buttons": [
-                    {
-                        "label": "play",
-                        "method": "animate",
-                        "args": [None, {**play, "fromcurrent": True}],
-                    },
-                    {"label": "pause", "method": "animate", "args": [[None], still_args]},
-                ],
-            }
-        ],
-        "sliders": [
-            {
-                "x": 0.15,
-                "len": 0.85,
-                "y": 0.0,
-                "yanchor": "top",
-                "pad": {"t": 0},
-                # the time is shown above the slider; one tick label per frame would overlap
-                "font": {"color": "rgba(0,0,0,0)"},
-                "currentvalue": {
-                    "prefix": "t = ",
-                    "suffix": " s",
-                    "xanchor": "right",
-                    "font": {"color": "#222222"},
-                },
-                "steps": [
-                    {"label": n, "method": "animate", "args": [[n], still_args]} for n in names
-                ],
-            }
-        ],
+        **_controls(names, max(_MIN_FRAME_MS, round(1e3 * span / (n_frames - 1)))),
     }
     spec = json.dumps({"data": traces, "layout": layout, "frames": frames}, separators=(",", ":"))
     return InteractiveFigure(
