@@ -97,6 +97,7 @@ nav:
       - CaPaMan dynamics: dynamics.md
       - Verification against MuJoCo: verification.md
       - Compiled kernels: kernels.md
+      - "Architecture: the layers": architecture.md
   - API reference:
       - api/index.md
       - Robots: api/robots.md

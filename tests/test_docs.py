@@ -46,8 +46,9 @@ def site(tmp_path_factory) -> Path:
         timeout=900,
         check=False,
     )
-    warnings = [ln for ln in proc.stderr.splitlines() if ln.startswith(("WARNING", "ERROR"))]
-    assert proc.returncode == 0, "\n".join(warnings) or proc.stderr[-3000:]
+    # A warning's details follow on indented lines (e.g. the pages missing from the nav).
+    found = re.findall(r"^(?:WARNING|ERROR).*(?:\n[ \t-].*)*", proc.stderr, flags=re.M)
+    assert proc.returncode == 0, "\n".join(found) or proc.stderr[-3000:]
     return out
 
 

@@ -164,7 +164,7 @@ class RunSpec:
         Position in the sweep's expansion (the table's order).
     key : str
         SHA-256 (hex) of the canonical JSON of the run's identity
-        (:func:`~parapath.sweeps.inputs.run_identity`): the resolved config, every file
+        (:func:`~parapath.studies.sweeps.inputs.run_identity`): the resolved config, every file
         the run reads by content, the parapath version and the kernel choice.
     config : dict
         The full resolved config (preset, base, ``[set]`` and the swept values merged).
