@@ -30,7 +30,18 @@ import numpy as np
 
 from ...core.errors import ParapathInputError
 
-__all__ = ["Closure", "ClosureType", "build_model", "read_closures", "read_lock"]
+__all__ = [
+    "Closure",
+    "ClosureType",
+    "build_model",
+    "default_platform",
+    "read_closures",
+    "read_lock",
+]
+
+_CONNECT = int(mujoco.mjtEq.mjEQ_CONNECT)
+_WELD = int(mujoco.mjtEq.mjEQ_WELD)
+_OBJ_SITE = int(mujoco.mjtObj.mjOBJ_SITE)
 
 
 class ClosureType(enum.Enum):
@@ -219,3 +230,42 @@ def build_model(
     if closures:
         _closures(spec, closures, file)
     return _compile(spec, file)
+
+
+def _closure_bodies(m: Any) -> list[int]:
+    """Bodies (ids) that the file's active connect and weld equalities join (site
+    equalities: the sites' bodies), the world excluded."""
+    out = []
+    for e in range(m.neq):
+        if int(m.eq_type[e]) not in (_CONNECT, _WELD) or not m.eq_active0[e]:
+            continue
+        for o in (int(m.eq_obj1id[e]), int(m.eq_obj2id[e])):
+            b = int(m.site_bodyid[o]) if int(m.eq_objtype[e]) == _OBJ_SITE else o
+            if b > 0:
+                out.append(b)
+    return out
+
+
+def default_platform(m: Any) -> tuple[int, str]:
+    """The platform body of a file with no body named ``platform``, and why it was chosen.
+
+    Of the bodies the loop closures join, the one deepest in the tree (most bodies between
+    it and the world); ties go to the one carrying the largest subtree mass (it holds the
+    end effector), then to the first in the file. A file with no connect or weld closure:
+    its last body.
+    """
+    cands = sorted(set(_closure_bodies(m)))
+    if not cands:
+        return m.nbody - 1, "the file's last body (no connect or weld closure names a body)"
+
+    def depth(b: int) -> int:
+        k = 0
+        while b > 0:
+            b, k = int(m.body_parentid[b]), k + 1
+        return k
+
+    best = max(cands, key=lambda b: (depth(b), float(m.body_subtreemass[b]), -b))
+    return best, (
+        f"the body deepest in the tree ({depth(best)} bodies from the world) of those the loop "
+        "closures join, with the largest mass below it"
+    )

@@ -9,13 +9,15 @@ interrupted or failed run leaves nothing behind.
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import dataclasses
 import io
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -23,7 +25,13 @@ from ...config import PAPER_WEIGHTS, paper_problem
 from ...optimizers import ParetoResult, Result, minimize, pareto
 from ...problem import EnergyMeasure, TrajectoryProblem
 from ...verification.physics import CheckResult, run_checks
-from ..common import run_record, solve, write_guess_folder, write_result_folder
+from ..common import (
+    kernel_threads,
+    run_record,
+    solve,
+    write_guess_folder,
+    write_result_folder,
+)
 from .published import PAPER_E0, PAPER_T0, PAPER_TABLE2
 from .settings import PaperSettings
 
@@ -186,62 +194,84 @@ def reproduce_paper(
         Write into a folder that holds files parapath did not write, keeping them
         (``docs/outputs.md``, "Output folders").
     """
-    from ...reporting.folders import check_output_dir
+    from ...reporting.files import atomic_write_text
+    from ...reporting.folders import check_output_dir, output_files, staged_output_dir
     from ...reporting.outputs import result_to_dict, write_json
-    from .report import write_figures_and_report
+    from ...reporting.worker import Job, Worker
 
     st = settings or PaperSettings()
     check_output_dir(out_dir, force=force)  # before the work, not after it
     say = log or (lambda msg: None)
     t0 = time.perf_counter()
     results: dict[tuple[str, tuple[float, float]], Result] = {}
-    rows = []
-    for measure in MEASURES:
-        for w in PAPER_WEIGHTS:
-            problem = paper_problem(w, measure)
-            res = solve(problem, st, progress=progress)
-            results[(measure.value, w)] = res
-            rows.append(_row(problem, res))
-            say(
-                f"{measure.value:20s} w = ({w[0]:.1f}, {w[1]:.1f}): f = {res.f:.4f}, "
-                f"E = {res.energy:.5g} {problem.energy_unit}, T = {res.time:.3f} s, "
-                f"{res.n_evaluations} evaluations, {res.wall_time:.2f} s"
-            )
     key = (EnergyMeasure.MEAN_ABSOLUTE_POWER.value, PAPER_WEIGHTS[0])
-    main_problem: TrajectoryProblem = results[key].problem
-    gaot = minimize(
-        main_problem,
-        "gaot",
-        seed=st.seed,
-        options={"generations": st.gaot_generations},
-        progress=progress,
-    )
-    if gaot.interrupted:  # a Ctrl-C in one optimisation stops the whole run
-        raise KeyboardInterrupt
-    say(
-        f"gaot (the paper's GA as published), w = (0.8, 0.2): f = {gaot.f:.4f}, "
-        f"{gaot.n_evaluations} evaluations"
-    )
-    seeds = np.vstack(
-        [results[(EnergyMeasure.MEAN_ABSOLUTE_POWER.value, w)].x for w in PAPER_WEIGHTS]
-    )
-    front = pareto(
-        main_problem,
-        seed=st.seed,
-        pop_size=st.pareto_pop,
-        generations=st.pareto_generations,
-        seeds_x=seeds,
-        progress=progress,
-    )
-    say(f"Pareto front (NSGA-II): {len(front.energy)} non-dominated points")
-    checks = run_checks(main_problem.robot, seed=st.seed, mujoco=st.mujoco)
-    say("verification: " + ", ".join(f"{c.name} {c.value:.1e}" for c in checks))
-
-    from ...reporting.files import atomic_write_text
-    from ...reporting.folders import output_files, staged_output_dir
-
     files: list[Path] = []
-    with staged_output_dir(out_dir, force=force) as tmp:
+    # The worker process draws the figures and runs the checks while this one optimises
+    # (reporting.worker); it writes into the staging folder, and is stopped before the
+    # folder is removed on an error.
+    with (
+        staged_output_dir(out_dir, force=force) as tmp,
+        Worker() as worker,
+        kernel_threads(1) if worker.forked else contextlib.nullcontext(),
+    ):
+        problems = {(m.value, w): paper_problem(w, m) for m in MEASURES for w in PAPER_WEIGHTS}
+        checks_job = worker.submit(_checks, problems[key].robot, st.seed, st.mujoco)
+        away: dict[tuple[str, tuple[float, float]], Job] = {}
+        motion_job = None
+        for case, problem in problems.items():
+            if case in away:
+                continue
+            results[case] = res = solve(problem, st, progress=progress)
+            say(_case_line(problem, res))
+            if case == key and worker.forked:
+                # The absolute cases (Table 2's second half) in the worker, now that the
+                # kernels are compiled (and cached); then Figs. 5-10, which need only this
+                # case. The front needs only the paper preset's cases, solved here.
+                for c in problems:
+                    if c[0] != EnergyMeasure.MEAN_ABSOLUTE_POWER.value:
+                        away[c] = worker.submit(_solve, c, st)
+            if case == key:
+                motion_job = worker.submit(
+                    _motion_figures,
+                    tmp,
+                    res.problem.robot,
+                    motion_states(res.problem, res.problem.x_guess),
+                    motion_states(res.problem, res.x),
+                )
+        main_problem: TrajectoryProblem = results[key].problem
+        gaot = minimize(
+            main_problem,
+            "gaot",
+            seed=st.seed,
+            options={"generations": st.gaot_generations},
+            progress=progress,
+        )
+        if gaot.interrupted:  # a Ctrl-C in one optimisation stops the whole run
+            raise KeyboardInterrupt
+        for case, job in away.items():  # the result, with this process's problem
+            results[case] = dataclasses.replace(job.result(), problem=problems[case])
+            say(_case_line(problems[case], results[case]))
+        results = {case: results[case] for case in problems}  # Table 2's order
+        rows = [_row(problems[case], res) for case, res in results.items()]
+        say(
+            f"gaot (the paper's GA as published), w = (0.8, 0.2): f = {gaot.f:.4f}, "
+            f"{gaot.n_evaluations} evaluations"
+        )
+        seeds = np.vstack(
+            [results[(EnergyMeasure.MEAN_ABSOLUTE_POWER.value, w)].x for w in PAPER_WEIGHTS]
+        )
+        front = pareto(
+            main_problem,
+            seed=st.seed,
+            pop_size=st.pareto_pop,
+            generations=st.pareto_generations,
+            seeds_x=seeds,
+            progress=progress,
+        )
+        say(f"Pareto front (NSGA-II): {len(front.energy)} non-dominated points")
+        checks = checks_job.result()
+        say("verification: " + ", ".join(f"{c.name} {c.value:.1e}" for c in checks))
+
         atomic_write_text(tmp / "table2.csv", table2_csv(rows))
         atomic_write_text(tmp / "table2.md", table2_markdown(rows))
         for (measure_name, w), res in results.items():
@@ -265,7 +295,8 @@ def reproduce_paper(
             ),
         )
         wall = time.perf_counter() - t0
-        write_figures_and_report(
+        report_job = worker.submit(
+            _write_figures_and_report,
             tmp,
             results=results,
             rows=rows,
@@ -275,7 +306,10 @@ def reproduce_paper(
             settings=st,
             wall_time=wall,
             table2_md=table2_markdown(rows),
+            motion=cast(Job, motion_job).result(),
         )
+        report_job.result()
+        worker.close()
         files = output_files(tmp)
     out = Path(out_dir)
     return PaperRun(
@@ -288,3 +322,55 @@ def reproduce_paper(
         wall_time=time.perf_counter() - t0,
         files=[out / f for f in files],
     )
+
+
+def motion_states(problem: TrajectoryProblem, x: np.ndarray) -> dict[str, np.ndarray]:
+    """What the motion figures show of one design: :meth:`TrajectoryProblem.states` on 401
+    samples (t (N,) s; q ... tau (N, n) SI) and the platform centre ``xyz`` (N, 3), m."""
+    st = problem.states(x, 401)
+    st["xyz"] = problem.robot.platform_pose(st["q"])[0]
+    return st
+
+
+# The jobs of the worker process (reporting.worker): plotting is imported there only, so
+# this process never loads matplotlib or plotly.
+
+
+def _case_line(problem: TrajectoryProblem, res: Result) -> str:
+    """The progress line of one weighted case."""
+    w = problem.weights
+    return (
+        f"{problem.energy_measure.value:20s} w = ({w[0]:.1f}, {w[1]:.1f}): f = {res.f:.4f}, "
+        f"E = {res.energy:.5g} {problem.energy_unit}, T = {res.time:.3f} s, "
+        f"{res.n_evaluations} evaluations, {res.wall_time:.2f} s"
+    )
+
+
+def _solve(case: tuple[str, tuple[float, float]], st: PaperSettings) -> Result:
+    """One weighted case (energy measure, weights), on one kernel thread (the main process
+    has the other core).
+
+    The problem is built here, not sent: numba types an unpickled array as another
+    signature (read-only), which it would compile again instead of loading.
+    """
+    with kernel_threads(1):
+        return solve(paper_problem(case[1], case[0]), st)
+
+
+def _checks(robot: Any, seed: int, mujoco: bool) -> list[CheckResult]:
+    """The physics checks of the robot."""
+    return run_checks(robot, seed=seed, mujoco=mujoco)
+
+
+def _motion_figures(*args: Any) -> Any:
+    """:func:`.report.motion_figures`."""
+    from . import report
+
+    return report.motion_figures(*args)
+
+
+def _write_figures_and_report(out: Path, **kwargs: Any) -> list[Path]:
+    """:func:`.report.write_figures_and_report`."""
+    from . import report
+
+    return report.write_figures_and_report(out, **kwargs)
