@@ -662,3 +662,14 @@ def test_optimize_quiet_prints_nothing_on_success(tmp_path, capsys):
     )
     assert code in (0, 3) and out == "", out
     assert (tmp_path / "o" / "result.json").is_file()
+
+
+def test_crank_angles_that_are_not_numbers_are_one_line():
+    """The kinematics and dynamics API refuses text where angles belong (issue 22, class 9)."""
+    import parapath as pp
+
+    geometry = pp.default_robot().geometry
+    with pytest.raises(ParapathInputError, match="alpha = 'abc' is not an array of numbers"):
+        pp.forward_kinematics(geometry, "abc")
+    with pytest.raises(ParapathInputError, match=r"alpha_dot = .* is not an array of numbers"):
+        pp.inverse_dynamics(pp.default_robot(), [0.1, 0.2, 0.3], ["x", 0, 0], [0.0, 0.0, 0.0])

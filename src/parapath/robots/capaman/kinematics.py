@@ -59,9 +59,15 @@ def check_alpha(alpha: np.ndarray | Sequence[float], name: str = "alpha") -> np.
     Raises
     ------
     ParapathInputError
-        If the last axis is not 3 or an entry is not finite.
+        If it is not numbers, the last axis is not 3 or an entry is not finite.
     """
-    arr = np.asarray(alpha, dtype=float)
+    try:
+        arr = np.asarray(alpha, dtype=float)
+    except (TypeError, ValueError):
+        raise ParapathInputError(
+            f"{name} = {alpha!r} is not an array of numbers: give crank angles in rad, "
+            "shape (..., 3)"
+        ) from None
     if arr.ndim == 0 or arr.shape[-1] != 3:
         raise ParapathInputError(
             f"{name} has shape {arr.shape}; it must be (..., 3): one angle per crank"
