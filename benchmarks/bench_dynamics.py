@@ -46,6 +46,7 @@ THREADS = (1, 2)
 
 def worker(seed: int, repeat: int, min_time: float) -> list[dict]:
     """Time both paths at every batch size in this process (threads set by the env)."""
+    from parapath.core import chunks
     from parapath.robots.capaman import _kernel
     from parapath.robots.capaman.dynamics import inverse_dynamics
     from parapath.robots.capaman.model import default_robot
@@ -60,13 +61,13 @@ def worker(seed: int, repeat: int, min_time: float) -> list[dict]:
         a = rng.uniform(geo.alpha_min, geo.alpha_max, (n, 3))
         ad = rng.normal(0.0, 1.0, (n, 3))
         add = rng.normal(0.0, 5.0, (n, 3))
-        lf = [_kernel.to_leg_first(x) for x in (a, ad, add)]
+        lf = [chunks.to_leg_first(x) for x in (a, ad, add)]
         valid = float(inverse_dynamics(robot, a, ad, add).valid.mean())
         paths = (
             ("inverse_dynamics", lambda a=a, ad=ad, add=add: inverse_dynamics(robot, a, ad, add)),
             (
                 "kernel (motion_chunk + mass)",
-                lambda lf=lf: _kernel.run_chunked(
+                lambda lf=lf: chunks.run_chunked(
                     lambda u, v, w: _kernel.motion_chunk(c, u, v, w, mass=mc), *lf
                 ),
             ),
@@ -77,7 +78,7 @@ def worker(seed: int, repeat: int, min_time: float) -> list[dict]:
                 {
                     "path": label,
                     "batch": n,
-                    "threads": _kernel._threads(),
+                    "threads": chunks._threads(),
                     "valid_fraction": valid,
                     **t,
                     "rate_best": n / t["best_s"],
@@ -108,9 +109,9 @@ def main() -> None:
     con = console()
     load_start = load_average()
     con.print(f"[bold]{NAME}[/]  {machine_line(machine())}")
-    from parapath.robots.capaman import _kernel
+    from parapath.core import chunks
 
-    default_threads = _kernel._threads()
+    default_threads = chunks._threads()
     # Alternate the thread counts over rounds (1, 2, 1, 2, ...) so that a change in the load
     # of a shared machine does not favour one of them; keep each row's best round.
     rounds = 1 if args.quick else 2
