@@ -201,6 +201,9 @@ def reduce_block(
     n_ok, cmax): energy, exact and n_ok hold the running sums until
     :func:`finish_candidate`; peak starts at 0 and cmax at -inf. g (P, n_g) is filled when
     want_g (1.0 where a constraint that needs the assembly is unassembled).
+
+    One concept: the one pass over the block's samples that the fused driver makes; each
+    sample's energy, peaks and constraint rows are folded in while it is in registers.
     """
     energy, exact, peak, n_ok, cmax = out
     cint, cbound, cscale, goff = tables

@@ -110,6 +110,10 @@ def _state(c, q0, q1, q2, qd0, qd1, qd2, qdd0, qdd1, qdd2):  # pragma: no cover 
 
     Returns (tau0, tau1, tau2, stroke0, stroke1, stroke2, assembled (1.0 or 0.0), Hadamard
     ratio of the closure matrix).
+
+    One concept: the scalar transcription of ``_kernel.motion_chunk`` that numba inlines
+    into the driver's sample loop; split into calls, its locals would travel as tuples of
+    a dozen floats between them.
     """
     b, h, rp, rf = c[_B], c[_H], c[_RP], c[_RF]
     rx, ry, tx, ty = _t3(c, _RX), _t3(c, _RY), _t3(c, _TX), _t3(c, _TY)

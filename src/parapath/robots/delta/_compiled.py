@@ -42,6 +42,9 @@ def _state(c, q0, q1, q2, qd0, qd1, qd2, qdd0, qdd1, qdd2):  # pragma: no cover 
 
     Returns (tau0, tau1, tau2, assembled (1.0 or 0.0), singularity measure mu, 0 where
     NaN).
+
+    One concept: the scalar transcription of ``_kernel.dynamics_chunk`` that numba inlines
+    into the driver's sample loop (sphere intersection, rates, virtual power).
     """
     big_l, ell, off = c[_L], c[_ELL], c[_OFF]
     rx, ry = _t3(c, _RX), _t3(c, _RY)
