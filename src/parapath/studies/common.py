@@ -13,13 +13,16 @@ import dataclasses
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, ClassVar, cast
+from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 from ..core.errors import ParapathInputError
 from ..optimizers import Result, minimize
 from ..optimizers.api import METHODS, Method
 from ..optimizers.base import package_versions
 from ..problem import TrajectoryProblem
+
+if TYPE_CHECKING:
+    from ..reporting.html import ReportSection
 
 __all__ = [
     "StudySettings",
@@ -134,3 +137,17 @@ def kernel_threads(n: int) -> Iterator[None]:
         yield
     finally:
         numba.set_num_threads(old)
+
+
+def reproduce_section(command: str, wall_time: float) -> ReportSection:
+    """The "How to reproduce" section of a study's report: the command, the package
+    versions and the run time."""
+    import json
+
+    from ..reporting.html import ReportSection
+
+    return ReportSection(
+        heading="How to reproduce",
+        code=(command, json.dumps(package_versions(), indent=2)),
+        paragraphs=(f"This run took {wall_time:.1f} s.",),
+    )

@@ -11,7 +11,6 @@ from matplotlib.figure import Figure
 from matplotlib.patches import FancyBboxPatch, Rectangle
 
 from ...optimizers import ParetoResult
-from ...optimizers.base import package_versions
 from ...problem import TrajectoryProblem, return_problem
 from ...reporting.animation import Motion, write_animation
 from ...reporting.figures import _new_figure, save_figure
@@ -19,6 +18,7 @@ from ...reporting.files import atomic_write_text
 from ...reporting.html import FigureRef, ReportSection, Table, render_report
 from ...reporting.interactive import pareto_interactive, time_series_interactive
 from ...reporting.view3d import skeleton_view
+from ..common import reproduce_section
 from .settings import DeltaStudySettings, settings_command, study_problem
 
 if TYPE_CHECKING:
@@ -388,11 +388,7 @@ def write_figures_and_report(
                 json.dumps(guess_out.robot.to_config(), indent=2),
             ),
         ),
-        ReportSection(
-            heading="How to reproduce",
-            code=(settings_command(settings), json.dumps(package_versions(), indent=2)),
-            paragraphs=(f"This run took {wall_time:.1f} s.",),
-        ),
+        reproduce_section(settings_command(settings), wall_time),
     ]
     html = render_report(
         title="parapath: the Delta pick-and-place cycle",

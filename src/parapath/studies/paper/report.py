@@ -11,7 +11,6 @@ import numpy as np
 
 from ...config import PAPER_WEIGHTS
 from ...optimizers import ParetoResult, Result
-from ...optimizers.base import package_versions
 from ...problem import EnergyMeasure, TrajectoryProblem
 from ...reporting.animation import Motion, write_animation
 from ...reporting.figures import (
@@ -34,6 +33,7 @@ from ...reporting.html import (
 from ...reporting.interactive import pareto_interactive, time_series_interactive
 from ...reporting.view3d import skeleton_view
 from ...verification.physics import CheckResult
+from ..common import reproduce_section
 from .pipeline import motion_states
 from .published import PAPER_E0, PAPER_T0, PAPER_TABLE2
 from .settings import settings_command
@@ -384,11 +384,7 @@ def write_figures_and_report(
             ),
             code=(json.dumps(problem.robot.to_config(), indent=2),),
         ),
-        ReportSection(
-            heading="How to reproduce",
-            code=(settings_command(settings), json.dumps(package_versions(), indent=2)),
-            paragraphs=(f"This run took {wall_time:.1f} s.",),
-        ),
+        reproduce_section(settings_command(settings), wall_time),
     ]
     html = render_report(
         title="parapath: reproduction of CaPaMan trajectory optimisation (Table 2, Figs. 5-10)",
