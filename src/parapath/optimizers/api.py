@@ -13,6 +13,7 @@ import numpy as np
 from ..core.errors import ParapathInputError
 from ..core.validation import LIMITS, check_budget, check_int, check_options, check_seed
 from .base import (
+    BudgetExhausted,
     EvaluationCounter,
     History,
     OptimizationProblem,
@@ -33,15 +34,21 @@ Method = Literal["hybrid", "gaot", "gaot_plus", "ga", "de", "cmaes", "slsqp"]
 METHODS: tuple[str, ...] = ("hybrid", "gaot", "gaot_plus", "ga", "de", "cmaes", "slsqp")
 
 #: Smoothing continuation of the local phase: (relative smoothing, SLSQP iterations).
-#: First-order optimality below which the local phase stops after its schedule, and the
-#: most extra SLSQP iterations it may spend to get there.
-KKT_TOL = 3e-3
-MAX_EXTRA_ITER = 100
+SMOOTHING_SCHEDULE: tuple[tuple[float, int], ...] = ((3e-2, 25), (3e-3, 25))
+#: The local phase's stopping rule: after its schedule it polishes at the final smoothing
+#: (central differences when the problem has no exact derivatives), POLISH_ITER SLSQP
+#: iterations at a time, until the first-order optimality (KKT residual) is <= KKT_TOL,
+#: or a block no longer lowers f by more than STALL_FTOL (relative: the derivatives' noise
+#: floor), or MAX_EXTRA_ITER iterations are spent. "converged" in the message means the
+#: first case.
+KKT_TOL = 1e-6
+POLISH_ITER = 100
+MAX_EXTRA_ITER = 300
+STALL_FTOL = 1e-12
 #: Relative margin by which another design must beat the local phase's end point (a KKT
 #: point of the smoothed problem) to be returned instead: above finite-difference noise and
 #: the smoothing bias (~1e-5), far below the accuracy that matters (0.1 %).
 END_MARGIN = 1e-4
-SMOOTHING_SCHEDULE: tuple[tuple[float, int], ...] = ((3e-2, 25), (3e-3, 25))
 #: Most rounds of the continuous-time refinement (each adds the dense hotspots and runs
 #: the local phase again).
 MAX_REFINE_ROUNDS = 8
@@ -242,44 +249,105 @@ def _continuous_time(
 def _local(
     counter: EvaluationCounter, x0: np.ndarray, schedule, settings: dict[str, Any]
 ) -> tuple[np.ndarray, str, float | None]:
-    """SLSQP with the smoothing continuation; keeps the exact best of start and end."""
+    """SLSQP with the smoothing continuation and the stopping rule of KKT_TOL; keeps the
+    exact best of start and end."""
     counter.phase = "local"
     problem = counter.problem
-    x = x0
-    message, kkt = "", None
     smooth_ok = _supports_smoothing(problem)
     stages = list(schedule if smooth_ok else ((0.0, sum(i for _, i in schedule)),))
-    extra = 0
-    last_smoothing = 0.0
-    while stages:
-        rel, iters = stages.pop(0)
+    x, message, kkt, last_smoothing = x0, "", None, 0.0
+    for rel, iters in stages:
         last_smoothing = float(rel)
-        st = LocalSettings(max_iter=int(iters))
-        counter.smoothing = float(rel)
-        try:
-            out = slsqp_refine(counter, x, st)
-        finally:
-            counter.smoothing = 0.0
-        x, message, kkt = out.x, out.message, out.first_order_optimality
+        x, message, kkt, _ = _slsqp_stage(counter, x, rel, LocalSettings(max_iter=int(iters)))
         if counter.stop_requested or counter.remaining <= 0:
             break
-        # Not yet first-order optimal after the schedule: keep refining at the final
-        # smoothing, in blocks, up to MAX_EXTRA_ITER more iterations.
-        if not stages and kkt is not None and kkt > KKT_TOL and extra < MAX_EXTRA_ITER:
-            stages.append((rel, 25))
-            extra += 25
+    extra = 0
+    stop_reason = ""
+    polish = LocalSettings(max_iter=POLISH_ITER, fd_scheme="central", ftol=1e-14)
+    while not (counter.stop_requested or counter.remaining <= 0):
+        if kkt is not None and kkt <= KKT_TOL:
+            break
+        if extra >= MAX_EXTRA_ITER:
+            stop_reason = f"polish iteration limit ({MAX_EXTRA_ITER}) reached"
+            break
+        f_before = _stage_f(counter, x, last_smoothing)
+        x, message, kkt, n_iter = _slsqp_stage(counter, x, last_smoothing, polish)
+        extra += n_iter
+        f_after = _stage_f(counter, x, last_smoothing)
+        if kkt is not None and kkt > KKT_TOL and not (
+            f_after < f_before - STALL_FTOL * max(abs(f_before), 1e-300)
+        ):
+            stop_reason = (
+                f"SLSQP no longer lowers f (by more than {STALL_FTOL:g} relative in "
+                "a polish run): the noise floor of the derivatives"
+            )
+            break
+    message = _stop_message(counter, message, kkt, stop_reason)
+    exact = counter.exact_derivatives()
     settings["local"] = {
         "method": "SLSQP",
-        "finite_differences": "forward for the iterations, central for the KKT check; batched",
+        "derivatives": (
+            "exact (the problem's objective_gradient and constraint_jacobian)"
+            if exact
+            else "batched finite differences: forward in the schedule, central in the polish "
+            "and the KKT check"
+        ),
         "smoothing_schedule": [list(s) for s in schedule] if smooth_ok else "none",
         "kkt_tolerance": KKT_TOL,
         "extra_iterations": extra,
     }
-    # Choose among the end, the start and the best exactly evaluated iterate, by exact,
-    # feasibility-first comparison (feasible within FEASIBILITY_TOL: an optimum on an
-    # active constraint violates it by round-off). The KKT figure belongs to the end point.
-    # The end point is kept unless another candidate is better by more than END_MARGIN
-    # (relative): points met on the way can be lower by noise or smoothing bias.
+    return _choose_end(counter, x0, x, message, kkt, last_smoothing)
+
+
+def _slsqp_stage(counter: EvaluationCounter, x: np.ndarray, rel: float, st: LocalSettings):
+    """One SLSQP run at a relative smoothing: (x, message, KKT residual, iterations)."""
+    counter.smoothing = float(rel)
+    try:
+        out = slsqp_refine(counter, x, st)
+    finally:
+        counter.smoothing = 0.0
+    return out.x, out.message, out.first_order_optimality, out.n_iter
+
+
+def _stage_f(counter: EvaluationCounter, x: np.ndarray, rel: float) -> float:
+    """The cost SLSQP minimises (smoothed by ``rel``) at x (one evaluation, counted)."""
+    counter.smoothing = float(rel)
+    try:
+        return float(counter.evaluate(x[None, :]).f[0])
+    except BudgetExhausted:
+        return float("nan")
+    finally:
+        counter.smoothing = 0.0
+
+
+def _stop_message(counter: EvaluationCounter, slsqp: str, kkt: float | None, why: str) -> str:
+    """Why the local phase stopped: converged (KKT <= KKT_TOL) or the reason it did not."""
+    if counter.stop_requested:
+        return slsqp or "stopped by callback"
+    if kkt is None:
+        return f"{slsqp}; first-order optimality not computed (evaluation budget exhausted)"
+    if kkt <= KKT_TOL:
+        return f"converged: first-order optimality {kkt:.1e} <= {KKT_TOL:g} (SLSQP: {slsqp})"
+    why = why or "evaluation budget exhausted"
+    return f"not converged: first-order optimality {kkt:.1e} > {KKT_TOL:g}; {why} (SLSQP: {slsqp})"
+
+
+def _choose_end(
+    counter: EvaluationCounter,
+    x0: np.ndarray,
+    x: np.ndarray,
+    message: str,
+    kkt: float | None,
+    last_smoothing: float,
+) -> tuple[np.ndarray, str, float | None]:
+    """The end point unless the start or the best exactly evaluated design beats it.
+
+    Compared by an exact, feasibility-first evaluation (feasible within FEASIBILITY_TOL: an
+    optimum on an active constraint violates it by round-off). The end point is kept unless
+    another candidate is better by more than END_MARGIN (relative): points met on the way
+    can be lower by noise or smoothing bias. The KKT figure is that of the point returned.
+    """
+    problem = counter.problem
     cands = [x, x0] + ([counter.best_x] if counter.best_x is not None else [])
     ev = problem.evaluate(np.vstack(cands))
     i = best_index(ev.f, ev.cv)
@@ -288,13 +356,15 @@ def _local(
     ) <= float(ev.f[i]) + END_MARGIN * abs(float(ev.f[i]))
     if keep_end or np.array_equal(cands[i], x):
         return x, message, kkt
-    # Another point is better: report the first-order optimality where we stop.
     counter.smoothing = last_smoothing
     try:
         kkt = kkt_residual(counter, cands[i])
+    except BudgetExhausted:
+        kkt = None
     finally:
         counter.smoothing = 0.0
-    return cands[i], message, kkt
+    note = "a design met on the way is better than the end point and is returned"
+    return cands[i], f"{message}; {note}", kkt
 
 
 def _supports_smoothing(problem: Any) -> bool:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import functools
 import importlib.metadata
+import inspect
 import platform
 import time
 from collections.abc import Callable
@@ -23,6 +24,7 @@ __all__ = [
     "BudgetExhausted",
     "EvaluationCounter",
     "EvaluationLike",
+    "ExactDerivatives",
     "History",
     "OptimizationProblem",
     "Progress",
@@ -76,6 +78,35 @@ class OptimizationProblem(Protocol):
     def x_guess(self) -> np.ndarray: ...
 
     def evaluate(self, x: np.ndarray, *, sample_constraints: bool = False) -> EvaluationLike: ...
+
+
+class ExactDerivatives(Protocol):
+    """Optional part of the protocol: exact derivatives of the cost and the constraints.
+
+    ``objective_gradient(x) -> (f, grad (n_var,))`` and ``constraint_jacobian(x) -> (g
+    (n_g,), scipy.sparse matrix (n_g, n_var))`` for one design x (n_var,), both optionally
+    with a ``smoothing`` keyword (the same as ``evaluate``'s). Used when
+    ``has_exact_derivatives`` is true; finite differences of ``evaluate`` otherwise.
+    """
+
+    @property
+    def has_exact_derivatives(self) -> bool: ...
+
+    def objective_gradient(self, x: np.ndarray) -> tuple[float, np.ndarray]: ...
+
+    def constraint_jacobian(self, x: np.ndarray) -> tuple[np.ndarray, Any]: ...
+
+
+def _takes_smoothing(fn: Any) -> bool:
+    try:
+        return "smoothing" in inspect.signature(fn).parameters
+    except (TypeError, ValueError):
+        return False
+
+
+#: Evaluations one call of ``objective_gradient`` or ``constraint_jacobian`` counts for in
+#: ``n_evaluations`` and the budget (one trajectory pass each).
+DERIVATIVE_CALL_COST = 1
 
 
 #: Aggregate violation below which a design counts as feasible. Normalised violations are
@@ -304,6 +335,34 @@ class EvaluationCounter:
         self.best_x = None
         self.best_f = np.inf
         self.best_cv = np.inf
+
+    def exact_derivatives(self) -> bool:
+        """Whether the problem gives exact derivatives at the current smoothing."""
+        p = self.problem
+        if not bool(getattr(p, "has_exact_derivatives", False)):
+            return False
+        if self.smoothing <= 0.0:
+            return True
+        return _takes_smoothing(p.objective_gradient) and _takes_smoothing(  # type: ignore[attr-defined]
+            p.constraint_jacobian  # type: ignore[attr-defined]
+        )
+
+    def derivatives(self, x: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+        """Exact f, grad f (n_var,), g (n_g,) and its Jacobian (n_g, n_var, dense) at x.
+
+        Counts ``2 * DERIVATIVE_CALL_COST`` evaluations against the budget. The best-so-far
+        is not updated (the caller compares its end points by :meth:`evaluate`).
+        """
+        x = np.asarray(x, dtype=float)
+        if self.budget is not None and self.n_evaluations + 2 * DERIVATIVE_CALL_COST > self.budget:
+            raise BudgetExhausted
+        p: Any = self.problem
+        kw = {"smoothing": self.smoothing} if self.smoothing > 0.0 else {}
+        f, grad = p.objective_gradient(x, **kw)
+        g, jac = p.constraint_jacobian(x, **kw)
+        self.n_evaluations += 2 * DERIVATIVE_CALL_COST
+        jac = jac.toarray() if hasattr(jac, "toarray") else np.asarray(jac, dtype=float)
+        return float(f), np.asarray(grad, dtype=float), np.asarray(g, dtype=float), jac
 
     @property
     def remaining(self) -> float:

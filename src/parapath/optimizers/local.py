@@ -1,8 +1,10 @@
-"""Gradient-based local refinement: SLSQP with batched finite differences, and KKT checks.
+"""Gradient-based local refinement: SLSQP with exact or finite-difference derivatives, KKT.
 
-One gradient costs one batched evaluation of n + 1 design vectors (forward differences of
-the cost and of every per-sample constraint at once); the final KKT check uses central
-differences (2 n + 1 vectors).
+With a problem that has exact derivatives (``has_exact_derivatives``, ``objective_gradient``,
+``constraint_jacobian``), SLSQP and the KKT check use them. Otherwise one gradient costs one
+batched evaluation of n + 1 design vectors (forward differences of the cost and of every
+per-sample constraint at once) or 2 n + 1 (central differences, the final polish and the
+KKT check).
 """
 
 from __future__ import annotations
@@ -55,7 +57,13 @@ class LocalSettings:
 
 
 class _Model:
-    """Cached cost, constraints and their central-difference derivatives at points x."""
+    """Cached cost, constraints and their derivatives at points x.
+
+    Derivatives are the problem's exact ones (``objective_gradient``,
+    ``constraint_jacobian``) where it has them at the counter's smoothing
+    (:meth:`EvaluationCounter.exact_derivatives`), else batched finite differences
+    (forward or central) of ``evaluate``.
+    """
 
     def __init__(
         self, counter: EvaluationCounter, h: float, central: bool, eager: bool = False
@@ -64,6 +72,7 @@ class _Model:
         self.h = h
         self.central = central
         self.eager = eager
+        self.exact = counter.exact_derivatives()
         self._key: bytes | None = None
         self._val: tuple[float, np.ndarray] | None = None
         self._dkey: bytes | None = None
@@ -74,7 +83,7 @@ class _Model:
         self.last_x = np.array(x, dtype=float)
         key = x.tobytes()
         if key != self._key:
-            if self.eager:
+            if self.eager or self.exact:
                 # SLSQP nearly always asks for the gradient where it asked for the value:
                 # one batched stencil is cheaper than a single row followed by the stencil.
                 self.derivatives(x)
@@ -86,6 +95,11 @@ class _Model:
     def derivatives(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         key = x.tobytes()
         if key != self._dkey:
+            if self.exact:
+                f0, grad, g0, jac = self.counter.derivatives(x)
+                self._dkey, self._der = key, (grad, jac)
+                self._key, self._val = key, (f0, g0)
+                return self._der
             n = x.size
             steps = self.h * np.eye(n)
             parts = [x[None, :], x + steps] + ([x - steps] if self.central else [])
@@ -209,14 +223,14 @@ def kkt_residual(
 ) -> float | None:
     """First-order optimality at x, by central differences through ``counter``.
 
-    Uses the counter's current smoothing. None if the budget cannot pay for the 2 n + 1
-    evaluations.
+    Uses the counter's current smoothing, and the problem's exact derivatives where it has
+    them. None if the budget cannot pay for the 2 n + 1 evaluations of the differences.
     """
     st = settings or LocalSettings()
-    if counter.remaining < 2 * x.size + 1:
+    check = _Model(counter, st.fd_step, central=True)
+    if not check.exact and counter.remaining < 2 * x.size + 1:
         return None
     lower, upper = np.asarray(counter.problem.lower), np.asarray(counter.problem.upper)
-    check = _Model(counter, st.fd_step, central=True)
     grad, jac = check.derivatives(x)
     _, g = check.values(x)
     return first_order_optimality(grad, g, jac, x, lower, upper, st.active_tol)
