@@ -14,15 +14,20 @@ Rows per case, all on the same robot (shipped CaPaMan masses) and the same limit
 * TOPP-RA on the guess path (the straight line in joint space), seidel solver, torques in
   mN m, ``ParametrizeConstAccel`` output; the same with toppra's default spline output;
 * parapath's minimum-time solution, weights (0, 1), T in [0.1, 3] s, T0 = 1 s: ``hybrid`` at
-  n_ctrl 8 and 16, ``gaot``, ``ga``, ``de``, ``cmaes`` at n_ctrl 8 (defaults otherwise);
+  n_ctrl not given (parapath's default settings: the optimiser refines the spline) and 8,
+  ``gaot``, ``ga``, ``de``, ``cmaes`` at n_ctrl 8 (defaults otherwise);
 * TOPP-RA's retiming of each parapath solution's geometric path (its spline with unit
   duration); that path's tangent vanishes at both ends, so the path velocity there is free.
 
 Every T is checked on a dense 20 kHz grid that does not use parapath's optimiser: the
 trajectory (``Result.trajectory.sample`` or the toppra output) is sampled, torques come from
 ``parapath.inverse_dynamics``, and the table shows max_t |tau_k| / L_k per crank. Targets per
-parapath run: T <= TOPP-RA's T on the guess path, T <= 1.005 x TOPP-RA's retiming of the
-run's own path, and max |tau| / L <= 1 + 1e-6 on the dense grid.
+parapath run: T <= TOPP-RA's T on the guess path, T <= 1.001 x TOPP-RA's retiming of the
+run's own path, and max |tau| / L <= 1 + 1e-6 on the dense grid. Besides the fixed cases the
+script draws ``--random`` cases of its own (seeded by ``--seed``): endpoints within the
+crank limits, a limit level in RANDOM_LEVELS, limits above the holding torques. The
+``hybrid, n_ctrl default`` row is parapath at its default settings: no n_ctrl given, so the
+optimiser refines the spline itself (docs/optimizers.md).
 """
 
 from __future__ import annotations
@@ -51,7 +56,9 @@ TIME_BOUNDS_S = (0.1, 3.0)
 TIME_GUESS_S = 1.0
 DENSE_HZ = 20_000.0
 TORQUE_TOL = 1e-6  # relative excess allowed on the dense grid
-OWN_PATH_RATIO = 1.005  # parapath T <= 1.005 x TOPP-RA's retiming of the same path
+OWN_PATH_RATIO = 1.001  # parapath T <= 1.001 x TOPP-RA's retiming of the same path
+RANDOM_LEVELS = (1.1, 2.0)  # limit levels of the drawn cases (uniform)
+RANDOM_MARGIN_DEG = 10.0  # drawn endpoints stay this far inside the crank limits
 TORQUE_SCALE = 1e3  # torques handed to TOPP-RA in mN m (seidel fails in N m, see docs)
 STOCK_GRID = 1001  # grid of the check of the batched callback against toppra's per-point one
 METHODS = ("hybrid", "gaot", "ga", "de", "cmaes")
@@ -107,8 +114,8 @@ def _verdict(ok: bool | None) -> str:
 class Case:
     """One endpoint pair and limit level: the limits, the holding torques, the guess line."""
 
-    def __init__(self, robot, index: int, pair, level: float) -> None:
-        self.robot = robot
+    def __init__(self, robot, index: int, pair, level: float, tag: str = "") -> None:
+        self.robot, self.tag = robot, tag
         self.index, self.start_deg, self.end_deg, self.level = index, pair[0], pair[1], level
         self.task = pp.Task.from_degrees(*pair)  # refuses endpoints outside the limits
         guess = self.problem(n_ctrl=8, limit=None)
@@ -127,19 +134,24 @@ class Case:
 
     @property
     def label(self) -> str:
-        return f"{self.index + 1}/{self.level:g}x"
+        return f"{self.tag}{self.index + 1}/{self.level:.3g}x"
 
     @property
     def move(self) -> str:
         fmt = lambda v: "(" + ", ".join(f"{x:g}" for x in v) + ")"  # noqa: E731
         return f"{fmt(self.start_deg)} -> {fmt(self.end_deg)}"
 
-    def problem(self, n_ctrl: int, limit: np.ndarray | None, n_samples: int | None = None):
+    def problem(
+        self, n_ctrl: int | None, limit: np.ndarray | None, n_samples: int | None = None
+    ):
         """The minimum-time problem of this case (no torque limits with ``limit=None``).
 
-        ``n_samples=None`` keeps parapath's default sample count.
+        ``n_ctrl=None``: parapath's default (8, refined by the optimiser: the problem's
+        ``auto_refine``); ``n_samples=None`` keeps parapath's default sample count.
         """
-        extra = {} if n_samples is None else {"n_samples": n_samples}
+        extra: dict = {} if n_samples is None else {"n_samples": n_samples}
+        if n_ctrl is not None:
+            extra["n_ctrl"] = n_ctrl
         lim = pp.Limits(
             time_min=TIME_BOUNDS_S[0],
             time_max=TIME_BOUNDS_S[1],
@@ -152,9 +164,35 @@ class Case:
             weights=(0.0, 1.0),
             limits=lim,
             time_guess=TIME_GUESS_S,
-            n_ctrl=n_ctrl,
             **extra,
         )
+
+
+def random_cases(robot, n: int, seed: int, con) -> list[Case]:
+    """n cases drawn with a fixed seed: endpoints uniform within the crank limits (a margin
+    inside), a level uniform in RANDOM_LEVELS; a draw whose guess line leaves the workspace
+    or whose limit is not above the holding torque is redrawn (at most 50 n draws)."""
+    rng = np.random.default_rng(seed)
+    lo = np.degrees([j.lower for j in robot.actuated]) + RANDOM_MARGIN_DEG
+    hi = np.degrees([j.upper for j in robot.actuated]) - RANDOM_MARGIN_DEG
+    out: list[Case] = []
+    for _ in range(50 * n):
+        if len(out) == n:
+            break
+        pair = (tuple(rng.uniform(lo, hi).round(1)), tuple(rng.uniform(lo, hi).round(1)))
+        level = float(rng.uniform(*RANDOM_LEVELS))
+        try:
+            c = Case(robot, len(out), pair, round(level, 3), tag="r")
+        except pp.ParapathInputError:
+            continue
+        if c.line_violations or not np.all(np.isfinite(c.peak_guess)):
+            continue
+        if np.any(c.limit <= c.hold_max):
+            continue
+        out.append(c)
+    if len(out) < n:
+        con.print(f"only {len(out)} of {n} random cases were admissible")
+    return out
 
 
 def toppra_row(tp, robot, retiming, limit: np.ndarray) -> dict:
@@ -279,6 +317,8 @@ def run_case(tp, case: Case, runs, args, con, first: bool) -> dict:
             "cv": r.cv,
             "message": r.message,
             "capped": bool(r.stopped_early and r.n_evaluations >= args.cap),
+            "n_ctrl_final": int(r.problem.n_ctrl),
+            "first_order_optimality": r.first_order_optimality,
             "toppra_own_path": own,
             "T_over_line": r.time / line_ca["T"],
             "T_over_own_retiming": r.time / own["T"],
@@ -293,7 +333,8 @@ def run_case(tp, case: Case, runs, args, con, first: bool) -> dict:
             )
         out["parapath"].append(row)
         con.print(
-            f"  case {case.label} {method:>6} n_ctrl {n_ctrl:>2}: T = {r.time:.6f} s, "
+            f"  case {case.label} {method:>6} n_ctrl {n_ctrl or 'default'} -> "
+            f"{r.problem.n_ctrl}: T = {r.time:.6f} s, "
             f"max |tau|/L {ratio.max():.6f}, {r.n_evaluations} evals, {r.wall_time:.2f} s"
         )
     return out
@@ -379,7 +420,7 @@ def result_table(cases: list[Case], results: dict, grid: int) -> Table:
             own = row["toppra_own_path"]
             t.add_row(
                 c.label,
-                f"{row['method']}, n_ctrl {row['n_ctrl']}",
+                f"{row['method']}, n_ctrl {row['n_ctrl'] or 'default'} -> {row['n_ctrl_final']}",
                 f"{row['T']:.6f}",
                 f"{row['T_over_line']:.5f}",
                 f"{row['T_over_own_retiming']:.5f}",
@@ -451,8 +492,12 @@ def main() -> None:
         "--hybrid-n-ctrl",
         type=int,
         nargs="+",
-        default=[8, 16, 24],
-        help="control points per crank for the hybrid runs (default 8 16 24)",
+        default=[8],
+        help="control points per crank of extra hybrid runs (default 8); every case also "
+        "runs hybrid at parapath's default settings (n_ctrl not given: refined by itself)",
+    )
+    ap.add_argument(
+        "--random", type=int, default=6, help="cases drawn with --seed (default 6)"
     )
     ap.add_argument(
         "--n-samples",
@@ -473,7 +518,8 @@ def main() -> None:
     import _toppra as tp
 
     methods = list(args.methods or [m for m in METHODS if not (args.quick and m in SLOW)])
-    runs = [("hybrid", n) for n in args.hybrid_n_ctrl if "hybrid" in methods]
+    runs = [("hybrid", None)] if "hybrid" in methods else []
+    runs += [("hybrid", n) for n in args.hybrid_n_ctrl if "hybrid" in methods]
     runs += [(m, 8) for m in methods if m != "hybrid"]
     levels = LEVELS[:1] if args.quick else LEVELS
     load_start = load_average()
@@ -492,6 +538,7 @@ def main() -> None:
                 con.print(f"case {c.label} skipped: a limit is below the holding torque")
                 continue
             cases.append(c)
+    cases += random_cases(robot, args.random, args.seed, con)
     con.print(case_table(cases))
 
     t_start = time.perf_counter()
@@ -528,11 +575,11 @@ def main() -> None:
             "median_wall_time_s": statistics.median(r["wall_time_s"] for r in rows),
             "worst_ratio": max(max(r["ratio"]) for r in rows),
         }
-        headline[f"{method}/{n_ctrl}"] = summary
+        headline[f"{method}/{n_ctrl or 'default'}"] = summary
         if method == "hybrid":
             n = summary["cases"]
             con.print(
-                f"hybrid n_ctrl {n_ctrl}: T <= TOPP-RA line {summary['pass_line']}/{n}, "
+                f"hybrid n_ctrl {n_ctrl or 'default'}: T <= TOPP-RA line {summary['pass_line']}/{n}, "
                 f"T <= {OWN_PATH_RATIO:g} x own retiming {summary['pass_own']}/{n}, "
                 f"torque within {TORQUE_TOL:g} {summary['pass_torque']}/{n} (worst "
                 f"{summary['worst_ratio']:.6f}); all three "

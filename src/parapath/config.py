@@ -681,7 +681,8 @@ def problem_from_config(
         energy_measure=measure,
         limits=limits,
         time_guess=t_guess,
-        n_ctrl=int(tr["n_ctrl"]),
+        # Not given in the config: None (DEFAULT_N_CTRL, and the optimiser may refine it).
+        n_ctrl=int(tr["n_ctrl"]) if "n_ctrl" in dict(config.get("trajectory", {})) else None,
         n_samples=None if tr.get("n_samples") is None else int(tr["n_samples"]),
         samples_per_span=int(tr["samples_per_span"]),
         zero_acceleration=bool(tr["zero_acceleration"]),

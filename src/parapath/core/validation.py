@@ -98,13 +98,13 @@ LIMITS: dict[str, tuple[float, float, str]] = {
 
 #: The ``options`` each method of :func:`parapath.minimize` uses.
 METHOD_OPTIONS: dict[str, tuple[str, ...]] = {
-    "hybrid": ("global_generations", "global_pop", "smoothing"),
+    "hybrid": ("global_generations", "global_pop", "refine", "smoothing"),
     "gaot": ("generations", "pop_size"),
     "gaot_plus": ("generations", "pop_size"),
     "ga": ("generations", "pop_size"),
     "de": ("generations", "pop_size"),
     "cmaes": ("generations", "pop_size"),
-    "slsqp": ("max_iter", "smoothing"),
+    "slsqp": ("max_iter", "refine", "smoothing"),
 }
 
 _OPTION_LIMITS = {
@@ -306,9 +306,28 @@ def check_options(method: str, options: Mapping[str, Any] | None) -> dict[str, A
             )
         if key == "smoothing":
             out[key] = _check_schedule(value)
+        elif key == "refine":
+            out[key] = _check_refine(value)
         else:
             out[key] = _limited_int(f"option {key!r}", value, _OPTION_LIMITS[key])
     return out
+
+
+def _check_refine(value: Any) -> str | tuple[int, ...]:
+    """``refine``: "auto", "off", or increasing control-point counts (5 to 1000)."""
+    if isinstance(value, str):
+        if value in ("auto", "off"):
+            return value
+    elif isinstance(value, Sequence) and 0 < len(value) <= 20:
+        counts = tuple(
+            _limited_int(f"refine[{i}]", v, "n_ctrl") for i, v in enumerate(value)
+        )
+        if all(b > a for a, b in zip(counts, counts[1:], strict=False)):
+            return counts
+    raise ParapathInputError(
+        f"option 'refine' = {value!r} is not allowed: use 'auto', 'off' or an increasing "
+        "list of at most 20 control-point counts, e.g. [16, 32]"
+    )
 
 
 def _check_schedule(value: Any) -> tuple[tuple[float, int], ...]:

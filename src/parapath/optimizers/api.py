@@ -49,6 +49,12 @@ STALL_FTOL = 1e-12
 #: point of the smoothed problem) to be returned instead: above finite-difference noise and
 #: the smoothing bias (~1e-5), far below the accuracy that matters (0.1 %).
 END_MARGIN = 1e-4
+#: Automatic refinement of the spline (a problem whose ``auto_refine`` is true, option
+#: ``refine = "auto"``): the span count doubles (nested spaces: knot insertion carries the
+#: design over exactly) while f improves by more than REFINE_RTOL (relative), up to
+#: MAX_AUTO_N_CTRL control points.
+REFINE_RTOL = 1e-4
+MAX_AUTO_N_CTRL = 68
 #: Most rounds of the continuous-time refinement (each adds the dense hotspots and runs
 #: the local phase again).
 MAX_REFINE_ROUNDS = 8
@@ -169,6 +175,9 @@ def minimize(
             if not stopped:
                 x, message, kkt = _continuous_time(counter, x, message, kkt, settings, opts)
                 stopped = counter.stop_requested
+            if not stopped:
+                problem, x, message, kkt = _refine(counter, x, message, kkt, settings, opts)
+                stopped = counter.stop_requested
         except KeyboardInterrupt:
             x = counter.best_x if counter.best_x is not None else problem.x_guess
             settings, message, stopped, kkt = dict(opts), "interrupted", True, None
@@ -244,6 +253,88 @@ def _continuous_time(
     if record["rounds"]:
         record["constraint_point_times"] = list(refined.constraint_points)
     return x, message, kkt
+
+
+def _refinement_ladder(problem: Any, opts: dict[str, Any]) -> tuple[tuple[int, ...], bool]:
+    """The control-point counts to refine through, and whether to stop on no improvement."""
+    choice = opts.get("refine", "auto")
+    if not hasattr(problem, "refine_design") or choice == "off":
+        return (), False
+    n = int(problem.n_ctrl)
+    if choice == "auto":
+        if not getattr(problem, "auto_refine", False):
+            return (), False
+        ladder = []
+        while 2 * (n - 4) + 4 <= MAX_AUTO_N_CTRL:
+            n = 2 * (n - 4) + 4  # twice the spans: the coarse knots stay knots
+            ladder.append(n)
+        return tuple(ladder), True
+    return tuple(c for c in choice if c > n), False
+
+
+def _refine(
+    counter: EvaluationCounter,
+    x: np.ndarray,
+    message: str,
+    kkt: float | None,
+    settings: dict[str, Any],
+    opts: dict[str, Any],
+) -> tuple[Any, np.ndarray, str, float | None]:
+    """Solve again with more control points, each from the coarser optimum carried over.
+
+    Returns the problem of the returned design (the finest level that was solved), its
+    design, message and first-order optimality. Each level runs the local phase at the final
+    smoothing from the carried-over design, then the continuous-time check.
+    """
+    problem = counter.problem
+    ladder, until_flat = _refinement_ladder(problem, opts)
+    if not ladder:
+        return problem, x, message, kkt
+    schedule = tuple(tuple(s) for s in opts.get("smoothing", SMOOTHING_SCHEDULE))
+    final_stage = ((schedule[-1][0], 25),) if schedule else ((0.0, 25),)
+    f_prev = float(problem.evaluate(np.atleast_2d(x)).f[0])
+    levels = [_level(problem, f_prev, kkt, counter)]
+    settings["refinement"] = {
+        "rule": (
+            f"span count doubled while f improves by more than {REFINE_RTOL:g} (relative)"
+            if until_flat
+            else "the given control-point counts"
+        ),
+        "levels": levels,
+    }
+    base_settings = settings.get("local")
+    for n_ctrl in ladder:
+        if counter.stop_requested or counter.remaining <= 0:
+            break
+        fine, x_fine = problem.refine_design(x, n_ctrl)
+        counter.switch_problem(fine)
+        counter.phase = f"n_ctrl {n_ctrl}"
+        level_settings: dict[str, Any] = {}
+        x_new, msg_new, kkt_new = _local(counter, x_fine, final_stage, level_settings)
+        x_new, msg_new, kkt_new = _continuous_time(
+            counter, x_new, msg_new, kkt_new, level_settings, opts
+        )
+        f_new = float(fine.evaluate(np.atleast_2d(x_new)).f[0])
+        levels.append(_level(fine, f_new, kkt_new, counter))
+        problem, x, message, kkt = fine, x_new, msg_new, kkt_new
+        improved = f_new < f_prev - REFINE_RTOL * abs(f_prev)
+        f_prev = min(f_prev, f_new)
+        if until_flat and not improved:
+            break
+    if base_settings is not None:
+        settings["local"] = base_settings
+    message = f"{message}; refined to n_ctrl = {problem.n_ctrl}"
+    return problem, x, message, kkt
+
+
+def _level(problem: Any, f: float, kkt: float | None, counter: EvaluationCounter) -> dict:
+    return {
+        "n_ctrl": int(problem.n_ctrl),
+        "n_var": int(problem.n_var),
+        "f": f,
+        "first_order_optimality": kkt,
+        "n_evaluations": counter.n_evaluations,
+    }
 
 
 def _local(

@@ -330,8 +330,11 @@ class EvaluationCounter:
 
     def switch_problem(self, problem: OptimizationProblem) -> None:
         """Evaluate another problem from now on (same design vector, e.g. with more
-        constraint points); the best-so-far restarts, the count and history go on."""
+        constraint points, or more control points); the best-so-far restarts, the count
+        and history go on."""
         self.problem = problem
+        self._lower = np.asarray(problem.lower, dtype=float)
+        self._upper = np.asarray(problem.upper, dtype=float)
         self.best_x = None
         self.best_f = np.inf
         self.best_cv = np.inf

@@ -30,7 +30,7 @@ from ..core.validation import (
     check_weights,
 )
 from ..robots.base import RobotModel
-from ..trajectory import DEGREE, RestToRest, SplineTrajectory
+from ..trajectory import DEGREE, RestToRest, SplineTrajectory, refine_control_points
 from . import dense, evaluation, sampling
 from . import task as task_checks
 from .compiled_eval import CompiledKernel, KernelChoice, choose_kernel, pack_drive
@@ -43,7 +43,13 @@ from .path import PathLimits
 from .sampling import DEFAULT_SAMPLES_PER_SPAN, Sampling
 from .task import Task
 
-__all__ = ["TrajectoryProblem"]
+__all__ = ["DEFAULT_N_CTRL", "TIME_DOMINANT_W2", "TrajectoryProblem"]
+
+#: Control points per joint when none is given.
+DEFAULT_N_CTRL = 8
+#: A problem whose n_ctrl was not given and whose (normalised) time weight w2 is at least
+#: this lets the optimiser refine the spline itself (:attr:`TrajectoryProblem.auto_refine`).
+TIME_DOMINANT_W2 = 0.9
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,8 +68,11 @@ class TrajectoryProblem:
     limits : Limits
     time_guess : float, s
         Travel time T0 of the guess trajectory (paper: 2 s).
-    n_ctrl : int
-        Control points per crank, m (>= 5, or >= 7 with zero end accelerations).
+    n_ctrl : int, optional
+        Control points per crank, m (>= 5, or >= 7 with zero end accelerations). Not given:
+        ``DEFAULT_N_CTRL`` (8), and with a time-dominant weighting (w2 >=
+        ``TIME_DOMINANT_W2``) :func:`parapath.minimize` refines the spline itself
+        (:attr:`auto_refine`, ``docs/optimizers.md``).
     n_samples : int, optional
         Uniform time samples N for the quadrature and the constraints (odd). Default:
         ``samples_per_span`` per knot span, so that the grid follows the spline when
@@ -102,7 +111,7 @@ class TrajectoryProblem:
     energy_measure: EnergyMeasure = EnergyMeasure.ABSOLUTE
     limits: Limits = field(default_factory=Limits)
     time_guess: float = 2.0
-    n_ctrl: int = 8
+    n_ctrl: int | None = None
     # None (the default): the grid of samples_per_span; __post_init__ stores the int.
     n_samples: int | None = None
     zero_acceleration: bool = False
@@ -121,6 +130,7 @@ class TrajectoryProblem:
     _e0: float = field(init=False, repr=False)
     _compiled: CompiledKernel | None = field(init=False, repr=False)
     _drive: np.ndarray | None = field(init=False, repr=False)
+    _n_ctrl_default: bool = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         self._check_arguments()
@@ -160,13 +170,56 @@ class TrajectoryProblem:
         # Normalised to sum to one (dividing by the larger first: no overflow at 1e308).
         self._set("weights", check_weights(self.weights))
         self._set("guess_shape", check_guess_shape(self.guess_shape))
-        self._set("n_ctrl", sampling.check_n_ctrl_for(self.n_ctrl, self.zero_acceleration))
+        self._set("_n_ctrl_default", self.n_ctrl is None)
+        n_ctrl = DEFAULT_N_CTRL if self.n_ctrl is None else self.n_ctrl
+        self._set("n_ctrl", sampling.check_n_ctrl_for(n_ctrl, self.zero_acceleration))
         sps = sampling.check_samples_per_span(self.samples_per_span)
         self._set("samples_per_span", sps)
         self._set("n_samples", sampling.resolve_n_samples(self.n_samples, self.n_ctrl, sps))
         self._set("constraint_points", sampling.check_constraint_points(self.constraint_points))
 
     # ------------------------------------------------------------------ design vector
+
+    @property
+    def auto_refine(self) -> bool:
+        """Whether the optimiser may refine the spline itself: n_ctrl was not given and the
+        weighting is time-dominant (w2 >= ``TIME_DOMINANT_W2``)."""
+        return self._n_ctrl_default and self.weights[1] >= TIME_DOMINANT_W2
+
+    def at_n_ctrl(self, n_ctrl: int) -> TrajectoryProblem:
+        """The same problem with ``n_ctrl`` control points per joint (and the default grid
+        of ``samples_per_span`` per span; the constraint points are kept)."""
+        return dataclasses.replace(self, n_ctrl=int(n_ctrl), n_samples=None)
+
+    def refine_design(self, x: np.ndarray, n_ctrl: int) -> tuple[TrajectoryProblem, np.ndarray]:
+        """The problem at ``n_ctrl`` control points and the design x carried over to it.
+
+        Knot insertion when the spline spaces are nested (the span count of ``n_ctrl`` a
+        multiple of this problem's: the same trajectory to rounding), else the least-squares
+        projection (``parapath.trajectory.refine_control_points``); T is kept.
+
+        Parameters
+        ----------
+        x : array-like (n_var,)
+        n_ctrl : int
+            At least this problem's ``n_ctrl``.
+
+        Returns
+        -------
+        (TrajectoryProblem, ndarray (n_var of the new problem,))
+        """
+        if int(n_ctrl) < self.n_ctrl:
+            raise ParapathInputError(
+                f"n_ctrl = {n_ctrl} is below the problem's {self.n_ctrl}: refinement only adds "
+                "control points"
+            )
+        fine = self.at_n_ctrl(n_ctrl)
+        x = self.check_x(x)[:1]
+        cp = self._sampling.control_points(x)[0]  # (n, m)
+        cp_fine = refine_control_points(cp, fine.n_ctrl, self.rest_to_rest.n_fixed_per_end)
+        free = fine.rest_to_rest.free_points(cp_fine).ravel()
+        x_fine = np.concatenate([free, x[0, -1:]])
+        return fine, np.clip(x_fine, fine.lower, fine.upper)
 
     @property
     def n_grid(self) -> int:

@@ -36,6 +36,7 @@ from .basis import (
     uniform_segment_basis,
     uniform_segment_coefficients,
 )
+from .refine import insert_knot, is_nested, refine_control_points
 from .rest_to_rest import (
     RestToRest,
     control_point_bounds_hold,
@@ -53,9 +54,12 @@ __all__ = [
     "banded_basis",
     "basis_matrices",
     "control_point_bounds_hold",
+    "insert_knot",
+    "is_nested",
     "knot_vector",
     "polynomial_guess",
     "polynomial_trajectory",
+    "refine_control_points",
     "uniform_basis_matrices",
     "uniform_grid",
     "uniform_segment_basis",
