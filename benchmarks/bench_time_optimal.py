@@ -173,8 +173,9 @@ def random_cases(robot, n: int, seed: int, con) -> list[Case]:
     inside), a level uniform in RANDOM_LEVELS; a draw whose guess line leaves the workspace
     or whose limit is not above the holding torque is redrawn (at most 50 n draws)."""
     rng = np.random.default_rng(seed)
-    lo = np.degrees([j.lower for j in robot.actuated]) + RANDOM_MARGIN_DEG
-    hi = np.degrees([j.upper for j in robot.actuated]) - RANDOM_MARGIN_DEG
+    joints = pp.TrajectoryProblem(robot=robot).robot.actuated
+    lo = np.degrees([j.lower for j in joints]) + RANDOM_MARGIN_DEG
+    hi = np.degrees([j.upper for j in joints]) - RANDOM_MARGIN_DEG
     out: list[Case] = []
     for _ in range(50 * n):
         if len(out) == n:

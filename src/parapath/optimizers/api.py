@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-import inspect
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -23,11 +22,12 @@ from .base import (
     is_feasible,
     package_versions,
 )
+from .front import continuation_front, takes_smoothing
 from .gaot import GaotSettings
 from .global_search import run_gaot, run_pymoo
 from .local import LocalSettings, kkt_residual, slsqp_refine
 
-__all__ = ["METHODS", "Method", "ParetoResult", "minimize", "pareto"]
+__all__ = ["METHODS", "PARETO_METHODS", "Method", "ParetoResult", "minimize", "pareto"]
 
 Method = Literal["hybrid", "gaot", "gaot_plus", "ga", "de", "cmaes", "slsqp"]
 #: Every method :func:`minimize` accepts.
@@ -176,7 +176,9 @@ def minimize(
                 x, message, kkt = _continuous_time(counter, x, message, kkt, settings, opts)
                 stopped = counter.stop_requested
             if not stopped:
-                problem, x, message, kkt = _refine(counter, x, message, kkt, settings, opts)
+                problem, x, message, kkt = _refine(
+                    counter, problem, x, message, kkt, settings, opts
+                )
                 stopped = counter.stop_requested
         except KeyboardInterrupt:
             x = counter.best_x if counter.best_x is not None else problem.x_guess
@@ -274,6 +276,7 @@ def _refinement_ladder(problem: Any, opts: dict[str, Any]) -> tuple[tuple[int, .
 
 def _refine(
     counter: EvaluationCounter,
+    given: Any,
     x: np.ndarray,
     message: str,
     kkt: float | None,
@@ -282,12 +285,15 @@ def _refine(
 ) -> tuple[Any, np.ndarray, str, float | None]:
     """Solve again with more control points, each from the coarser optimum carried over.
 
-    Returns the problem of the returned design (the finest level that was solved), its
-    design, message and first-order optimality. Each level runs the local phase at the final
-    smoothing from the carried-over design, then the continuous-time check.
+    ``given`` is the problem :func:`minimize` was given (it decides the ladder);
+    ``counter.problem`` the one solved last (with the continuous-time constraint points,
+    which the finer levels keep). Returns the problem of the returned design (the finest
+    level solved), its design, message and first-order optimality. Each level runs the local
+    phase at the final smoothing from the carried-over design, then the continuous-time
+    check.
     """
     problem = counter.problem
-    ladder, until_flat = _refinement_ladder(problem, opts)
+    ladder, until_flat = _refinement_ladder(given, opts)
     if not ladder:
         return problem, x, message, kkt
     schedule = tuple(tuple(s) for s in opts.get("smoothing", SMOOTHING_SCHEDULE))
@@ -460,10 +466,7 @@ def _choose_end(
 
 def _supports_smoothing(problem: Any) -> bool:
     """Whether the problem's ``evaluate`` takes a ``smoothing`` keyword (no evaluation)."""
-    try:
-        return "smoothing" in inspect.signature(problem.evaluate).parameters
-    except (TypeError, ValueError):
-        return False
+    return takes_smoothing(problem)
 
 
 def _run(counter: EvaluationCounter, method: str, seed: int, opts: dict[str, Any]):
@@ -526,6 +529,9 @@ class ParetoResult:
     seed : int
     settings : dict
     versions : dict
+    first_order_optimality : ndarray (n,) or None
+        Continuation: the KKT residual of each point's fixed-T problem (NaN if not
+        computed); None for NSGA-II.
     """
 
     x: np.ndarray
@@ -538,6 +544,7 @@ class ParetoResult:
     history: History
     versions: dict[str, str] = field(default_factory=package_versions)
     problem: Any = None
+    first_order_optimality: np.ndarray | None = None
 
     def distance(self, energy: float, time: float) -> float:
         """Normalised distance of a point (E, T) to the front's piecewise-linear hull.
@@ -633,29 +640,44 @@ def _dense_front(
     }
 
 
+#: Fronts :func:`pareto` computes: epsilon-constraint continuation in T (default), NSGA-II.
+PARETO_METHODS: tuple[str, ...] = ("continuation", "nsga2")
+
+
 @one_blas_thread()
 def pareto(
     problem: OptimizationProblem,
     *,
+    method: Literal["continuation", "nsga2"] = "continuation",
     seed: int = 0,
+    n_points: int = 12,
     pop_size: int = 60,
     generations: int = 80,
     seeds_x: np.ndarray | None = None,
     progress: bool = False,
     callback: Callable[[Progress], bool | None] | None = None,
 ) -> ParetoResult:
-    """The energy-time trade-off by NSGA-II (pymoo) under the problem's constraints.
+    """The energy-time trade-off under the problem's constraints.
 
     Parameters
     ----------
     problem : OptimizationProblem
-        Its ``evaluate`` must return ``energy`` and ``time``.
+        Its ``evaluate`` must return ``energy`` and ``time``; ``continuation`` also needs
+        ``with_weights`` (``TrajectoryProblem`` has it).
+    method : {"continuation", "nsga2"}
+        ``continuation`` (default): the minimum-time and minimum-energy designs, then the
+        energy minimised at ``n_points`` travel times between them, each solve warm-started
+        from its neighbour (:mod:`parapath.optimizers.front`); every point is a KKT point
+        of the fixed-T problem (``ParetoResult.first_order_optimality``). ``nsga2``:
+        pymoo's NSGA-II (``pop_size`` x ``generations``).
     seed : int
+    n_points : int
+        Travel times of the continuation (2 to 200; both ends included).
     pop_size, generations : int
         NSGA-II settings (pop 60 x 80 generations by default).
     seeds_x : ndarray (k, n_var), optional
-        Designs placed in the initial population after the problem's starts (e.g. the
-        weighted optima), so the front is sure to contain points at least as good.
+        Extra starting designs (e.g. the weighted optima): NSGA-II's initial population,
+        or extra starts of the continuation at the T nearest to theirs.
 
     Returns
     -------
@@ -663,11 +685,18 @@ def pareto(
         The feasible non-dominated set, sorted by time.
     """
     _check_problem(problem, "pareto")
+    if not isinstance(method, str) or method not in PARETO_METHODS:
+        raise ParapathInputError(
+            f"pareto method = {method!r} is not known; use one of: {', '.join(PARETO_METHODS)}"
+        )
     seed = check_seed(seed)  # parapath.core.validation: one-line errors with the ranges
     pop_size = check_int("pop_size", pop_size, *_bounds("pop_size"))
     generations = check_int("generations", generations, *_bounds("generations"))
+    n_points = check_int("n_points", n_points, 2, 200, "each point is one local solve")
     if seeds_x is not None:
         seeds_x = _check_seeds_x(problem, seeds_x)
+    if method == "continuation":
+        return _continuation_pareto(problem, seed, n_points, seeds_x, progress, callback)
     with _progress_display(progress, "pareto") as show:
         counter = EvaluationCounter(problem, callback=callback, on_record=show)
         counter.phase = "nsga2"
@@ -709,4 +738,57 @@ def pareto(
         history=counter.history(),
         versions=package_versions(),
         problem=problem,
+    )
+
+
+def _continuation_pareto(
+    problem: OptimizationProblem,
+    seed: int,
+    n_points: int,
+    seeds_x: np.ndarray | None,
+    progress: bool,
+    callback: Callable[[Progress], bool | None] | None,
+) -> ParetoResult:
+    """:func:`pareto` by epsilon-constraint continuation (``front.continuation_front``)."""
+    with _progress_display(progress, "pareto") as show:
+        def both(info: Progress) -> bool | None:
+            if show is not None:
+                show(info)
+            return None if callback is None else callback(info)
+
+        xs, kkts, probs, record, counter = continuation_front(
+            problem, seed=seed, n_points=n_points, seeds_x=seeds_x, callback=both
+        )
+    energy, time, passed = [], [], []
+    for x, prob in zip(xs, probs, strict=True):
+        ev = prob.evaluate(np.atleast_2d(x))
+        dense = prob.dense_check(x) if hasattr(prob, "dense_check") else None
+        energy.append(float(ev.energy[0]) if dense is None else float(dense.energy))
+        time.append(float(ev.time[0]))
+        passed.append(bool(ev.cv[0] <= 1e-9) if dense is None else bool(dense.passed))
+    e, t = np.array(energy), np.array(time)
+    ok = np.array(passed, dtype=bool)
+    keep = np.zeros(len(xs), bool)
+    if ok.any():
+        idx = np.flatnonzero(ok)
+        keep[idx] = non_dominated(e[idx], t[idx])
+    order = [i for i in np.argsort(t, kind="stable") if keep[i]]
+    record["rejected"] = {
+        "dense_check_failed": int((~ok).sum()),
+        "dominated": int((ok & ~keep).sum()),
+    }
+    return ParetoResult(
+        x=np.array([xs[i] for i in order]).reshape(-1, problem.n_var),
+        energy=e[order],
+        time=t[order],
+        n_evaluations=counter.n_evaluations,
+        wall_time=counter.wall_time,
+        seed=int(seed),
+        settings=record,
+        history=counter.history(),
+        versions=package_versions(),
+        problem=problem,
+        first_order_optimality=np.array(
+            [np.nan if kkts[i] is None else kkts[i] for i in order], dtype=float
+        ),
     )

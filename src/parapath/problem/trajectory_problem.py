@@ -186,6 +186,10 @@ class TrajectoryProblem:
         weighting is time-dominant (w2 >= ``TIME_DOMINANT_W2``)."""
         return self._n_ctrl_default and self.weights[1] >= TIME_DOMINANT_W2
 
+    def with_weights(self, weights: tuple[float, float]) -> TrajectoryProblem:
+        """The same problem (and control-point count) with another weighting (w1, w2)."""
+        return dataclasses.replace(self, weights=weights)
+
     def at_n_ctrl(self, n_ctrl: int) -> TrajectoryProblem:
         """The same problem with ``n_ctrl`` control points per joint (and the default grid
         of ``samples_per_span`` per span; the constraint points are kept)."""
