@@ -1,7 +1,9 @@
 """What every optimizer shares: the problem protocol, evaluation bookkeeping, the Result.
 
 The algorithms never import the robot: they see a problem only through
-:class:`OptimizationProblem` (bounds, a guess and a batched ``evaluate``).
+:class:`OptimizationProblem` (bounds, a guess and a batched ``evaluate``), and, where the
+problem has them, its exact derivatives (:class:`DifferentiableProblem`,
+:func:`has_exact_derivatives`).
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ __all__ = [
     "STALL_GENERATIONS",
     "STALL_RTOL",
     "BudgetExhausted",
+    "DifferentiableProblem",
     "EvaluationCounter",
     "EvaluationLike",
     "History",
@@ -31,6 +34,7 @@ __all__ = [
     "better",
     "feasibility_first_fitness",
     "feasibility_first_order",
+    "has_exact_derivatives",
     "is_feasible",
     "package_versions",
     "ranking_violation",
@@ -61,7 +65,12 @@ class EvaluationLike(Protocol):
 
 
 class OptimizationProblem(Protocol):
-    """The interface the optimizers need (see parapath.problem.TrajectoryProblem)."""
+    """The interface the optimizers need (see parapath.problem.TrajectoryProblem).
+
+    Optional: the exact derivatives of :class:`DifferentiableProblem` (``objective_gradient``,
+    ``constraint_jacobian``, ``has_exact_derivatives``); test with
+    :func:`has_exact_derivatives` before using them.
+    """
 
     @property
     def n_var(self) -> int: ...
@@ -76,6 +85,40 @@ class OptimizationProblem(Protocol):
     def x_guess(self) -> np.ndarray: ...
 
     def evaluate(self, x: np.ndarray, *, sample_constraints: bool = False) -> EvaluationLike: ...
+
+
+class DifferentiableProblem(OptimizationProblem, Protocol):
+    """A problem with exact derivatives of its cost and per-sample constraints
+    (``docs/optimizers.md``, "Derivatives").
+
+    ``smoothing`` has the meaning of ``evaluate``'s (relative smoothing of the energy's
+    |.| and max(., 0); 0: exact, whose derivative holds almost everywhere).
+    """
+
+    @property
+    def has_exact_derivatives(self) -> bool: ...
+
+    def objective_gradient(
+        self, x: np.ndarray, *, smoothing: float = 0.0
+    ) -> tuple[float, np.ndarray]:
+        """The cost f and its gradient (n_var,) at one design x (n_var,)."""
+        ...
+
+    def constraint_jacobian(
+        self, x: np.ndarray, *, smoothing: float = 0.0
+    ) -> tuple[np.ndarray, Any]:
+        """The per-sample constraints g (n_g,) (``evaluate(..., sample_constraints=True).g``)
+        and their Jacobian, a ``scipy.sparse.csr_matrix`` (n_g, n_var), at one design x."""
+        ...
+
+
+def has_exact_derivatives(problem: Any) -> bool:
+    """Whether ``problem`` is a :class:`DifferentiableProblem` that says its derivatives
+    are exact (else an optimizer falls back to finite differences of ``evaluate``)."""
+    return bool(getattr(problem, "has_exact_derivatives", False)) and all(
+        callable(getattr(problem, name, None))
+        for name in ("objective_gradient", "constraint_jacobian")
+    )
 
 
 #: Aggregate violation below which a design counts as feasible. Normalised violations are

@@ -31,7 +31,7 @@ from ..core.validation import (
 )
 from ..robots.base import RobotModel
 from ..trajectory import DEGREE, RestToRest, SplineTrajectory
-from . import dense, evaluation, sampling
+from . import dense, derivatives, evaluation, sampling
 from . import task as task_checks
 from .compiled_eval import CompiledKernel, KernelChoice, choose_kernel, pack_drive
 from .dense import DenseCheck
@@ -336,6 +336,29 @@ class TrajectoryProblem:
             Samples that do not assemble give +1.
         """
         return self.evaluate(x, sample_constraints=True).g  # type: ignore[return-value]
+
+    # ------------------------------------------------------------------ derivatives
+
+    @property
+    def has_exact_derivatives(self) -> bool:
+        """:meth:`objective_gradient` and :meth:`constraint_jacobian` are exact (to
+        rounding, almost everywhere for the exact |.| and max(., 0)): the optimizers use
+        them instead of finite differences (``docs/optimizers.md``, "Derivatives")."""
+        return True
+
+    def objective_gradient(
+        self, x: np.ndarray, *, smoothing: float = 0.0
+    ) -> tuple[float, np.ndarray]:
+        """The cost f of one design (n_var,) and its gradient (n_var,) (per unit of the
+        design variables: rad or m, and s), with ``smoothing`` as in :meth:`evaluate`."""
+        return derivatives.objective_gradient(self, x, smoothing)
+
+    def constraint_jacobian(
+        self, x: np.ndarray, *, smoothing: float = 0.0
+    ) -> tuple[np.ndarray, Any]:
+        """The per-sample constraints g (n_g,) of one design (:meth:`sample_constraints`)
+        and their Jacobian, a ``scipy.sparse.csr_matrix`` (n_g, n_var)."""
+        return derivatives.constraint_jacobian(self, x, smoothing)
 
     def energy_breakdown(self, x: np.ndarray, n_samples: int | None = None) -> dict[str, Any]:
         """Where the electrical energy of one design goes (``docs/actuators.md``).
