@@ -185,8 +185,8 @@ def test_gaot_paper_preset(problems, method, cycles):
 @pytest.fixture(scope="module")
 def front(problems, hybrid):
     seeds = np.array([hybrid[case_id((MAP, w))].x for w in PAPER_WEIGHTS])
-    return pareto(problems["mean_absolute_power/0.8,0.2"], seed=0, pop_size=24,
-                  generations=15, seeds_x=seeds)  # fmt: skip
+    return pareto(problems["mean_absolute_power/0.8,0.2"], method="nsga2", seed=0,
+                  pop_size=24, generations=15, seeds_x=seeds)  # fmt: skip
 
 
 def test_pareto_front_non_dominated_feasible_sorted(problems, front):

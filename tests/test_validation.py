@@ -76,7 +76,7 @@ def test_minimize_and_pareto_seed(problem, seed):
     [
         ("gaot", {"popsize": 10}, "'popsize' is not used by method 'gaot'; it takes: "),
         ("hybrid", {"pop_size": 10}, "not used by method 'hybrid'; it takes: global_"),
-        ("slsqp", {"generations": 3}, "it takes: max_iter, smoothing"),
+        ("slsqp", {"generations": 3}, "it takes: max_iter, refine, smoothing"),
         ("gaot", {"pop_size": 0}, r"outside the allowed range \[4, 10000\]"),
         ("cmaes", {"pop_size": 1}, r"outside the allowed range \[4, 10000\]"),
         ("gaot", {"pop_size": "80"}, "must be an integer"),

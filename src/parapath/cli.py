@@ -563,16 +563,23 @@ def _cmd_pareto(args: argparse.Namespace) -> int:
     seed = cfg.seed if args.seed is None else args.seed
     front = pareto(
         problem,
+        method=args.method,
         seed=seed,
+        n_points=args.points,
         pop_size=args.pop,
         generations=args.generations,
         progress=_interactive(args),
     )
     check_not_interrupted()
     if len(front.energy) == 0:
+        more = (
+            f"raise --pop (now {args.pop}) and --generations (now {args.generations})"
+            if args.method == "nsga2"
+            else "check the time bounds"
+        )
         raise _Infeasible(
-            "NSGA-II found no feasible design (nothing was written): relax the limits in the "
-            f"config or raise --pop (now {args.pop}) and --generations (now {args.generations})"
+            f"{args.method} found no feasible design (nothing was written): relax the limits "
+            f"in the config or {more}"
         )
     import csv
 
@@ -597,6 +604,7 @@ def _cmd_pareto(args: argparse.Namespace) -> int:
                 "time_s": front.time,
                 "x": front.x,
                 "seed": seed,
+                "first_order_optimality": front.first_order_optimality,
                 "settings": front.settings,
                 "versions": front.versions,
             },
@@ -862,10 +870,17 @@ def build_parser() -> argparse.ArgumentParser:
     force_opt(sp)
     sp.set_defaults(func=_cmd_optimize)
 
-    sp = sub.add_parser("pareto", help="energy-time front of a TOML config (NSGA-II)")
+    sp = sub.add_parser("pareto", help="energy-time front of a TOML config")
     sp.add_argument("config", metavar="CONFIG.toml")
     sp.add_argument("--out", metavar="DIR")
     sp.add_argument("--seed", type=_count)
+    sp.add_argument(
+        "--method",
+        choices=("continuation", "nsga2"),
+        default="continuation",
+        help="epsilon-constraint continuation in T (default) or NSGA-II",
+    )
+    sp.add_argument("--points", type=_count, default=12, help="travel times (continuation)")
     sp.add_argument("--pop", type=_count, default=60)
     sp.add_argument("--generations", type=_count, default=80)
     sp.add_argument("--quiet", action="store_true")

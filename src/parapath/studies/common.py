@@ -15,7 +15,7 @@ from typing import Any, ClassVar, cast
 
 from ..core.errors import ParapathInputError
 from ..optimizers import Result, minimize
-from ..optimizers.api import METHODS, Method
+from ..optimizers.api import METHODS, PARETO_METHODS, Method
 from ..optimizers.base import package_versions
 from ..problem import TrajectoryProblem
 
@@ -34,8 +34,12 @@ class StudySettings:
         Optimiser of every weighted case (default ``hybrid``).
     budget : int or None
         Evaluation budget per case (None: the method's own).
+    pareto_method : {"continuation", "nsga2"}
+        How the energy-time front is computed (``parapath.optimizers.pareto``).
+    pareto_points : int
+        Travel times of the continuation front.
     pareto_pop, pareto_generations : int
-        NSGA-II settings of the energy-time front.
+        NSGA-II settings of the energy-time front (``pareto_method = "nsga2"``).
     """
 
     #: (field, key of :data:`parapath.core.validation.LIMITS`) of the integer settings.
@@ -49,11 +53,18 @@ class StudySettings:
     budget: int | None = None
     pareto_pop: int = 60
     pareto_generations: int = 80
+    pareto_method: str = "continuation"
+    pareto_points: int = 12
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise ParapathInputError(
                 f"method = {self.method!r} is not known; use one of: {', '.join(METHODS)}"
+            )
+        if self.pareto_method not in PARETO_METHODS:
+            raise ParapathInputError(
+                f"pareto_method = {self.pareto_method!r} is not known; use one of: "
+                f"{', '.join(PARETO_METHODS)}"
             )
         from ..core.validation import LIMITS, check_budget, check_int, check_seed
 
@@ -62,6 +73,7 @@ class StudySettings:
         for name, key in self.INT_FIELDS:
             lo, hi, why = LIMITS[key]
             check_int(name, getattr(self, name), int(lo), int(hi), why)
+        check_int("pareto_points", self.pareto_points, 2, 200, "each point is one local solve")
 
 
 def solve(problem: TrajectoryProblem, st: StudySettings, *, progress: bool = False) -> Result:

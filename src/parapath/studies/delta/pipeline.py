@@ -110,12 +110,17 @@ def run_delta_study(
     front = pareto(
         study_problem(STUDY_WEIGHTS[0]),
         seed=st.seed,
+        method=st.pareto_method,  # type: ignore[arg-type]
+        n_points=st.pareto_points,
         pop_size=st.pareto_pop,
         generations=st.pareto_generations,
         seeds_x=np.vstack([c.out.x for c in cases]),
         progress=progress,
     )
-    say(f"Pareto front (NSGA-II, outbound move): {len(front.energy)} non-dominated points")
+    say(
+        f"Pareto front ({front.settings['method']}, outbound move): "
+        f"{len(front.energy)} non-dominated points"
+    )
     rows = [case_row(c) for c in cases]
     guess_problem = study_problem(STUDY_WEIGHTS[0])
 

@@ -68,18 +68,27 @@ class DeltaStudySettings(StudySettings):
 
 
 #: Settings ``parapath delta --quick`` changes (for tests and smoke runs: a few seconds).
-QUICK_SETTINGS: dict[str, Any] = {"budget": 300, "pareto_pop": 16, "pareto_generations": 6}
+QUICK_SETTINGS: dict[str, Any] = {
+    "budget": 300,
+    "pareto_pop": 16,
+    "pareto_generations": 6,
+    "pareto_points": 4,
+}
 
 
 def settings_command(st: DeltaStudySettings) -> str:
     """The command that reproduces a run with these settings."""
     cli = f"parapath delta --seed {st.seed} --method {st.method}"
-    pareto = (st.pareto_pop, st.pareto_generations)
+    pareto = (st.pareto_pop, st.pareto_generations, st.pareto_points)
     for flag, ref in (
         ("", DeltaStudySettings()),
         (" --quick", DeltaStudySettings(**QUICK_SETTINGS)),
     ):
-        if st.budget is not None and pareto == (ref.pareto_pop, ref.pareto_generations):
+        if st.budget is not None and pareto == (
+            ref.pareto_pop,
+            ref.pareto_generations,
+            ref.pareto_points,
+        ):
             budget = "" if st.budget == ref.budget else f" --budget {st.budget}"
             return cli + budget + flag
     return f"python -c 'import parapath.studies.delta as d; d.run_delta_study(\"OUT\", d.{st!r})'"

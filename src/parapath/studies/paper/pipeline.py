@@ -228,12 +228,14 @@ def reproduce_paper(
     front = pareto(
         main_problem,
         seed=st.seed,
+        method=st.pareto_method,  # type: ignore[arg-type]
+        n_points=st.pareto_points,
         pop_size=st.pareto_pop,
         generations=st.pareto_generations,
         seeds_x=seeds,
         progress=progress,
     )
-    say(f"Pareto front (NSGA-II): {len(front.energy)} non-dominated points")
+    say(f"Pareto front ({front.settings['method']}): {len(front.energy)} non-dominated points")
     checks = run_checks(main_problem.robot, seed=st.seed, mujoco=st.mujoco)
     say("verification: " + ", ".join(f"{c.name} {c.value:.1e}" for c in checks))
 

@@ -36,6 +36,7 @@ class PaperSettings(StudySettings):
 QUICK_SETTINGS = {
     "pareto_pop": 16,
     "pareto_generations": 5,
+    "pareto_points": 4,
     "gaot_generations": 5,
     "mujoco": False,
 }
