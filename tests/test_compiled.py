@@ -350,7 +350,7 @@ def test_drive_model_runs_compiled():
             np.ones(p.n_grid),
             "electrical",
             0.0,
-            compiled.pack_constraints(cons, basis.shape[1]),
+            compiled.pack_constraints(cons, basis.start.size),
             False,
         )
 

@@ -231,7 +231,9 @@ def test_pick_and_place_move_holds_in_continuous_time():
     d_via, t_via = continuous_min(lambda s: np.linalg.norm(p(s) - path.points[0], axis=-1), r.time)
     assert d_via <= path.via_tolerance * (1.0 + DENSE_RTOL)
     dense = r.dense_check.limits["via1"]
-    assert dense.worst == pytest.approx(d_via, abs=1e-9)
+    # The dense check's zoomed minimum is above the true one by its resolution, about
+    # (v dt_zoom)^2 / (2 d) = (1 m/s x 2 us)^2 / (2 x 1.3 mm) = 1.5e-9 m.
+    assert dense.worst == pytest.approx(d_via, abs=5e-9)
     # The time the optimiser chose, to about one zoom step (1/512 of a dense step, 2 us).
     assert dense.time == pytest.approx(t_via, abs=1e-5)
     # The platform lifts: above the box's 20 mm plus the 5 mm margin while over it.

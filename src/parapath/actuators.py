@@ -274,6 +274,55 @@ class ActuatorSet:
         tau_m = tau_m + self._col("coulomb") * sign
         return tau_m, omega, sign, tau_g
 
+    def motor_partials(
+        self, tau: np.ndarray, q_dot: np.ndarray, q_ddot: np.ndarray
+    ) -> dict[str, np.ndarray]:
+        """Partial derivatives of the motor torque and of the electrical power of every
+        drive with respect to the joint effort, speed and acceleration, each (n, P, N).
+
+        The derivatives of :meth:`_motor` and :meth:`electrical_power` (exact; the switch
+        sign(tau) and, with ``coulomb_speed = 0``, sign(omega) almost everywhere): keys
+        ``tau_m`` (the motor torque itself), ``dtau_m_dtau``, ``dtau_m_dqd``,
+        ``dtau_m_dqdd``, ``p_e``, ``dp_dtau``, ``dp_dqd``, ``dp_dqdd``. The current is
+        ``tau_m / torque_constant`` and the motor speed ``ratio * q_dot``.
+        """
+        r, eta = self._col("ratio"), self._col("efficiency")
+        tau_m, omega, sign, _ = self._motor(tau, q_dot, q_ddot)
+        ws = self.coulomb_speed
+        dsign = ws * ws / (omega * omega + ws * ws) ** 1.5 if ws > 0.0 else np.zeros_like(omega)
+        driving = 0.5 * (1.0 + np.sign(tau) * sign)
+        c = 1.0 / eta - eta
+        dtg_dtau = (eta + c * driving) / r
+        dtg_domega = tau / r * c * 0.5 * np.sign(tau) * dsign
+        dtm_dtau = dtg_dtau
+        dtm_dqd = r * (dtg_domega + self._col("viscous") + self._col("coulomb") * dsign)
+        dtm_dqdd = np.broadcast_to(self._col("rotor_inertia") * r, np.shape(tau_m))
+        kt = self._col("torque_constant")
+        dp_dtm = omega + 2.0 * self._col("resistance") * tau_m / (kt * kt)
+        return {
+            "tau_m": tau_m,
+            "dtau_m_dtau": dtm_dtau,
+            "dtau_m_dqd": dtm_dqd,
+            "dtau_m_dqdd": dtm_dqdd,
+            "p_e": tau_m * omega + self._col("resistance") * (tau_m / kt) ** 2,
+            "dp_dtau": dp_dtm * dtm_dtau,
+            "dp_dqd": dp_dtm * dtm_dqd + tau_m * r,
+            "dp_dqdd": dp_dtm * dtm_dqdd,
+        }
+
+    def drawn_partials(self, p_e: np.ndarray, smoothing: float = 0.0) -> np.ndarray:
+        """Derivative of :meth:`drawn_power` with respect to each drive's power p_e,
+        (n, P, N) (exact; max(., 0) almost everywhere when ``smoothing`` is 0)."""
+        eta_r = self.regeneration_efficiency
+        dpos = _positive_slope(p_e, smoothing)
+        if self.regeneration is Regeneration.NONE:
+            return dpos
+        dnet = dpos + eta_r * (1.0 - dpos)
+        if self.regeneration is Regeneration.FULL:
+            return dnet
+        net = (_positive(p_e, smoothing) * (1.0 - eta_r) + eta_r * p_e).sum(axis=0)
+        return dnet * _positive_slope(net, smoothing)[None]
+
     def electrical_power(
         self,
         tau: np.ndarray,
@@ -391,6 +440,13 @@ class ActuatorSet:
         one, zero, inf = np.ones(n), np.zeros(n), np.full(n, np.inf)
         mode = Regeneration.parse(regeneration)
         return cls(one, one, zero, one, zero, zero, zero, inf, inf, inf, mode, 1.0, 0.0)
+
+
+def _positive_slope(x: np.ndarray, eps: float) -> np.ndarray:
+    """d/dx of :func:`_positive` (the exact max(x, 0): 1 for x > 0, else 0)."""
+    if eps > 0.0:
+        return 0.5 * (1.0 + x / np.sqrt(x * x + eps * eps))
+    return (x > 0.0).astype(float)
 
 
 def _positive(x: np.ndarray, eps: float) -> np.ndarray:

@@ -57,13 +57,13 @@ def _block(c, w, nb):  # pragma: no cover - the robot's state loop, generated pe
 
 
 def _candidate(
-    p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
+    p, c, w, cp, T, bstart, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
 ):  # pragma: no cover - compiled
     """Every sample of candidate p, BL at a time: spline, states, reductions."""
     n_all = basis_t.shape[2]
     for start in range(0, n_all, BL):
         nb = min(BL, n_all - start)
-        candidate_block(p, w, cp, T, basis_t, N_JOINTS, start, nb)
+        candidate_block(p, w, cp, T, bstart, basis_t, N_JOINTS, start, nb)
         _block(c, w, nb)
         reduce_block(
             p,
@@ -87,18 +87,33 @@ def _candidate(
 
 
 def _serial(
-    c, cp, T, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
+    c, cp, T, bstart, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
 ):  # pragma: no cover - compiled
     """A population on one thread (outputs filled in place)."""
     w = np.zeros(ROWS * BL)
     for p in range(cp.shape[0]):
         _candidate(
-            p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
+            p,
+            c,
+            w,
+            cp,
+            T,
+            bstart,
+            basis_t,
+            n_quad,
+            wq,
+            measure,
+            eps,
+            drive,
+            tables,
+            want_g,
+            out,
+            g,
         )
 
 
 def _parallel(
-    c, cp, T, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
+    c, cp, T, bstart, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
 ):  # pragma: no cover - compiled
     """A population with ``prange`` over chunks of 8 candidates, one work block each."""
     n_pop = cp.shape[0]
@@ -107,7 +122,22 @@ def _parallel(
         w = np.zeros(ROWS * BL)
         for p in range(ch * 8, min(n_pop, ch * 8 + 8)):
             _candidate(
-                p, c, w, cp, T, basis_t, n_quad, wq, measure, eps, drive, tables, want_g, out, g
+                p,
+                c,
+                w,
+                cp,
+                T,
+                bstart,
+                basis_t,
+                n_quad,
+                wq,
+                measure,
+                eps,
+                drive,
+                tables,
+                want_g,
+                out,
+                g,
             )
 
 
@@ -175,7 +205,7 @@ class Drivers:
     block : callable
         ``block(consts, w, nb)``: the states of the work block's first nb samples.
     serial, parallel : callable
-        ``driver(consts, cp, T, basis_t, n_quad, wq, measure, eps, drive, (cint, cbound,
+        ``driver(consts, cp, T, bstart, basis_t, n_quad, wq, measure, eps, drive, (cint, cbound,
         cscale, goff), want_g, (energy, exact, peak, n_ok, cmax), g)``: one population,
         single-threaded or with ``prange`` over candidates (outputs filled in place).
     motion : callable

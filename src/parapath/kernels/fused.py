@@ -1,7 +1,7 @@
 """The robot-independent blocks of the fused pass, and the layout of its work block.
 
 For each candidate and block of BL samples the one driver (:mod:`.driver`) calls
-:func:`candidate_block` (the spline values from the basis), the robot's state loop, and
+:func:`candidate_block` (the spline values from the banded basis), the robot's state loop, and
 :func:`reduce_block` (with :func:`drive_block`: the drive model; the running energy
 quadrature, peak efforts and per-constraint maxima), then :func:`finish_candidate`. Every
 block works on one 1-D work block of ``ROWS * BL`` floats, row r at ``r * BL``.
@@ -124,23 +124,25 @@ def sin_cos(x):  # pragma: no cover - compiled
 
 
 @jit()
-def candidate_block(p, w, cp, T, basis_t, n, start, nb):  # pragma: no cover - compiled
+def candidate_block(p, w, cp, T, bstart, basis_t, n, start, nb):  # pragma: no cover - compiled
     """Rows 0 .. 4n - 1 of the block w (q, q_dot, q_ddot, q_dddot per joint; row r at
-    r * BL) for samples start .. start + nb - 1 of candidate p: basis_t (4, m, L) times
-    the control points cp[p] (n, m), / T^j."""
+    r * BL) for samples start .. start + nb - 1 of candidate p, from the banded basis:
+    sample i is sum_r basis_t[j, r, i] cp[p, k, bstart[i] + r] / T^j over the band
+    (basis_t (4, W, L), W = 5 for the degree-4 spline: the cost per sample does not depend
+    on the number of control points; start 0 and W = m is the dense product)."""
     t1 = T[p]
     t2 = t1 * t1
     t3 = t1**3.0
-    m = basis_t.shape[1]
+    width = basis_t.shape[1]
     for j in range(4):
         for k in range(n):
             o = (j * n + k) * BL
             for i in range(nb):
                 w[o + i] = 0.0
-            for r in range(m):
-                b = cp[p, k, r]
+            for r in range(width):
                 for i in range(nb):
-                    w[o + i] += basis_t[j, r, start + i] * b
+                    s = start + i
+                    w[o + i] += basis_t[j, r, s] * cp[p, k, bstart[s] + r]
             if j > 0:
                 tj = t1 if j == 1 else (t2 if j == 2 else t3)
                 for i in range(nb):

@@ -202,7 +202,7 @@ class CompiledKernel:
         self,
         cp: np.ndarray,
         T: np.ndarray,
-        basis: np.ndarray,
+        basis: Any,
         n_quad: int,
         weights: np.ndarray,
         measure: str,
@@ -218,9 +218,11 @@ class CompiledKernel:
         cp : ndarray (P, n, m)
             Control points (SI).
         T : ndarray (P,), s
-        basis : ndarray (4, L, m)
+        basis : banded basis (``parapath.trajectory.BandedBasis``)
             Spline basis and its first three derivatives at L normalised times (the first
-            ``n_quad`` are the uniform quadrature grid).
+            ``n_quad`` are the uniform quadrature grid), banded: ``start`` (L,) the first
+            control point of each sample's span and ``values`` (4, L, W) the W non-zero
+            basis values (W = 5; start 0 and W = m is the dense basis).
         weights : ndarray (n_quad,)
             Simpson weights of unit spacing.
         measure : str
@@ -266,7 +268,8 @@ class CompiledKernel:
             self.consts,
             np.ascontiguousarray(cp, dtype=float),
             np.ascontiguousarray(T, dtype=float),
-            np.ascontiguousarray(np.swapaxes(basis, 1, 2), dtype=float),
+            np.ascontiguousarray(basis.start, dtype=np.int64),
+            np.ascontiguousarray(np.swapaxes(basis.values, 1, 2), dtype=float),
             int(n_quad),
             np.ascontiguousarray(weights, dtype=float),
             code,

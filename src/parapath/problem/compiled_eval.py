@@ -2,7 +2,7 @@
 
 :func:`choose_kernel` decides per problem whether :meth:`TrajectoryProblem.evaluate` runs
 on the robot's compiled kernel or on the numpy reference (``docs/kernels.md``);
-:func:`run_compiled` packs the problem (basis, quadrature weights, constraint tables, drive
+:func:`run_compiled` packs the problem (banded basis, quadrature weights, constraint tables, drive
 model) and makes the kernel's one fused pass. This is the only module of the package that
 imports :mod:`parapath.kernels`.
 """
@@ -89,8 +89,8 @@ def run_compiled(
         simpson_weights(n),
         problem.energy_measure.value,
         eps,
-        pack_constraints(problem.constraints, basis.shape[1]),
+        pack_constraints(problem.constraints, basis.start.size),
         sample_constraints,
         problem.drive_vector,
     )
-    return r, int(basis.shape[1])
+    return r, int(basis.start.size)

@@ -1,23 +1,437 @@
 """Exact derivatives of the cost and of the per-sample constraints (docs/optimizers.md).
 
-First version: central differences of the whole evaluation (correct, slow); the structured
-derivatives replace it.
+The sampled states are linear and local in the control points (the banded basis: a sample
+depends on the 5 control points of its span) and T enters by scaling (z_d = B_d p / T^d for
+z_0..z_3 = q, q_dot, q_ddot, q_dddot, sample times u T, quadrature step T / (N - 1)). So
+every derivative is the chain
+
+    d Y_s / d p[k, start_s + r] = sum_d dY_s/dz_{d,k} B_d[s, r] / T^d,
+    d Y_s / d T                 = -sum_{d, k} dY_s/dz_{d,k} d z_{d,k,s} / T,
+
+and only the per-state partials dY/dz of the robot's quantities (efforts, passive
+coordinates, singularity measure, platform position) come from the robot: by central
+differences per state, batched over every sample in one ``motion`` call (the compiled
+kernel's batched inverse dynamics where the problem has one). The efforts are affine in
+q_ddot and quadratic in q_dot, so the central differences in those are exact for any step;
+in q they are accurate to O(h^2). The drive model's partials are analytic
+(:meth:`parapath.actuators.ActuatorSet.motor_partials`). The exact |x| and max(x, 0) of the
+energy measures get their derivative almost everywhere (sign(x), x > 0).
+
+:func:`whole_differences` (central differences of the whole evaluation, 2 n_var + 1
+trajectories) is the reference the tests hold these to.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
 
+from ..trajectory import DEGREE, BandedBasis, banded_basis
+from .energy import EnergyMeasure, simpson_weights
+from .limits import Constraint
+from .sampling import states_of
+
 if TYPE_CHECKING:
     from .trajectory_problem import TrajectoryProblem
 
-__all__ = ["constraint_jacobian", "objective_gradient", "whole_differences"]
+__all__ = [
+    "REFERENCE_STEP",
+    "constraint_jacobian",
+    "objective_gradient",
+    "whole_differences",
+]
 
-#: Step of the reference differences of the whole evaluation, in design units (rad, m, s).
-REFERENCE_STEP = 1e-6
+#: Step of the reference differences of the whole evaluation, in design units (rad, m, s):
+#: truncation ~1e-14, rounding ~1e-16 / 1e-7 relative; small, so that a kink of an exact
+#: measure (|x|, max(x, 0)) or of a min (the Delta's singularity measure) rarely falls
+#: within a step.
+REFERENCE_STEP = 1e-7
+#: Per-state central-difference steps, relative to each actuated joint's range (and that
+#: range over T, T^2 for the speeds and accelerations): q to O(h^2) ~ 1e-12, rounding
+#: ~ 1e-16 / 1e-6 relative; q_dot, q_ddot exact (quadratic, affine) up to rounding.
+STEP_Q = 1e-6
+STEP_RATES = 1e-4
+_W = DEGREE + 1  # non-zero basis functions per sample
+
+
+@dataclass(frozen=True, eq=False)
+class _Linearised:
+    """One design's samples and the per-state partials of the robot's quantities.
+
+    ``z`` (4, n, L): q .. q_dddot; ``dtau`` (n, 3, n, L): d tau_j / d z_{d,k} for d = 0..2;
+    ``dpassive`` (n_p, n, L) and ``dsing`` (1, n, L): d / d q_k; ``tau``, ``passive``,
+    ``sing`` the values, ``ok`` (L,).
+    """
+
+    basis: BandedBasis
+    cp: np.ndarray
+    T: float
+    z: np.ndarray
+    tau: np.ndarray
+    ok: np.ndarray
+    dtau: np.ndarray
+    dpassive: np.ndarray
+    dsing: np.ndarray
+
+
+def _per_state(
+    problem: TrajectoryProblem, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(tau (n, M), passive (n_p, M), singularity (M,), ok (M,)) of joint-first states:
+    the compiled kernel's batched inverse dynamics when the problem has one, else the
+    robot's numpy ``motion``."""
+    kernel = problem.compiled_kernel
+    if kernel is not None:
+        r = kernel.inverse_dynamics(q, qd, qdd)
+        return r["tau"], r["passive"], r["singularity"], r["ok"]
+    with np.errstate(all="ignore"):
+        mo = problem.robot.motion(q, qd, qdd, singularity=True)
+    m = q.shape[1]
+    sing = np.ones(m) if mo.singularity is None else np.asarray(mo.singularity)
+    return mo.tau, mo.passive.reshape(-1, m), sing, np.asarray(mo.ok)
+
+
+def _central(values: np.ndarray, n_states: int, steps: np.ndarray) -> np.ndarray:
+    """Central differences (rows, 3, n, L) from stacked values (rows, L * (1 + 6 n)):
+    column block 1 + 2 (d n + k) is +h_{d,k}, the next -h_{d,k}; 0 where not finite."""
+    rows = values.shape[0]
+    v = values.reshape(rows, 1 + 2 * steps.size, n_states)
+    plus, minus = v[:, 1::2], v[:, 2::2]
+    d = (plus - minus) / (2.0 * steps.ravel()[None, :, None])
+    d = np.where(np.isfinite(d), d, 0.0)
+    n = steps.shape[1]
+    return d.reshape(rows, 3, n, n_states)
+
+
+def _linearise(problem: TrajectoryProblem, x: np.ndarray) -> _Linearised:
+    """The samples of one checked design (1, n_var) on the grid and the constraint points,
+    and the robot's per-state partials there (one batched call of 1 + 6 n states each)."""
+    sampling = problem.sampling
+    basis = sampling.basis(problem.n_grid, True)
+    cp = sampling.control_points(x)
+    T = float(x[0, -1])
+    z = np.stack(states_of(basis, cp, x[:, -1]))[:, :, 0, :]  # (4, n, L)
+    n, L = z.shape[1], z.shape[2]
+    span = np.array([j.upper - j.lower for j in problem.robot.actuated])
+    steps = np.stack([STEP_Q * span, STEP_RATES * span / T, STEP_RATES * span / T**2])
+    # States: the base, then +h and -h for each (derivative order d, joint k).
+    stack = np.repeat(z[:3, :, None, :], 1 + 2 * 3 * n, axis=2)  # (3, n, 1 + 6n, L)
+    for d in range(3):
+        for k in range(n):
+            c = 1 + 2 * (d * n + k)
+            stack[d, k, c] += steps[d, k]
+            stack[d, k, c + 1] -= steps[d, k]
+    flat = stack.reshape(3, n, -1)
+    tau, passive, sing, ok = _per_state(problem, flat[0], flat[1], flat[2])
+    dtau = _central(tau, L, steps)  # (n, 3, n, L)
+    dpassive = _central(passive, L, steps)[:, 0]  # (n_p, n, L)
+    dsing = _central(np.asarray(sing, float)[None], L, steps)[:, 0]  # (1, n, L)
+    ok0 = np.asarray(ok[:L], dtype=bool)
+    return _Linearised(basis, cp, T, z, tau[:, :L], ok0, dtau, dpassive, dsing)
+
+
+# ------------------------------------------------------------------ the chain to x
+
+
+def _variable_index(problem: TrajectoryProblem) -> np.ndarray:
+    """Design-vector index of every control point (n, m), -1 where it is fixed."""
+    rest = problem.rest_to_rest
+    idx = np.full((rest.n_joints, rest.n_ctrl), -1, dtype=np.intp)
+    free = np.arange(rest.n_joints * rest.n_free).reshape(rest.n_joints, rest.n_free)
+    idx[:, rest.free_slice] = free
+    return idx
+
+
+def _chain(
+    partials: np.ndarray,
+    values: np.ndarray,
+    start: np.ndarray,
+    z: np.ndarray | None,
+    T: float,
+    var: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rows' derivatives with respect to the design vector.
+
+    Parameters
+    ----------
+    partials : ndarray (R, 4, n)
+        dY_R / dz_{d,k} of each row R (d = q .. q_dddot).
+    values, start : ndarray (R, 4, W), (R,)
+        The banded basis at each row's sample.
+    z : ndarray (R, 4, n) or None
+        The states at each row's sample (for d/dT; None: Y does not depend on T).
+
+    Returns
+    -------
+    (cols (R, n, W), vals (R, n, W), dT (R,)): the free control points' columns (-1:
+    fixed) and the derivatives, and the derivative with respect to T.
+    """
+    scale = T ** -np.arange(4.0)
+    vals = np.einsum("rdk,rdw,d->rkw", partials, values, scale, optimize=False)
+    idx = start[:, None] + np.arange(values.shape[-1])  # (R, W)
+    cols = var[:, idx].transpose(1, 0, 2)  # (R, n, W)
+    if z is None:
+        dT = np.zeros(partials.shape[0])
+    else:
+        dT = -np.einsum("rdk,rdk,d->r", partials, z, np.arange(4.0), optimize=False) / T
+    return cols, vals, dT
+
+
+def _sample_rows(lin: _Linearised, samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The banded basis values (R, 4, W) and start (R,) at the given sample indices."""
+    return np.moveaxis(lin.basis.values[:, samples], 0, 1), lin.basis.start[samples]
+
+
+# ------------------------------------------------------------------ energy and cost
+
+
+def _energy_partials(problem: TrajectoryProblem, lin: _Linearised, eps: float) -> np.ndarray:
+    """d(integrand_s)/dz_{d,k} (N, 4, n) on the quadrature grid (the first N samples)."""
+    N = problem.n_grid
+    n = lin.z.shape[1]
+    ok = lin.ok[:N]
+    tau = np.where(ok[None], lin.tau[:, :N], 0.0)  # (n, N), the energy's masked efforts
+    dtau = np.where(ok[None, None, None], lin.dtau[..., :N], 0.0)  # (n, 3, n, N)
+    qd, qdd = lin.z[1, :, :N], lin.z[2, :, :N]
+    measure = problem.energy_measure
+    if measure.electrical:
+        act = problem.actuators
+        if act is None:  # the problem refuses this at construction
+            raise ValueError(f"energy measure {measure.value!r} needs actuators")
+        part = act.motor_partials(tau[:, None], qd[:, None], qdd[:, None])
+        slope = act.drawn_partials(part["p_e"], eps)  # (n, 1, N)
+        phi_tau = (slope * part["dp_dtau"])[:, 0]
+        phi_qd = (slope * part["dp_dqd"])[:, 0]
+        phi_qdd = (slope * part["dp_dqdd"])[:, 0]
+    else:
+        power = tau * qd
+        if measure is EnergyMeasure.TORQUE_SQUARED:
+            phi_tau, phi_qd = 2.0 * tau, np.zeros_like(tau)
+        else:
+            if measure is EnergyMeasure.NET:
+                a = np.ones_like(power)
+            elif measure is EnergyMeasure.POSITIVE:
+                a = (
+                    0.5 * (1.0 + power / np.sqrt(power * power + eps * eps))
+                    if eps > 0.0
+                    else (power > 0.0).astype(float)
+                )
+            else:  # absolute, mean_absolute_power
+                a = power / np.sqrt(power * power + eps * eps) if eps > 0.0 else np.sign(power)
+            phi_tau, phi_qd = a * qd, a * tau
+        phi_qdd = np.zeros_like(tau)
+    out = np.zeros((N, 4, n))
+    out[:, :3] = np.einsum("jn,jdkn->ndk", phi_tau, dtau, optimize=False)
+    out[:, 1] += phi_qd.T
+    out[:, 2] += phi_qdd.T
+    return out
+
+
+def objective_gradient(
+    problem: TrajectoryProblem, x: np.ndarray, smoothing: float = 0.0
+) -> tuple[float, np.ndarray]:
+    """The cost f and its gradient (n_var,) at one design (n_var,), from the structure.
+
+    f = w1 E / E0 + w2 T / T0 with E = c(T) sum_s w_s phi_s (composite Simpson, c = T /
+    (N - 1), or 1 / (N - 1) for the mean-power measures).
+    """
+    x = problem.check_x(x)[:1]
+    ev = problem.evaluate(x, smoothing=smoothing)
+    eps = smoothing * problem.power_scale
+    lin = _linearise(problem, x)
+    N = problem.n_grid
+    samples = np.arange(N)
+    values, start = _sample_rows(lin, samples)
+    z_rows = np.moveaxis(lin.z[:, :, :N], -1, 0)  # (N, 4, n)
+    cols, vals, dT = _chain(
+        _energy_partials(problem, lin, eps), values, start, z_rows, lin.T, _variable_index(problem)
+    )
+    mean = problem.energy_measure in (
+        EnergyMeasure.MEAN_ABSOLUTE_POWER,
+        EnergyMeasure.MEAN_ELECTRICAL_POWER,
+    )
+    c = (1.0 if mean else lin.T) / (N - 1)
+    wq = simpson_weights(N) * c
+    grad_e = np.zeros(problem.n_var)
+    keep = cols >= 0
+    np.add.at(grad_e, cols[keep], (vals * wq[:, None, None])[keep])
+    energy = float(ev.energy[0])
+    grad_e[-1] = float(wq @ dT) + (0.0 if mean else energy / lin.T)
+    w1, w2 = problem.weights
+    grad = w1 * grad_e / problem.energy_guess
+    grad[-1] += w2 / problem.time_guess
+    return float(ev.f[0]), grad
+
+
+# ------------------------------------------------------------------ constraints
+
+
+def _state_partials(problem: TrajectoryProblem, lin: _Linearised, c: Constraint) -> np.ndarray:
+    """d value / d z_{d,k} of a per-state constraint's quantity, (comp, L, 4, n)."""
+    n, L = lin.z.shape[1], lin.z.shape[2]
+    rows = c.bound.size
+    out = np.zeros((rows, L, 4, n))
+    d_of = {"q": 0, "q_dot": 1, "q_ddot": 2, "q_dddot": 3}
+    if c.key in d_of:
+        for r in range(rows):
+            out[r, :, d_of[c.key], r] = 1.0
+    elif c.key == "tau":
+        out[:, :, :3] = np.moveaxis(lin.dtau, -1, 1)
+    elif c.key == "passive":
+        out[:, :, 0] = np.moveaxis(lin.dpassive, -1, 1)
+    elif c.key == "singularity":
+        out[:, :, 0] = np.moveaxis(lin.dsing, -1, 1)
+    elif c.key.startswith("motor_"):
+        act = problem.actuators
+        if act is None:  # the problem builds motor constraints only with a drive model
+            raise ValueError(f"constraint {c.name} needs actuators")
+        qd, qdd = lin.z[1][:, None], lin.z[2][:, None]
+        part = act.motor_partials(lin.tau[:, None], qd, qdd)
+        if c.key == "motor_speed":
+            out[np.arange(n), :, 1, np.arange(n)] = act.ratio[:, None]
+        else:
+            f = 1.0 if c.key == "motor_torque" else 1.0 / act.torque_constant
+            f = np.broadcast_to(f, (n,))[:, None]
+            # tau_m of drive j: through tau_j (which depends on every state) and directly
+            # through q_dot_j, q_ddot_j.
+            out[:, :, :3] = np.moveaxis(
+                lin.dtau * (f * part["dtau_m_dtau"][:, 0])[:, None, None], -1, 1
+            )
+            out[np.arange(n), :, 1, np.arange(n)] += f * part["dtau_m_dqd"][:, 0]
+            out[np.arange(n), :, 2, np.arange(n)] += f * part["dtau_m_dqdd"][:, 0]
+    else:
+        raise ValueError(f"constraint {c.name} (key {c.key!r}) has no derivative")
+    return out
+
+
+def _path_partials(
+    problem: TrajectoryProblem, lin: _Linearised, distance, u: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """d distance(platform(q(u))) / d q_k at normalised times u (R,) by central
+    differences in q (2 n platform poses per point): (partials (R, 4, n), basis values
+    (R, 4, W), start (R,)). The path quantities do not depend on T (q(u) does not)."""
+    basis = banded_basis(problem.n_ctrl, np.clip(u, 0.0, 1.0), 3)
+    q = states_of(basis, lin.cp, np.array([lin.T]))[0][:, 0, :]  # (n, R)
+    n, R = q.shape
+    span = np.array([j.upper - j.lower for j in problem.robot.actuated])
+    h = STEP_Q * span
+    stack = np.repeat(q[:, None, :], 2 * n, axis=1)  # (n, 2n, R)
+    for k in range(n):
+        stack[k, 2 * k] += h[k]
+        stack[k, 2 * k + 1] -= h[k]
+    with np.errstate(all="ignore"):
+        pos = problem.robot.platform_pose(np.moveaxis(stack, 0, -1))[0]  # (2n, R, 3)
+        dist = distance(pos)  # (2n, R)
+    grad = (dist[0::2] - dist[1::2]) / (2.0 * h[:, None])  # (n, R)
+    out = np.zeros((R, 4, n))
+    out[:, 0] = np.where(np.isfinite(grad), grad, 0.0).T
+    return out, np.moveaxis(basis.values, 0, 1), basis.start
+
+
+def _path_rows(
+    problem: TrajectoryProblem, lin: _Linearised, c: Constraint, d: dict[str, np.ndarray]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(samples (R,), partials (R, 4, n), values (R, 4, W), start (R,)) of a keep-out or
+    via constraint: the derivative where each value is attained (the sample, or the
+    continuous minimum between samples: an envelope, so the time of the minimum is held)."""
+    path = problem.path
+    assert path is not None  # only called for path constraints
+    i = int(c.key.removeprefix("keep_out").removeprefix("via")) - 1
+    u_at = d[f"{c.key}_u"][0, 0]  # (L,)
+    if c.key.startswith("keep_out"):
+
+        def distance(p: np.ndarray) -> np.ndarray:
+            return path.box_distances(p)[i]
+
+        samples = np.arange(u_at.size)
+    else:
+
+        def distance(p: np.ndarray) -> np.ndarray:
+            return path.via_distances(p)[i]
+
+        samples = np.array([int(np.argmin(d[c.key][0, 0]))])
+    partials, values, start = _path_partials(problem, lin, distance, u_at[samples])
+    return samples, partials, values, start
+
+
+def constraint_jacobian(
+    problem: TrajectoryProblem, x: np.ndarray, smoothing: float = 0.0
+) -> tuple[np.ndarray, sp.csr_matrix]:
+    """The per-sample constraints g (n_g,) of one design (n_var,) and their Jacobian
+    (n_g, n_var) as a CSR matrix: a row of sample s has the 5 control points of its span
+    per joint (those that are free) and T."""
+    del smoothing  # g does not depend on the energy's smoothing
+    x = problem.check_x(x)[:1]
+    ev = problem.evaluate(x, sample_constraints=True)
+    g = np.asarray(ev.g)[0]
+    lin = _linearise(problem, x)
+    var = _variable_index(problem)
+    L = lin.z.shape[2]
+    path_d: dict[str, np.ndarray] = {}
+    if problem.path is not None:
+        from .dynamics import dynamics
+
+        path_d = dynamics(problem, x, problem.n_grid, singularity=False)
+    rows_all, cols_all, vals_all = [], [], []
+    offset = 0
+    for c in problem.constraints:
+        if not c.gradient:
+            continue
+        sign = 1.0 if c.upper else -1.0
+        if c.key.startswith(("keep_out", "via")):
+            samples, partials, values, start = _path_rows(problem, lin, c, path_d)
+            z_rows = None
+            rows = offset + (np.arange(samples.size) if c.over == "every" else np.zeros(1, int))
+            value = path_d[c.key][0, 0, samples]
+            ok = lin.ok[samples] if c.needs_assembly else np.ones(samples.size, bool)
+            ok = ok & np.isfinite(value)
+            partials = partials[None]
+            n_rows = c.bound.size * (L if c.over == "every" else 1)
+        else:
+            samples = np.arange(L)
+            values, start = _sample_rows(lin, samples)
+            z_rows = np.moveaxis(lin.z, -1, 0)
+            partials = _state_partials(problem, lin, c)  # (comp, L, 4, n)
+            ok = lin.ok if c.needs_assembly else np.ones(L, bool)
+            n_rows = c.bound.size * L
+            rows = offset + np.arange(L)
+        for r in range(partials.shape[0]):
+            part = partials[r]
+            if c.absolute:  # d|v| = sign(v) dv (almost everywhere)
+                v = _raw_values(problem, lin, c, r)
+                part = part * np.sign(v)[:, None, None]
+            part = np.where(ok[:, None, None], part * (sign / c.scale), 0.0)
+            cols, vals, dT = _chain(part, values, start, z_rows, lin.T, var)
+            row = np.broadcast_to((rows + r * L)[:, None, None], cols.shape)
+            keep = (cols >= 0) & (vals != 0.0)
+            rows_all += [row[keep], rows + r * L]
+            cols_all += [cols[keep], np.full(rows.size, problem.n_var - 1)]
+            vals_all += [vals[keep], dT]
+        offset += n_rows
+    jac = sp.csr_matrix(
+        (np.concatenate(vals_all), (np.concatenate(rows_all), np.concatenate(cols_all))),
+        shape=(g.size, problem.n_var),
+    )
+    jac.eliminate_zeros()
+    return g, jac
+
+
+def _raw_values(problem: TrajectoryProblem, lin: _Linearised, c: Constraint, r: int) -> np.ndarray:
+    """Component r of an absolute constraint's signed quantity (L,) (rates, motor)."""
+    d_of = {"q_dot": 1, "q_ddot": 2, "q_dddot": 3}
+    if c.key in d_of:
+        return lin.z[d_of[c.key], r]
+    act = problem.actuators
+    if act is None or not c.key.startswith("motor_"):
+        raise ValueError(f"constraint {c.name} (key {c.key!r}) has no derivative")
+    states = act.motor_states(lin.tau[:, None], lin.z[1][:, None], lin.z[2][:, None])
+    return states[c.key][r, 0]
+
+
+# ------------------------------------------------------------------ the reference
 
 
 def whole_differences(
@@ -35,19 +449,3 @@ def whole_differences(
     grad = (f[1 : n + 1] - f[n + 1 :]) / (2.0 * h)
     jac = ((g[1 : n + 1] - g[n + 1 :]) / (2.0 * h)).T
     return float(f[0]), grad, g[0], jac
-
-
-def objective_gradient(
-    problem: TrajectoryProblem, x: np.ndarray, smoothing: float = 0.0
-) -> tuple[float, np.ndarray]:
-    """The cost f and its gradient (n_var,) at one design (n_var,)."""
-    f, grad, _, _ = whole_differences(problem, x, smoothing)
-    return f, grad
-
-
-def constraint_jacobian(
-    problem: TrajectoryProblem, x: np.ndarray, smoothing: float = 0.0
-) -> tuple[np.ndarray, sp.csr_matrix]:
-    """The per-sample constraints g (n_g,) and their Jacobian (n_g, n_var), sparse."""
-    _, _, g, jac = whole_differences(problem, x, smoothing)
-    return g, sp.csr_matrix(jac)

@@ -220,7 +220,8 @@ def path_samples(
     m: at each sample, the smallest signed distance to box i over the interval to the
     next sample in time (continuous: minimised where both ends are outside the grown
     box but the middle may not be; else the sample's own distance, which is then either
-    >= the margin with the whole interval, or already below it); ``via<i>`` (1, P, L), m:
+    >= the margin with the whole interval, or already below it) and ``keep_out<i>_u`` the
+    normalised time where each value is attained; ``via<i>`` (1, P, L), m:
     the distance to via point i, replaced at every local minimum over the samples by
     the continuous minimum around it (+inf where unassembled), and ``via<i>_u`` the
     normalised time where each value is attained.
@@ -254,12 +255,16 @@ def path_samples(
         ends_out = np.minimum(dist, dist[:, nxt]) >= path.margin
         near = (bound < path.margin) & ends_out & (u[nxt] > u)[None, :] & good & good[:, nxt]
         ps, ss = np.nonzero(near)
+        at = np.broadcast_to(u, dist.shape).copy()
         if ps.size:
-            vmin, _ = minima(
+            vmin, umin = minima(
                 ps, u[ss], u[nxt[ss]], lambda P3, lo=lo, hi=hi: box_signed_distance(P3, lo, hi)
             )
-            dist[ps, ss] = np.minimum(dist[ps, ss], vmin)
+            better = vmin < dist[ps, ss]
+            dist[ps[better], ss[better]] = vmin[better]
+            at[ps[better], ss[better]] = umin[better]
         out[f"keep_out{i + 1}"] = dist[None]
+        out[f"keep_out{i + 1}_u"] = at[None]
     for i, v in enumerate(path.points):
         with np.errstate(all="ignore"):
             dist = np.where(good, via_distance(pos, v), np.inf)  # (P, L)

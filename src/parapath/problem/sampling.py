@@ -3,8 +3,10 @@
 A design vector holds the free control points of every actuated joint's spline (joint-major,
 SI) followed by the travel time T (s). :class:`Sampling` maps a population of them to the
 joint states q, q_dot, q_ddot, q_dddot on the uniform quadrature grid (and the extra
-constraint points of the continuous-time refinement) by the spline basis; it is the only
-place that applies the basis to control points (the seam of a banded basis). The grid
+constraint points of the continuous-time refinement) by the banded spline basis (5
+non-zero basis functions per sample, :func:`parapath.trajectory.banded_basis`: a gather of 5
+control points per sample, whatever ``n_ctrl``); it is the only place that applies the basis
+to control points. The grid
 settings (``n_ctrl``, ``samples_per_span``, ``n_samples``, ``constraint_points``) are
 checked here too (docs/problem.md, "Quadrature").
 """
@@ -19,10 +21,10 @@ from ..core.errors import ParapathInputError
 from ..core.validation import check_n_ctrl, check_n_samples
 from ..trajectory import (
     DEGREE,
+    BandedBasis,
     RestToRest,
-    basis_matrices,
+    banded_basis,
     polynomial_guess,
-    uniform_basis_matrices,
 )
 
 __all__ = [
@@ -36,6 +38,7 @@ __all__ = [
     "grid_size",
     "guess_design",
     "resolve_n_samples",
+    "states_of",
 ]
 
 #: Samples per knot span of the default quadrature grid (101 samples at n_ctrl = 8).
@@ -148,7 +151,9 @@ class Sampling:
 
     rest: RestToRest
     constraint_points: tuple[float, ...] = ()
-    _cache: dict[int, np.ndarray] = field(default_factory=dict, init=False, repr=False)
+    _cache: dict[tuple[int, bool], BandedBasis] = field(
+        default_factory=dict, init=False, repr=False
+    )
 
     @property
     def n_ctrl(self) -> int:
@@ -168,23 +173,15 @@ class Sampling:
             u = np.concatenate([u, np.asarray(self.constraint_points)])
         return u
 
-    def basis(self, n_samples: int, extra: bool, u: np.ndarray | None = None) -> np.ndarray:
-        """Basis (4, N [+ K], m) on the uniform grid, then the extra constraint points;
-        or (4, len(u), m) at the normalised times ``u`` when given."""
+    def basis(self, n_samples: int, extra: bool, u: np.ndarray | None = None) -> BandedBasis:
+        """Banded basis (values (4, N [+ K], 5) and start indices) on the uniform grid, then
+        the extra constraint points; or at the normalised times ``u`` when given."""
         if u is not None:
-            return basis_matrices(self.n_ctrl, u, 3)
-        if not (extra and self.constraint_points):
-            return uniform_basis_matrices(self.n_ctrl, n_samples, 3)
-        if n_samples not in self._cache:
-            uc = np.asarray(self.constraint_points)
-            self._cache[n_samples] = np.concatenate(
-                [
-                    uniform_basis_matrices(self.n_ctrl, n_samples, 3),
-                    basis_matrices(self.n_ctrl, uc, 3),
-                ],
-                axis=1,
-            )
-        return self._cache[n_samples]
+            return banded_basis(self.n_ctrl, np.asarray(u, dtype=float), 3)
+        key = (int(n_samples), bool(extra and self.constraint_points))
+        if key not in self._cache:
+            self._cache[key] = banded_basis(self.n_ctrl, self.normalised_times(*key), 3)
+        return self._cache[key]
 
     def states(
         self, x: np.ndarray, n_samples: int, extra: bool = True, u: np.ndarray | None = None
@@ -194,19 +191,29 @@ class Sampling:
         The first N columns are the uniform grid; with ``extra`` the constraint points
         follow (K of them); with ``u`` the samples are at those normalised times instead.
         """
-        cp = self.control_points(x)  # (P, n, m)
-        T = x[:, -1]
-        basis = self.basis(n_samples, extra, u)  # (4, N [+ K], m)
-        out = []
-        for j in range(4):
-            vals = np.einsum("nm,pkm->kpn", basis[j], cp, optimize=False)
-            if j:
-                vals = vals / (T**j)[None, :, None]
-            out.append(vals)
-        return out
+        return states_of(self.basis(n_samples, extra, u), self.control_points(x), x[:, -1])
 
     def positions_at(self, cp: np.ndarray, u: np.ndarray) -> np.ndarray:
         """Joint positions (W, Z, n) of control points (W, n, m) at normalised times
         (W, Z), one row of times per row of control points."""
-        basis = basis_matrices(self.n_ctrl, np.clip(u.ravel(), 0.0, 1.0), 0)[0]
-        return np.einsum("wzm,wkm->wzk", basis.reshape(*u.shape, -1), cp, optimize=False)
+        b = banded_basis(self.n_ctrl, np.clip(u.ravel(), 0.0, 1.0), 0)
+        idx = b.start.reshape(u.shape)[..., None] + np.arange(DEGREE + 1)  # (W, Z, 5)
+        near = np.take_along_axis(cp[:, :, None, :], idx[:, None], axis=-1)  # (W, n, Z, 5)
+        vals = b.values[0].reshape(*u.shape, DEGREE + 1)
+        return np.einsum("wzr,wkzr->wzk", vals, near, optimize=False)
+
+
+def states_of(basis: BandedBasis, cp: np.ndarray, T: np.ndarray) -> list[np.ndarray]:
+    """Joint-first samples q, q_dot, q_ddot, q_dddot (n, P, L) of control points (P, n, m)
+    and travel times T (P,), s, at the L samples of a banded basis (4 derivatives): each a
+    sum over the W = 5 control points of the sample's span (any band width W works: start 0
+    and W = m is the dense product), divided by T^j."""
+    idx = basis.start[:, None] + np.arange(basis.values.shape[-1])  # (L, W)
+    near = cp[:, :, idx]  # (P, n, L, W)
+    out = []
+    for j in range(4):
+        vals = np.einsum("lr,pklr->kpl", basis.values[j], near, optimize=False)
+        if j:
+            vals = vals / (T**j)[None, :, None]
+        out.append(vals)
+    return out

@@ -393,8 +393,9 @@ class TrajectoryProblem:
         """Joint-first samples q, q_dot, q_ddot, q_dddot (n, P, N [+ K]) (benchmarks)."""
         return self._sampling.states(x, n_samples, extra)
 
-    def _basis(self, n_samples: int, extra: bool) -> np.ndarray:
-        """Basis (4, N [+ K], m) of the grid and the constraint points (tests)."""
+    def _basis(self, n_samples: int, extra: bool) -> Any:
+        """Banded basis (values (4, N [+ K], 5)) of the grid and the constraint points
+        (tests)."""
         return self._sampling.basis(n_samples, extra)
 
     def _dynamics(self, x: np.ndarray, n_samples: int, singularity: bool) -> dict[str, Any]:
