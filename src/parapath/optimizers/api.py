@@ -36,14 +36,15 @@ METHODS: tuple[str, ...] = ("hybrid", "gaot", "gaot_plus", "ga", "de", "cmaes", 
 #: Smoothing continuation of the local phase: (relative smoothing, SLSQP iterations).
 SMOOTHING_SCHEDULE: tuple[tuple[float, int], ...] = ((3e-2, 25), (3e-3, 25))
 #: The local phase's stopping rule: after its schedule it polishes at the final smoothing
-#: (central differences when the problem has no exact derivatives), POLISH_ITER SLSQP
-#: iterations at a time, until the first-order optimality (KKT residual) is <= KKT_TOL,
-#: or a block no longer lowers f by more than STALL_FTOL (relative: the derivatives' noise
-#: floor), or MAX_EXTRA_ITER iterations are spent. "converged" in the message means the
-#: first case.
+#: (central differences when the problem has no exact derivatives) with SLSQP runs of up to
+#: POLISH_ITER iterations (one long run: a restart loses SLSQP's quasi-Newton Hessian;
+#: measured at n_ctrl 32, three runs of 100 ended at KKT 3e-3, one run converged in 456)
+#: until the first-order optimality (KKT residual) is <= KKT_TOL, or a run no longer lowers
+#: f by more than STALL_FTOL (relative: the derivatives' noise floor), or MAX_EXTRA_ITER
+#: iterations are spent. "converged" in the message means the first case.
 KKT_TOL = 1e-6
-POLISH_ITER = 100
-MAX_EXTRA_ITER = 300
+POLISH_ITER = 600
+MAX_EXTRA_ITER = 1200
 STALL_FTOL = 1e-12
 #: Relative margin by which another design must beat the local phase's end point (a KKT
 #: point of the smoothed problem) to be returned instead: above finite-difference noise and
