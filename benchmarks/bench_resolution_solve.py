@@ -81,9 +81,10 @@ def solve_row(config: str, n_ctrl: int, cap_s: float, refine: list[int] | None =
 def before_row(src: str, config: str, n_ctrl: int, cap_s: float) -> dict:
     """The same solve on another source tree, in a subprocess (same machine, same run)."""
     code = (
-        "import json, sys; sys.path.insert(0, {bench!r}); import bench_resolution_solve as b; "
-        "print(json.dumps(b.solve_row({config!r}, {n}, {cap})))"
-    ).format(bench=str(Path(__file__).parent), config=config, n=n_ctrl, cap=cap_s)
+        f"import json, sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); "
+        "import bench_resolution_solve as b; "
+        f"print(json.dumps(b.solve_row({config!r}, {n_ctrl}, {cap_s})))"
+    )
     env = dict(os.environ, PYTHONPATH=src)
     out = subprocess.run(
         [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=False
@@ -136,8 +137,14 @@ def table2(cap_s: float) -> dict:
     for w in PAPER_WEIGHTS:
         r = pp.minimize(paper_problem(w), "hybrid", seed=0)
         out.append(
-            {"weights": w, "f": r.f, "T": r.time, "kkt": r.first_order_optimality,
-             "wall_s": r.wall_time, "message": r.message}  # fmt: skip
+            {
+                "weights": w,
+                "f": r.f,
+                "T": r.time,
+                "kkt": r.first_order_optimality,
+                "wall_s": r.wall_time,
+                "message": r.message,
+            }
         )
     return {"cases": out, "wall_s": time.perf_counter() - t0, "cpu_s": time.process_time() - c0}
 
@@ -159,8 +166,13 @@ def front_check() -> dict:
     for t, e, k in zip(cont.time, cont.energy, cont.first_order_optimality, strict=True):
         ref = pp.minimize(FixedTime(e_problem, float(t)), "hybrid", seed=1)
         points.append(
-            {"T": float(t), "E": float(e), "kkt": float(k), "E_fixed_T": float(ref.energy),
-             "excess": float(e / ref.energy - 1.0)}  # fmt: skip
+            {
+                "T": float(t),
+                "E": float(e),
+                "kkt": float(k),
+                "E_fixed_T": float(ref.energy),
+                "excess": float(e / ref.energy - 1.0),
+            }
         )
     nsga_excess = []
     for t, e in zip(nsga.time, nsga.energy, strict=True):
@@ -168,11 +180,13 @@ def front_check() -> dict:
         if cont.time[0] <= t <= cont.time[-1]:
             nsga_excess.append(float(e / np.interp(t, cont.time, cont.energy) - 1.0))
     return {
-        "continuation": {"cpu_s": cpu_cont, "n_evaluations": cont.n_evaluations,
-                         "points": points},  # fmt: skip
-        "nsga2": {"cpu_s": cpu_nsga, "n_evaluations": nsga.n_evaluations,
-                  "n_points": len(nsga.energy),
-                  "excess_over_continuation": nsga_excess},  # fmt: skip
+        "continuation": {"cpu_s": cpu_cont, "n_evaluations": cont.n_evaluations, "points": points},
+        "nsga2": {
+            "cpu_s": cpu_nsga,
+            "n_evaluations": nsga.n_evaluations,
+            "n_points": len(nsga.energy),
+            "excess_over_continuation": nsga_excess,
+        },
         "pass": all(p["excess"] <= FRONT_TOL for p in points) and cpu_cont < cpu_nsga,
     }
 
@@ -193,7 +207,9 @@ def main() -> None:
     for config in CONFIGS:
         for n in ns:
             if args.before_src:
-                rows.append({"run": "before", **before_row(args.before_src, config, n, args.cap_s)})
+                rows.append(
+                    {"run": "before", **before_row(args.before_src, config, n, args.cap_s)}
+                )
             rows.append({"run": "after", **solve_row(config, n, args.cap_s)})
             con.print(f"  {config} n_ctrl {n}: {[_end(r) for r in rows[-2:]]}", markup=False)
         if not args.no_ladder and len(ns) > 1:

@@ -141,9 +141,7 @@ class Case:
         fmt = lambda v: "(" + ", ".join(f"{x:g}" for x in v) + ")"  # noqa: E731
         return f"{fmt(self.start_deg)} -> {fmt(self.end_deg)}"
 
-    def problem(
-        self, n_ctrl: int | None, limit: np.ndarray | None, n_samples: int | None = None
-    ):
+    def problem(self, n_ctrl: int | None, limit: np.ndarray | None, n_samples: int | None = None):
         """The minimum-time problem of this case (no torque limits with ``limit=None``).
 
         ``n_ctrl=None``: parapath's default (8, refined by the optimiser: the problem's
@@ -492,14 +490,12 @@ def main() -> None:
     ap.add_argument(
         "--hybrid-n-ctrl",
         type=int,
-        nargs="+",
+        nargs="*",
         default=[8],
         help="control points per crank of extra hybrid runs (default 8); every case also "
         "runs hybrid at parapath's default settings (n_ctrl not given: refined by itself)",
     )
-    ap.add_argument(
-        "--random", type=int, default=6, help="cases drawn with --seed (default 6)"
-    )
+    ap.add_argument("--random", type=int, default=6, help="cases drawn with --seed (default 6)")
     ap.add_argument(
         "--n-samples",
         type=int,
@@ -580,7 +576,8 @@ def main() -> None:
         if method == "hybrid":
             n = summary["cases"]
             con.print(
-                f"hybrid n_ctrl {n_ctrl or 'default'}: T <= TOPP-RA line {summary['pass_line']}/{n}, "
+                f"hybrid n_ctrl {n_ctrl or 'default'}: "
+                f"T <= TOPP-RA line {summary['pass_line']}/{n}, "
                 f"T <= {OWN_PATH_RATIO:g} x own retiming {summary['pass_own']}/{n}, "
                 f"torque within {TORQUE_TOL:g} {summary['pass_torque']}/{n} (worst "
                 f"{summary['worst_ratio']:.6f}); all three "

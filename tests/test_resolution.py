@@ -7,6 +7,7 @@ measured <= 3e-13 for the third derivative at 8 -> 36 control points).
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -134,7 +135,7 @@ def test_auto_refinement_of_minimum_time_under_torque_limits():
     auto = pp.minimize(problem, "hybrid", seed=0, options={"refine": [12]})  # auto's first step
     levels = auto.settings["refinement"]["levels"]
     assert auto.time <= base.time * (1.0 + 1e-9)
-    assert all(b["f"] <= a["f"] for a, b in zip(levels, levels[1:], strict=False))
+    assert all(b["f"] <= a["f"] for a, b in itertools.pairwise(levels))
     assert auto.feasible
 
 

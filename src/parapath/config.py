@@ -673,6 +673,11 @@ def problem_from_config(
         )
     limits = _limits_from_config(robot, data["limits"], t_min, t_max)
     tr = data["trajectory"]
+    # Not given in the config: TrajectoryProblem's default (DEFAULT_N_CTRL, and with a
+    # time-dominant weighting the optimiser refines it: docs/optimizers.md).
+    n_ctrl_given: dict[str, Any] = (
+        {"n_ctrl": int(tr["n_ctrl"])} if "n_ctrl" in dict(config.get("trajectory", {})) else {}
+    )
     path_limits = _path_from_config(data.get("path", {}))
     problem = TrajectoryProblem(
         robot=robot,
@@ -681,8 +686,7 @@ def problem_from_config(
         energy_measure=measure,
         limits=limits,
         time_guess=t_guess,
-        # Not given in the config: None (DEFAULT_N_CTRL, and the optimiser may refine it).
-        n_ctrl=int(tr["n_ctrl"]) if "n_ctrl" in dict(config.get("trajectory", {})) else None,
+        **n_ctrl_given,
         n_samples=None if tr.get("n_samples") is None else int(tr["n_samples"]),
         samples_per_span=int(tr["samples_per_span"]),
         zero_acceleration=bool(tr["zero_acceleration"]),

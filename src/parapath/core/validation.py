@@ -10,6 +10,7 @@ This module imports only numpy and the standard library.
 
 from __future__ import annotations
 
+import itertools
 import math
 import numbers
 import os
@@ -319,10 +320,8 @@ def _check_refine(value: Any) -> str | tuple[int, ...]:
         if value in ("auto", "off"):
             return value
     elif isinstance(value, Sequence) and 0 < len(value) <= 20:
-        counts = tuple(
-            _limited_int(f"refine[{i}]", v, "n_ctrl") for i, v in enumerate(value)
-        )
-        if all(b > a for a, b in zip(counts, counts[1:], strict=False)):
+        counts = tuple(_limited_int(f"refine[{i}]", v, "n_ctrl") for i, v in enumerate(value))
+        if all(b > a for a, b in itertools.pairwise(counts)):
             return counts
     raise ParapathInputError(
         f"option 'refine' = {value!r} is not allowed: use 'auto', 'off' or an increasing "

@@ -313,7 +313,7 @@ def _refine(
     for n_ctrl in ladder:
         if counter.stop_requested or counter.remaining <= 0:
             break
-        fine, x_fine = problem.refine_design(x, n_ctrl)
+        fine, x_fine = problem.refine_design(x, n_ctrl)  # type: ignore[attr-defined]
         counter.switch_problem(fine)
         counter.phase = f"n_ctrl {n_ctrl}"
         level_settings: dict[str, Any] = {}
@@ -330,7 +330,7 @@ def _refine(
             break
     if base_settings is not None:
         settings["local"] = base_settings
-    message = f"{message}; refined to n_ctrl = {problem.n_ctrl}"
+    message = f"{message}; refined to n_ctrl = {problem.n_ctrl}"  # type: ignore[attr-defined]
     return problem, x, message, kkt
 
 
@@ -372,8 +372,10 @@ def _local(
         x, message, kkt, n_iter = _slsqp_stage(counter, x, last_smoothing, polish)
         extra += n_iter
         f_after = _stage_f(counter, x, last_smoothing)
-        if kkt is not None and kkt > KKT_TOL and not (
-            f_after < f_before - STALL_FTOL * max(abs(f_before), 1e-300)
+        if (
+            kkt is not None
+            and kkt > KKT_TOL
+            and not (f_after < f_before - STALL_FTOL * max(abs(f_before), 1e-300))
         ):
             stop_reason = (
                 f"SLSQP no longer lowers f (by more than {STALL_FTOL:g} relative in "
@@ -752,6 +754,7 @@ def _continuation_pareto(
 ) -> ParetoResult:
     """:func:`pareto` by epsilon-constraint continuation (``front.continuation_front``)."""
     with _progress_display(progress, "pareto") as show:
+
         def both(info: Progress) -> bool | None:
             if show is not None:
                 show(info)

@@ -133,7 +133,13 @@ def continuation_front(
             starts.append(np.asarray(thriftiest.x, dtype=float))
         near = [s for s in extra if np.argmin(np.abs(times - s[-1])) == i]
         starts += [np.array(s, dtype=float) for s in near]
-        best: tuple[bool, float, np.ndarray, float | None, Any] = (True, np.inf, x_prev, None, fixed)
+        best: tuple[bool, float, np.ndarray, float | None, Any] = (
+            True,
+            np.inf,
+            x_prev,
+            None,
+            fixed,
+        )
         for x0 in starts:
             x0 = np.clip(x0, fixed.lower, fixed.upper)
             x, message, kkt = _local(counter, x0, final, {})
@@ -155,7 +161,7 @@ def continuation_front(
     record = {
         "method": "epsilon-constraint continuation in T",
         "ends": "minimum time (weights (0, 1)) and minimum energy (weights (1, 0)) by hybrid",
-        "n_points": int(len(times)),
+        "n_points": len(times),
         "times_s": times.tolist(),
         "start": "the neighbouring (shorter T) optimum with T moved, and the given seeds",
         "local": "SLSQP at the final smoothing to first-order optimality, then the dense check",

@@ -111,7 +111,9 @@ class TrajectoryProblem:
     energy_measure: EnergyMeasure = EnergyMeasure.ABSOLUTE
     limits: Limits = field(default_factory=Limits)
     time_guess: float = 2.0
-    n_ctrl: int | None = None
+    # None (the default): not given, DEFAULT_N_CTRL; __post_init__ stores the int, so the
+    # attribute is an int for every reader (hence the cast of the default).
+    n_ctrl: int = cast(int, None)
     # None (the default): the grid of samples_per_span; __post_init__ stores the int.
     n_samples: int | None = None
     zero_acceleration: bool = False
