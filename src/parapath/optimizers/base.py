@@ -129,6 +129,15 @@ def _takes_smoothing(fn: Any) -> bool:
         return False
 
 
+#: Fewest design variables at which the local phase uses a problem's exact derivatives
+#: instead of batched finite differences. Chosen by measurement (CPU per gradient of f and
+#: of every per-sample constraint, paper example, 2026-12-21, wt24a's structured
+#: derivatives): n_var 13: forward differences 1.6 ms, central 0.9 ms, exact 19 ms; n_var
+#: 37: 4.3 / 11 / 27 ms; n_var 85: 18 / 35 / 32 ms. Below this the differences are
+#: cheaper and converge as far (KKT <= 1e-6 with the central-difference polish).
+EXACT_DERIVATIVES_MIN_VARS = 64
+
+
 #: Evaluations one call of ``objective_gradient`` or ``constraint_jacobian`` counts for in
 #: ``n_evaluations`` and the budget.
 DERIVATIVE_CALL_COST = 1
@@ -365,9 +374,10 @@ class EvaluationCounter:
         self.best_cv = np.inf
 
     def exact_derivatives(self) -> bool:
-        """Whether the problem gives exact derivatives at the current smoothing."""
+        """Whether the local phase uses the problem's exact derivatives (it has them, at the
+        current smoothing, and has at least ``EXACT_DERIVATIVES_MIN_VARS`` variables)."""
         p = self.problem
-        if not has_exact_derivatives(p):
+        if not has_exact_derivatives(p) or int(p.n_var) < EXACT_DERIVATIVES_MIN_VARS:
             return False
         if self.smoothing <= 0.0:
             return True
