@@ -42,7 +42,11 @@ SMOOTHING_SCHEDULE: tuple[tuple[float, int], ...] = ((3e-2, 25), (3e-3, 25))
 #: until the first-order optimality (KKT residual) is <= KKT_TOL, or a run no longer lowers
 #: f by more than STALL_FTOL (relative: the derivatives' noise floor), or MAX_EXTRA_ITER
 #: iterations are spent. "converged" in the message means the first case.
+#: A polish run also stops when f has not decreased by more than STALL_FTOL (relative) in
+#: STALL_WINDOW iterations (measured: minimum time under torque limits at n_ctrl 8 spent
+#: 30,000 evaluations in 100 iterations at a constant f).
 KKT_TOL = 1e-6
+STALL_WINDOW = 50
 POLISH_ITER = 600
 MAX_EXTRA_ITER = 1200
 STALL_FTOL = 1e-12
@@ -55,7 +59,7 @@ END_MARGIN = 1e-4
 #: design over exactly) while f improves by more than REFINE_RTOL (relative), up to
 #: MAX_AUTO_N_CTRL control points.
 REFINE_RTOL = 1e-4
-MAX_AUTO_N_CTRL = 68
+MAX_AUTO_N_CTRL = 36
 #: Most rounds of the continuous-time refinement (each adds the dense hotspots and runs
 #: the local phase again).
 MAX_REFINE_ROUNDS = 8
@@ -361,7 +365,9 @@ def _local(
             break
     extra = 0
     stop_reason = ""
-    polish = LocalSettings(max_iter=POLISH_ITER, fd_scheme="central", ftol=1e-14)
+    polish = LocalSettings(
+        max_iter=POLISH_ITER, fd_scheme="central", ftol=1e-14, stall_window=STALL_WINDOW
+    )
     while not (counter.stop_requested or counter.remaining <= 0):
         if kkt is not None and kkt <= KKT_TOL:
             break

@@ -37,6 +37,10 @@ class LocalSettings:
         final KKT check always uses central differences.
     active_tol : float
         A normalised constraint g > -active_tol counts as active in the KKT check.
+    stall_window : int or None
+        Stop the run when the cost SLSQP minimises has not decreased by more than
+        ``stall_rtol`` (relative) over this many iterations (None: never).
+    stall_rtol : float
     """
 
     max_iter: int = 100
@@ -44,6 +48,8 @@ class LocalSettings:
     fd_step: float = 1e-6
     fd_scheme: Literal["forward", "central"] = "forward"
     active_tol: float = 1e-6
+    stall_window: int | None = None
+    stall_rtol: float = 1e-12
 
     def __post_init__(self) -> None:
         if self.max_iter < 1:
@@ -148,6 +154,10 @@ def first_order_optimality(
     return float(np.max(np.abs(res)) / max(1.0, float(np.max(np.abs(grad)))))
 
 
+class _Stalled(Exception):
+    """Raised in SLSQP's callback when the run stalls (LocalSettings.stall_window)."""
+
+
 @dataclass(frozen=True)
 class LocalOutcome:
     """What the refinement returns."""
@@ -176,15 +186,22 @@ def slsqp_refine(
     model = _Model(counter, st.fd_step, central=st.fd_scheme == "central", eager=True)
     x0 = np.clip(np.asarray(x0, dtype=float), lower, upper)
     n_iter = 0
+    f_hist: list[float] = []
 
     def cb(xk: np.ndarray) -> None:
         nonlocal n_iter
         n_iter += 1
+        f_hist.append(model.values(np.asarray(xk, dtype=float))[0])
         # The history, the progress display and the best-so-far (returned on Ctrl-C) stay
         # in exact terms: smoothed evaluations carry the exact cost (Evaluation.f_exact).
         counter.record()
         if counter.stop_requested:
             raise StopIteration
+        w = st.stall_window
+        if w is not None and len(f_hist) > w:
+            ref = f_hist[-1 - w]
+            if not f_hist[-1] < ref - st.stall_rtol * max(abs(ref), 1e-300):
+                raise _Stalled
 
     message = ""
     success = False
@@ -213,6 +230,11 @@ def slsqp_refine(
         message = "evaluation budget exhausted"
     except StopIteration:
         message = "stopped by callback"
+    except _Stalled:
+        message = (
+            f"stalled: f decreased by at most {st.stall_rtol:g} (relative) in "
+            f"{st.stall_window} iterations"
+        )
     if x_end is x0 and model.last_x is not None:
         x_end = model.last_x
     return LocalOutcome(x_end, n_iter, success, message, kkt_residual(counter, x_end, st))
