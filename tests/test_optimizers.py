@@ -435,4 +435,5 @@ def test_progress_display_does_not_change_result(problems, capsys):
 
 def test_local_settings_record_actual_fd_scheme(problems):
     r = minimize(ON_CONSTRAINT, "slsqp")
-    assert r.settings["local"]["finite_differences"].startswith("forward")
+    # no exact derivatives on this problem: batched differences, forward then central
+    assert r.settings["local"]["derivatives"].startswith("batched finite differences: forward")
