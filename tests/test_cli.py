@@ -386,9 +386,10 @@ def test_optimize_writes_trajectory_and_result(capsys, tmp_path):
 def test_pareto_writes_csv_json_png(capsys, tmp_path):
     out_dir = tmp_path / "front"
     code, out, err = run_cli(
-        ["pareto", PAPER_TOML, "--pop", "12", "--generations", "3", "--quiet", "--out", out_dir],
+        ["pareto", PAPER_TOML, "--method", "nsga2", "--pop", "12", "--generations", "3",
+         "--quiet", "--out", out_dir],
         capsys,
-    )
+    )  # fmt: skip
     assert code == 0, err
     assert sorted(p.name for p in out_dir.iterdir()) == [
         MANIFEST_NAME,
