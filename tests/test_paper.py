@@ -358,6 +358,8 @@ def test_run_json(out_dir):
             "budget": None,
             "pareto_pop": 16,
             "pareto_generations": 5,
+            "pareto_method": "continuation",
+            "pareto_points": 4,
             "gaot_generations": 5,
             "mujoco": False,
         }
@@ -366,7 +368,7 @@ def test_run_json(out_dir):
     assert {"parapath", "numpy", "scipy", "pymoo", "python"} <= set(data["versions"])
     assert data["gaot"]["n_evaluations"] > 0 and math.isfinite(data["gaot"]["f"])
     assert len(data["pareto"]["energy"]) == len(data["pareto"]["time_s"]) >= 1
-    assert data["pareto"]["settings"]["pop_size"] == 16
+    assert data["pareto"]["settings"]["n_points"] == 4  # the continuation front (--quick)
     names = [c["name"] for c in data["checks"]]
     assert names == ["power balance", "path independence", "statics"]  # --quick: no MuJoCo
     assert all(c["value"] <= c["tolerance"] for c in data["checks"])
