@@ -285,7 +285,12 @@ def test_report_html(out_dir):
 def test_run_json(out_dir):
     data = json.loads((out_dir / "run.json").read_text())
     assert data["command"] == "parapath delta"
-    assert data["settings"] == {"seed": 0, "method": "hybrid", **QUICK_SETTINGS}
+    assert data["settings"] == {
+        "seed": 0,
+        "method": "hybrid",
+        "pareto_method": "continuation",
+        **QUICK_SETTINGS,
+    }
     assert [c["folder"] for c in data["cases"]] == [case_folder(w) for w in STUDY_WEIGHTS]
     for c in data["cases"]:
         kept = c["kept"]
