@@ -106,10 +106,17 @@ def build_parser() -> argparse.ArgumentParser:
     force_opt(sp)
     sp.set_defaults(func=_cmd_optimize)
 
-    sp = sub.add_parser("pareto", help="energy-time front of a TOML config (NSGA-II)")
+    sp = sub.add_parser("pareto", help="energy-time front of a TOML config")
     sp.add_argument("config", metavar="CONFIG.toml")
     sp.add_argument("--out", metavar="DIR")
     sp.add_argument("--seed", type=_count)
+    sp.add_argument(
+        "--method",
+        choices=("continuation", "nsga2"),
+        default="continuation",
+        help="epsilon-constraint continuation in T (default) or NSGA-II",
+    )
+    sp.add_argument("--points", type=_count, default=12, help="travel times (continuation)")
     sp.add_argument("--pop", type=_count, default=60)
     sp.add_argument("--generations", type=_count, default=80)
     sp.add_argument("--quiet", action="store_true")

@@ -147,16 +147,23 @@ def _cmd_pareto(args: argparse.Namespace) -> int:
     seed = cfg.seed if args.seed is None else args.seed
     front = pareto(
         problem,
+        method=args.method,
         seed=seed,
+        n_points=args.points,
         pop_size=args.pop,
         generations=args.generations,
         progress=_interactive(args),
     )
     check_not_interrupted()
     if len(front.energy) == 0:
+        more = (
+            f"raise --pop (now {args.pop}) and --generations (now {args.generations})"
+            if args.method == "nsga2"
+            else "check the time bounds"
+        )
         raise _Infeasible(
-            "NSGA-II found no feasible design (nothing was written): relax the limits in the "
-            f"config or raise --pop (now {args.pop}) and --generations (now {args.generations})"
+            f"{args.method} found no feasible design (nothing was written): relax the limits "
+            f"in the config or {more}"
         )
     import csv
 
@@ -181,6 +188,7 @@ def _cmd_pareto(args: argparse.Namespace) -> int:
                 "time_s": front.time,
                 "x": front.x,
                 "seed": seed,
+                "first_order_optimality": front.first_order_optimality,
                 "settings": front.settings,
                 "versions": front.versions,
             },

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-import inspect
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -13,6 +12,7 @@ import numpy as np
 from ..core.errors import ParapathInputError
 from ..core.validation import LIMITS, check_budget, check_int, check_options, check_seed
 from .base import (
+    BudgetExhausted,
     EvaluationCounter,
     History,
     OptimizationProblem,
@@ -22,26 +22,44 @@ from .base import (
     is_feasible,
     package_versions,
 )
+from .front import continuation_front, takes_smoothing
 from .gaot import GaotSettings
 from .global_search import run_gaot, run_pymoo
 from .local import LocalSettings, kkt_residual, slsqp_refine
 
-__all__ = ["METHODS", "Method", "ParetoResult", "minimize", "pareto"]
+__all__ = ["METHODS", "PARETO_METHODS", "Method", "ParetoResult", "minimize", "pareto"]
 
 Method = Literal["hybrid", "gaot", "gaot_plus", "ga", "de", "cmaes", "slsqp"]
 #: Every method :func:`minimize` accepts.
 METHODS: tuple[str, ...] = ("hybrid", "gaot", "gaot_plus", "ga", "de", "cmaes", "slsqp")
 
 #: Smoothing continuation of the local phase: (relative smoothing, SLSQP iterations).
-#: First-order optimality below which the local phase stops after its schedule, and the
-#: most extra SLSQP iterations it may spend to get there.
-KKT_TOL = 3e-3
-MAX_EXTRA_ITER = 100
+SMOOTHING_SCHEDULE: tuple[tuple[float, int], ...] = ((3e-2, 25), (3e-3, 25))
+#: The local phase's stopping rule: after its schedule it polishes at the final smoothing
+#: (central differences when the problem has no exact derivatives) with SLSQP runs of up to
+#: POLISH_ITER iterations (one long run: a restart loses SLSQP's quasi-Newton Hessian;
+#: measured at n_ctrl 32, three runs of 100 ended at KKT 3e-3, one run converged in 456)
+#: until the first-order optimality (KKT residual) is <= KKT_TOL, or a run no longer lowers
+#: f by more than STALL_FTOL (relative: the derivatives' noise floor), or MAX_EXTRA_ITER
+#: iterations are spent. "converged" in the message means the first case.
+#: A polish run also stops when f has not decreased by more than STALL_FTOL (relative) in
+#: STALL_WINDOW iterations (measured: minimum time under torque limits at n_ctrl 8 spent
+#: 30,000 evaluations in 100 iterations at a constant f).
+KKT_TOL = 1e-6
+STALL_WINDOW = 50
+POLISH_ITER = 600
+MAX_EXTRA_ITER = 1200
+STALL_FTOL = 1e-12
 #: Relative margin by which another design must beat the local phase's end point (a KKT
 #: point of the smoothed problem) to be returned instead: above finite-difference noise and
 #: the smoothing bias (~1e-5), far below the accuracy that matters (0.1 %).
 END_MARGIN = 1e-4
-SMOOTHING_SCHEDULE: tuple[tuple[float, int], ...] = ((3e-2, 25), (3e-3, 25))
+#: Automatic refinement of the spline (a problem whose ``auto_refine`` is true, option
+#: ``refine = "auto"``): the span count doubles (nested spaces: knot insertion carries the
+#: design over exactly) while f improves by more than REFINE_RTOL (relative), up to
+#: MAX_AUTO_N_CTRL control points.
+REFINE_RTOL = 1e-4
+MAX_AUTO_N_CTRL = 36
 #: Most rounds of the continuous-time refinement (each adds the dense hotspots and runs
 #: the local phase again).
 MAX_REFINE_ROUNDS = 8
@@ -162,6 +180,11 @@ def minimize(
             if not stopped:
                 x, message, kkt = _continuous_time(counter, x, message, kkt, settings, opts)
                 stopped = counter.stop_requested
+            if not stopped:
+                problem, x, message, kkt = _refine(
+                    counter, problem, x, message, kkt, settings, opts
+                )
+                stopped = counter.stop_requested
         except KeyboardInterrupt:
             x = counter.best_x if counter.best_x is not None else problem.x_guess
             settings, message, stopped, kkt = dict(opts), "interrupted", True, None
@@ -239,47 +262,198 @@ def _continuous_time(
     return x, message, kkt
 
 
+def _refinement_ladder(problem: Any, opts: dict[str, Any]) -> tuple[tuple[int, ...], bool]:
+    """The control-point counts to refine through, and whether to stop on no improvement."""
+    choice = opts.get("refine", "auto")
+    if not hasattr(problem, "refine_design") or choice == "off":
+        return (), False
+    n = int(problem.n_ctrl)
+    if choice == "auto":
+        if not getattr(problem, "auto_refine", False):
+            return (), False
+        ladder = []
+        while 2 * (n - 4) + 4 <= MAX_AUTO_N_CTRL:
+            n = 2 * (n - 4) + 4  # twice the spans: the coarse knots stay knots
+            ladder.append(n)
+        return tuple(ladder), True
+    return tuple(c for c in choice if c > n), False
+
+
+def _refine(
+    counter: EvaluationCounter,
+    given: Any,
+    x: np.ndarray,
+    message: str,
+    kkt: float | None,
+    settings: dict[str, Any],
+    opts: dict[str, Any],
+) -> tuple[Any, np.ndarray, str, float | None]:
+    """Solve again with more control points, each from the coarser optimum carried over.
+
+    ``given`` is the problem :func:`minimize` was given (it decides the ladder);
+    ``counter.problem`` the one solved last (with the continuous-time constraint points,
+    which the finer levels keep). Returns the problem of the returned design (the finest
+    level solved), its design, message and first-order optimality. Each level runs the local
+    phase at the final smoothing from the carried-over design, then the continuous-time
+    check.
+    """
+    problem = counter.problem
+    ladder, until_flat = _refinement_ladder(given, opts)
+    if not ladder:
+        return problem, x, message, kkt
+    schedule = tuple(tuple(s) for s in opts.get("smoothing", SMOOTHING_SCHEDULE))
+    final_stage = ((schedule[-1][0], 25),) if schedule else ((0.0, 25),)
+    f_prev = float(problem.evaluate(np.atleast_2d(x)).f[0])
+    levels = [_level(problem, f_prev, kkt, counter)]
+    settings["refinement"] = {
+        "rule": (
+            f"span count doubled while f improves by more than {REFINE_RTOL:g} (relative)"
+            if until_flat
+            else "the given control-point counts"
+        ),
+        "levels": levels,
+    }
+    base_settings = settings.get("local")
+    for n_ctrl in ladder:
+        if counter.stop_requested or counter.remaining <= 0:
+            break
+        fine, x_fine = problem.refine_design(x, n_ctrl)  # type: ignore[attr-defined]
+        counter.switch_problem(fine)
+        counter.phase = f"n_ctrl {n_ctrl}"
+        level_settings: dict[str, Any] = {}
+        x_new, msg_new, kkt_new = _local(counter, x_fine, final_stage, level_settings)
+        x_new, msg_new, kkt_new = _continuous_time(
+            counter, x_new, msg_new, kkt_new, level_settings, opts
+        )
+        f_new = float(fine.evaluate(np.atleast_2d(x_new)).f[0])
+        levels.append(_level(fine, f_new, kkt_new, counter))
+        problem, x, message, kkt = fine, x_new, msg_new, kkt_new
+        improved = f_new < f_prev - REFINE_RTOL * abs(f_prev)
+        f_prev = min(f_prev, f_new)
+        if until_flat and not improved:
+            break
+    if base_settings is not None:
+        settings["local"] = base_settings
+    message = f"{message}; refined to n_ctrl = {problem.n_ctrl}"  # type: ignore[attr-defined]
+    return problem, x, message, kkt
+
+
+def _level(problem: Any, f: float, kkt: float | None, counter: EvaluationCounter) -> dict:
+    return {
+        "n_ctrl": int(problem.n_ctrl),
+        "n_var": int(problem.n_var),
+        "f": f,
+        "first_order_optimality": kkt,
+        "n_evaluations": counter.n_evaluations,
+    }
+
+
 def _local(
     counter: EvaluationCounter, x0: np.ndarray, schedule, settings: dict[str, Any]
 ) -> tuple[np.ndarray, str, float | None]:
-    """SLSQP with the smoothing continuation; keeps the exact best of start and end."""
+    """SLSQP with the smoothing continuation and the stopping rule of KKT_TOL; keeps the
+    exact best of start and end."""
     counter.phase = "local"
     problem = counter.problem
-    x = x0
-    message, kkt = "", None
     smooth_ok = _supports_smoothing(problem)
     stages = list(schedule if smooth_ok else ((0.0, sum(i for _, i in schedule)),))
-    extra = 0
-    last_smoothing = 0.0
-    while stages:
-        rel, iters = stages.pop(0)
+    x, message, kkt, last_smoothing = x0, "", None, 0.0
+    for rel, iters in stages:
         last_smoothing = float(rel)
-        st = LocalSettings(max_iter=int(iters))
-        counter.smoothing = float(rel)
-        try:
-            out = slsqp_refine(counter, x, st)
-        finally:
-            counter.smoothing = 0.0
-        x, message, kkt = out.x, out.message, out.first_order_optimality
+        x, message, kkt, _ = _slsqp_stage(counter, x, rel, LocalSettings(max_iter=int(iters)))
         if counter.stop_requested or counter.remaining <= 0:
             break
-        # Not yet first-order optimal after the schedule: keep refining at the final
-        # smoothing, in blocks, up to MAX_EXTRA_ITER more iterations.
-        if not stages and kkt is not None and kkt > KKT_TOL and extra < MAX_EXTRA_ITER:
-            stages.append((rel, 25))
-            extra += 25
+    extra = 0
+    stop_reason = ""
+    polish = LocalSettings(
+        max_iter=POLISH_ITER, fd_scheme="central", ftol=1e-14, stall_window=STALL_WINDOW
+    )
+    while not (counter.stop_requested or counter.remaining <= 0):
+        if kkt is not None and kkt <= KKT_TOL:
+            break
+        if extra >= MAX_EXTRA_ITER:
+            stop_reason = f"polish iteration limit ({MAX_EXTRA_ITER}) reached"
+            break
+        f_before = _stage_f(counter, x, last_smoothing)
+        x, message, kkt, n_iter = _slsqp_stage(counter, x, last_smoothing, polish)
+        extra += n_iter
+        f_after = _stage_f(counter, x, last_smoothing)
+        if (
+            kkt is not None
+            and kkt > KKT_TOL
+            and not (f_after < f_before - STALL_FTOL * max(abs(f_before), 1e-300))
+        ):
+            stop_reason = (
+                f"SLSQP no longer lowers f (by more than {STALL_FTOL:g} relative in "
+                "a polish run): the noise floor of the derivatives"
+            )
+            break
+    message = _stop_message(counter, message, kkt, stop_reason)
+    exact = counter.exact_derivatives()
     settings["local"] = {
         "method": "SLSQP",
-        "finite_differences": "forward for the iterations, central for the KKT check; batched",
+        "derivatives": (
+            "exact (the problem's objective_gradient and constraint_jacobian)"
+            if exact
+            else "batched finite differences: forward in the schedule, central in the polish "
+            "and the KKT check"
+        ),
         "smoothing_schedule": [list(s) for s in schedule] if smooth_ok else "none",
         "kkt_tolerance": KKT_TOL,
         "extra_iterations": extra,
     }
-    # Choose among the end, the start and the best exactly evaluated iterate, by exact,
-    # feasibility-first comparison (feasible within FEASIBILITY_TOL: an optimum on an
-    # active constraint violates it by round-off). The KKT figure belongs to the end point.
-    # The end point is kept unless another candidate is better by more than END_MARGIN
-    # (relative): points met on the way can be lower by noise or smoothing bias.
+    return _choose_end(counter, x0, x, message, kkt, last_smoothing)
+
+
+def _slsqp_stage(counter: EvaluationCounter, x: np.ndarray, rel: float, st: LocalSettings):
+    """One SLSQP run at a relative smoothing: (x, message, KKT residual, iterations)."""
+    counter.smoothing = float(rel)
+    try:
+        out = slsqp_refine(counter, x, st)
+    finally:
+        counter.smoothing = 0.0
+    return out.x, out.message, out.first_order_optimality, out.n_iter
+
+
+def _stage_f(counter: EvaluationCounter, x: np.ndarray, rel: float) -> float:
+    """The cost SLSQP minimises (smoothed by ``rel``) at x (one evaluation, counted)."""
+    counter.smoothing = float(rel)
+    try:
+        return float(counter.evaluate(x[None, :]).f[0])
+    except BudgetExhausted:
+        return float("nan")
+    finally:
+        counter.smoothing = 0.0
+
+
+def _stop_message(counter: EvaluationCounter, slsqp: str, kkt: float | None, why: str) -> str:
+    """Why the local phase stopped: converged (KKT <= KKT_TOL) or the reason it did not."""
+    if counter.stop_requested:
+        return slsqp or "stopped by callback"
+    if kkt is None:
+        return f"{slsqp}; first-order optimality not computed (evaluation budget exhausted)"
+    if kkt <= KKT_TOL:
+        return f"converged: first-order optimality {kkt:.1e} <= {KKT_TOL:g} (SLSQP: {slsqp})"
+    why = why or "evaluation budget exhausted"
+    return f"not converged: first-order optimality {kkt:.1e} > {KKT_TOL:g}; {why} (SLSQP: {slsqp})"
+
+
+def _choose_end(
+    counter: EvaluationCounter,
+    x0: np.ndarray,
+    x: np.ndarray,
+    message: str,
+    kkt: float | None,
+    last_smoothing: float,
+) -> tuple[np.ndarray, str, float | None]:
+    """The end point unless the start or the best exactly evaluated design beats it.
+
+    Compared by an exact, feasibility-first evaluation (feasible within FEASIBILITY_TOL: an
+    optimum on an active constraint violates it by round-off). The end point is kept unless
+    another candidate is better by more than END_MARGIN (relative): points met on the way
+    can be lower by noise or smoothing bias. The KKT figure is that of the point returned.
+    """
+    problem = counter.problem
     cands = [x, x0] + ([counter.best_x] if counter.best_x is not None else [])
     ev = problem.evaluate(np.vstack(cands))
     i = best_index(ev.f, ev.cv)
@@ -288,21 +462,20 @@ def _local(
     ) <= float(ev.f[i]) + END_MARGIN * abs(float(ev.f[i]))
     if keep_end or np.array_equal(cands[i], x):
         return x, message, kkt
-    # Another point is better: report the first-order optimality where we stop.
     counter.smoothing = last_smoothing
     try:
         kkt = kkt_residual(counter, cands[i])
+    except BudgetExhausted:
+        kkt = None
     finally:
         counter.smoothing = 0.0
-    return cands[i], message, kkt
+    note = "a design met on the way is better than the end point and is returned"
+    return cands[i], f"{message}; {note}", kkt
 
 
 def _supports_smoothing(problem: Any) -> bool:
     """Whether the problem's ``evaluate`` takes a ``smoothing`` keyword (no evaluation)."""
-    try:
-        return "smoothing" in inspect.signature(problem.evaluate).parameters
-    except (TypeError, ValueError):
-        return False
+    return takes_smoothing(problem)
 
 
 def _run(counter: EvaluationCounter, method: str, seed: int, opts: dict[str, Any]):
@@ -365,6 +538,9 @@ class ParetoResult:
     seed : int
     settings : dict
     versions : dict
+    first_order_optimality : ndarray (n,) or None
+        Continuation: the KKT residual of each point's fixed-T problem (NaN if not
+        computed); None for NSGA-II.
     """
 
     x: np.ndarray
@@ -377,6 +553,7 @@ class ParetoResult:
     history: History
     versions: dict[str, str] = field(default_factory=package_versions)
     problem: Any = None
+    first_order_optimality: np.ndarray | None = None
 
     def distance(self, energy: float, time: float) -> float:
         """Normalised distance of a point (E, T) to the front's piecewise-linear hull.
@@ -472,29 +649,44 @@ def _dense_front(
     }
 
 
+#: Fronts :func:`pareto` computes: epsilon-constraint continuation in T (default), NSGA-II.
+PARETO_METHODS: tuple[str, ...] = ("continuation", "nsga2")
+
+
 @one_blas_thread()
 def pareto(
     problem: OptimizationProblem,
     *,
+    method: Literal["continuation", "nsga2"] = "continuation",
     seed: int = 0,
+    n_points: int = 12,
     pop_size: int = 60,
     generations: int = 80,
     seeds_x: np.ndarray | None = None,
     progress: bool = False,
     callback: Callable[[Progress], bool | None] | None = None,
 ) -> ParetoResult:
-    """The energy-time trade-off by NSGA-II (pymoo) under the problem's constraints.
+    """The energy-time trade-off under the problem's constraints.
 
     Parameters
     ----------
     problem : OptimizationProblem
-        Its ``evaluate`` must return ``energy`` and ``time``.
+        Its ``evaluate`` must return ``energy`` and ``time``; ``continuation`` also needs
+        ``with_weights`` (``TrajectoryProblem`` has it).
+    method : {"continuation", "nsga2"}
+        ``continuation`` (default): the minimum-time and minimum-energy designs, then the
+        energy minimised at ``n_points`` travel times between them, each solve warm-started
+        from its neighbour (:mod:`parapath.optimizers.front`); every point is a KKT point
+        of the fixed-T problem (``ParetoResult.first_order_optimality``). ``nsga2``:
+        pymoo's NSGA-II (``pop_size`` x ``generations``).
     seed : int
+    n_points : int
+        Travel times of the continuation (2 to 200; both ends included).
     pop_size, generations : int
         NSGA-II settings (pop 60 x 80 generations by default).
     seeds_x : ndarray (k, n_var), optional
-        Designs placed in the initial population after the problem's starts (e.g. the
-        weighted optima), so the front is sure to contain points at least as good.
+        Extra starting designs (e.g. the weighted optima): NSGA-II's initial population,
+        or extra starts of the continuation at the T nearest to theirs.
 
     Returns
     -------
@@ -502,11 +694,18 @@ def pareto(
         The feasible non-dominated set, sorted by time.
     """
     _check_problem(problem, "pareto")
+    if not isinstance(method, str) or method not in PARETO_METHODS:
+        raise ParapathInputError(
+            f"pareto method = {method!r} is not known; use one of: {', '.join(PARETO_METHODS)}"
+        )
     seed = check_seed(seed)  # parapath.core.validation: one-line errors with the ranges
     pop_size = check_int("pop_size", pop_size, *_bounds("pop_size"))
     generations = check_int("generations", generations, *_bounds("generations"))
+    n_points = check_int("n_points", n_points, 2, 200, "each point is one local solve")
     if seeds_x is not None:
         seeds_x = _check_seeds_x(problem, seeds_x)
+    if method == "continuation":
+        return _continuation_pareto(problem, seed, n_points, seeds_x, progress, callback)
     with _progress_display(progress, "pareto") as show:
         counter = EvaluationCounter(problem, callback=callback, on_record=show)
         counter.phase = "nsga2"
@@ -548,4 +747,58 @@ def pareto(
         history=counter.history(),
         versions=package_versions(),
         problem=problem,
+    )
+
+
+def _continuation_pareto(
+    problem: OptimizationProblem,
+    seed: int,
+    n_points: int,
+    seeds_x: np.ndarray | None,
+    progress: bool,
+    callback: Callable[[Progress], bool | None] | None,
+) -> ParetoResult:
+    """:func:`pareto` by epsilon-constraint continuation (``front.continuation_front``)."""
+    with _progress_display(progress, "pareto") as show:
+
+        def both(info: Progress) -> bool | None:
+            if show is not None:
+                show(info)
+            return None if callback is None else callback(info)
+
+        xs, kkts, probs, record, counter = continuation_front(
+            problem, seed=seed, n_points=n_points, seeds_x=seeds_x, callback=both
+        )
+    energy, time, passed = [], [], []
+    for x, prob in zip(xs, probs, strict=True):
+        ev = prob.evaluate(np.atleast_2d(x))
+        dense = prob.dense_check(x) if hasattr(prob, "dense_check") else None
+        energy.append(float(ev.energy[0]) if dense is None else float(dense.energy))
+        time.append(float(ev.time[0]))
+        passed.append(bool(ev.cv[0] <= 1e-9) if dense is None else bool(dense.passed))
+    e, t = np.array(energy), np.array(time)
+    ok = np.array(passed, dtype=bool)
+    keep = np.zeros(len(xs), bool)
+    if ok.any():
+        idx = np.flatnonzero(ok)
+        keep[idx] = non_dominated(e[idx], t[idx])
+    order = [i for i in np.argsort(t, kind="stable") if keep[i]]
+    record["rejected"] = {
+        "dense_check_failed": int((~ok).sum()),
+        "dominated": int((ok & ~keep).sum()),
+    }
+    return ParetoResult(
+        x=np.array([xs[i] for i in order]).reshape(-1, problem.n_var),
+        energy=e[order],
+        time=t[order],
+        n_evaluations=counter.n_evaluations,
+        wall_time=counter.wall_time,
+        seed=int(seed),
+        settings=record,
+        history=counter.history(),
+        versions=package_versions(),
+        problem=problem,
+        first_order_optimality=np.array(
+            [np.nan if kkts[i] is None else kkts[i] for i in order], dtype=float
+        ),
     )

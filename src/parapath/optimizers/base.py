@@ -1,13 +1,16 @@
 """What every optimizer shares: the problem protocol, evaluation bookkeeping, the Result.
 
 The algorithms never import the robot: they see a problem only through
-:class:`OptimizationProblem` (bounds, a guess and a batched ``evaluate``).
+:class:`OptimizationProblem` (bounds, a guess and a batched ``evaluate``), and, where the
+problem has them, its exact derivatives (:class:`DifferentiableProblem`,
+:func:`has_exact_derivatives`).
 """
 
 from __future__ import annotations
 
 import functools
 import importlib.metadata
+import inspect
 import platform
 import time
 from collections.abc import Callable
@@ -21,6 +24,7 @@ __all__ = [
     "STALL_GENERATIONS",
     "STALL_RTOL",
     "BudgetExhausted",
+    "DifferentiableProblem",
     "EvaluationCounter",
     "EvaluationLike",
     "History",
@@ -31,6 +35,7 @@ __all__ = [
     "better",
     "feasibility_first_fitness",
     "feasibility_first_order",
+    "has_exact_derivatives",
     "is_feasible",
     "package_versions",
     "ranking_violation",
@@ -61,7 +66,12 @@ class EvaluationLike(Protocol):
 
 
 class OptimizationProblem(Protocol):
-    """The interface the optimizers need (see parapath.problem.TrajectoryProblem)."""
+    """The interface the optimizers need (see parapath.problem.TrajectoryProblem).
+
+    Optional: the exact derivatives of :class:`DifferentiableProblem` (``objective_gradient``,
+    ``constraint_jacobian``, ``has_exact_derivatives``); test with
+    :func:`has_exact_derivatives` before using them.
+    """
 
     @property
     def n_var(self) -> int: ...
@@ -76,6 +86,61 @@ class OptimizationProblem(Protocol):
     def x_guess(self) -> np.ndarray: ...
 
     def evaluate(self, x: np.ndarray, *, sample_constraints: bool = False) -> EvaluationLike: ...
+
+
+class DifferentiableProblem(OptimizationProblem, Protocol):
+    """A problem with exact derivatives of its cost and per-sample constraints
+    (``docs/optimizers.md``, "Derivatives").
+
+    ``smoothing`` has the meaning of ``evaluate``'s (relative smoothing of the energy's
+    |.| and max(., 0); 0: exact, whose derivative holds almost everywhere).
+    """
+
+    @property
+    def has_exact_derivatives(self) -> bool: ...
+
+    def objective_gradient(
+        self, x: np.ndarray, *, smoothing: float = 0.0
+    ) -> tuple[float, np.ndarray]:
+        """The cost f and its gradient (n_var,) at one design x (n_var,)."""
+        ...
+
+    def constraint_jacobian(
+        self, x: np.ndarray, *, smoothing: float = 0.0
+    ) -> tuple[np.ndarray, Any]:
+        """The per-sample constraints g (n_g,) (``evaluate(..., sample_constraints=True).g``)
+        and their Jacobian, a ``scipy.sparse.csr_matrix`` (n_g, n_var), at one design x."""
+        ...
+
+
+def has_exact_derivatives(problem: Any) -> bool:
+    """Whether ``problem`` is a :class:`DifferentiableProblem` that says its derivatives
+    are exact (else an optimizer falls back to finite differences of ``evaluate``)."""
+    return bool(getattr(problem, "has_exact_derivatives", False)) and all(
+        callable(getattr(problem, name, None))
+        for name in ("objective_gradient", "constraint_jacobian")
+    )
+
+
+def _takes_smoothing(fn: Any) -> bool:
+    try:
+        return "smoothing" in inspect.signature(fn).parameters
+    except (TypeError, ValueError):
+        return False
+
+
+#: Fewest design variables at which the local phase uses a problem's exact derivatives
+#: instead of batched finite differences. Chosen by measurement (CPU per gradient of f and
+#: of every per-sample constraint, paper example, 2026-12-21, wt24a's structured
+#: derivatives): n_var 13: forward differences 1.6 ms, central 0.9 ms, exact 19 ms; n_var
+#: 37: 4.3 / 11 / 27 ms; n_var 85: 18 / 35 / 32 ms. Below this the differences are
+#: cheaper and converge as far (KKT <= 1e-6 with the central-difference polish).
+EXACT_DERIVATIVES_MIN_VARS = 64
+
+
+#: Evaluations one call of ``objective_gradient`` or ``constraint_jacobian`` counts for in
+#: ``n_evaluations`` and the budget.
+DERIVATIVE_CALL_COST = 1
 
 
 #: Aggregate violation below which a design counts as feasible. Normalised violations are
@@ -299,11 +364,43 @@ class EvaluationCounter:
 
     def switch_problem(self, problem: OptimizationProblem) -> None:
         """Evaluate another problem from now on (same design vector, e.g. with more
-        constraint points); the best-so-far restarts, the count and history go on."""
+        constraint points, or more control points); the best-so-far restarts, the count
+        and history go on."""
         self.problem = problem
+        self._lower = np.asarray(problem.lower, dtype=float)
+        self._upper = np.asarray(problem.upper, dtype=float)
         self.best_x = None
         self.best_f = np.inf
         self.best_cv = np.inf
+
+    def exact_derivatives(self) -> bool:
+        """Whether the local phase uses the problem's exact derivatives (it has them, at the
+        current smoothing, and has at least ``EXACT_DERIVATIVES_MIN_VARS`` variables)."""
+        p = self.problem
+        if not has_exact_derivatives(p) or int(p.n_var) < EXACT_DERIVATIVES_MIN_VARS:
+            return False
+        if self.smoothing <= 0.0:
+            return True
+        return _takes_smoothing(p.objective_gradient) and _takes_smoothing(  # type: ignore[attr-defined]
+            p.constraint_jacobian  # type: ignore[attr-defined]
+        )
+
+    def derivatives(self, x: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
+        """Exact f, grad f (n_var,), g (n_g,) and its Jacobian (n_g, n_var, dense) at x.
+
+        Counts ``2 * DERIVATIVE_CALL_COST`` evaluations against the budget. The best-so-far
+        is not updated (the caller compares its end points by :meth:`evaluate`).
+        """
+        x = np.asarray(x, dtype=float)
+        if self.budget is not None and self.n_evaluations + 2 * DERIVATIVE_CALL_COST > self.budget:
+            raise BudgetExhausted
+        p: Any = self.problem
+        kw = {"smoothing": self.smoothing} if self.smoothing > 0.0 else {}
+        f, grad = p.objective_gradient(x, **kw)
+        g, jac = p.constraint_jacobian(x, **kw)
+        self.n_evaluations += 2 * DERIVATIVE_CALL_COST
+        jac = jac.toarray() if hasattr(jac, "toarray") else np.asarray(jac, dtype=float)
+        return float(f), np.asarray(grad, dtype=float), np.asarray(g, dtype=float), jac
 
     @property
     def remaining(self) -> float:

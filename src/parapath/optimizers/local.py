@@ -1,8 +1,10 @@
-"""Gradient-based local refinement: SLSQP with batched finite differences, and KKT checks.
+"""Gradient-based local refinement: SLSQP with exact or finite-difference derivatives, KKT.
 
-One gradient costs one batched evaluation of n + 1 design vectors (forward differences of
-the cost and of every per-sample constraint at once); the final KKT check uses central
-differences (2 n + 1 vectors).
+With a problem that has exact derivatives (``has_exact_derivatives``, ``objective_gradient``,
+``constraint_jacobian``), SLSQP and the KKT check use them. Otherwise one gradient costs one
+batched evaluation of n + 1 design vectors (forward differences of the cost and of every
+per-sample constraint at once) or 2 n + 1 (central differences, the final polish and the
+KKT check).
 """
 
 from __future__ import annotations
@@ -35,6 +37,10 @@ class LocalSettings:
         final KKT check always uses central differences.
     active_tol : float
         A normalised constraint g > -active_tol counts as active in the KKT check.
+    stall_window : int or None
+        Stop the run when the cost SLSQP minimises has not decreased by more than
+        ``stall_rtol`` (relative) over this many iterations (None: never).
+    stall_rtol : float
     """
 
     max_iter: int = 100
@@ -42,6 +48,8 @@ class LocalSettings:
     fd_step: float = 1e-6
     fd_scheme: Literal["forward", "central"] = "forward"
     active_tol: float = 1e-6
+    stall_window: int | None = None
+    stall_rtol: float = 1e-12
 
     def __post_init__(self) -> None:
         if self.max_iter < 1:
@@ -55,7 +63,13 @@ class LocalSettings:
 
 
 class _Model:
-    """Cached cost, constraints and their central-difference derivatives at points x."""
+    """Cached cost, constraints and their derivatives at points x.
+
+    Derivatives are the problem's exact ones (``objective_gradient``,
+    ``constraint_jacobian``) where it has them at the counter's smoothing
+    (:meth:`EvaluationCounter.exact_derivatives`), else batched finite differences
+    (forward or central) of ``evaluate``.
+    """
 
     def __init__(
         self, counter: EvaluationCounter, h: float, central: bool, eager: bool = False
@@ -64,6 +78,7 @@ class _Model:
         self.h = h
         self.central = central
         self.eager = eager
+        self.exact = counter.exact_derivatives()
         self._key: bytes | None = None
         self._val: tuple[float, np.ndarray] | None = None
         self._dkey: bytes | None = None
@@ -74,7 +89,7 @@ class _Model:
         self.last_x = np.array(x, dtype=float)
         key = x.tobytes()
         if key != self._key:
-            if self.eager:
+            if self.eager or self.exact:
                 # SLSQP nearly always asks for the gradient where it asked for the value:
                 # one batched stencil is cheaper than a single row followed by the stencil.
                 self.derivatives(x)
@@ -86,6 +101,11 @@ class _Model:
     def derivatives(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         key = x.tobytes()
         if key != self._dkey:
+            if self.exact:
+                f0, grad, g0, jac = self.counter.derivatives(x)
+                self._dkey, self._der = key, (grad, jac)
+                self._key, self._val = key, (f0, g0)
+                return self._der
             n = x.size
             steps = self.h * np.eye(n)
             parts = [x[None, :], x + steps] + ([x - steps] if self.central else [])
@@ -134,6 +154,10 @@ def first_order_optimality(
     return float(np.max(np.abs(res)) / max(1.0, float(np.max(np.abs(grad)))))
 
 
+class _Stalled(Exception):
+    """Raised in SLSQP's callback when the run stalls (LocalSettings.stall_window)."""
+
+
 @dataclass(frozen=True)
 class LocalOutcome:
     """What the refinement returns."""
@@ -162,15 +186,22 @@ def slsqp_refine(
     model = _Model(counter, st.fd_step, central=st.fd_scheme == "central", eager=True)
     x0 = np.clip(np.asarray(x0, dtype=float), lower, upper)
     n_iter = 0
+    f_hist: list[float] = []
 
     def cb(xk: np.ndarray) -> None:
         nonlocal n_iter
         n_iter += 1
+        f_hist.append(model.values(np.asarray(xk, dtype=float))[0])
         # The history, the progress display and the best-so-far (returned on Ctrl-C) stay
         # in exact terms: smoothed evaluations carry the exact cost (Evaluation.f_exact).
         counter.record()
         if counter.stop_requested:
             raise StopIteration
+        w = st.stall_window
+        if w is not None and len(f_hist) > w:
+            ref = f_hist[-1 - w]
+            if not f_hist[-1] < ref - st.stall_rtol * max(abs(ref), 1e-300):
+                raise _Stalled
 
     message = ""
     success = False
@@ -199,6 +230,11 @@ def slsqp_refine(
         message = "evaluation budget exhausted"
     except StopIteration:
         message = "stopped by callback"
+    except _Stalled:
+        message = (
+            f"stalled: f decreased by at most {st.stall_rtol:g} (relative) in "
+            f"{st.stall_window} iterations"
+        )
     if x_end is x0 and model.last_x is not None:
         x_end = model.last_x
     return LocalOutcome(x_end, n_iter, success, message, kkt_residual(counter, x_end, st))
@@ -209,14 +245,14 @@ def kkt_residual(
 ) -> float | None:
     """First-order optimality at x, by central differences through ``counter``.
 
-    Uses the counter's current smoothing. None if the budget cannot pay for the 2 n + 1
-    evaluations.
+    Uses the counter's current smoothing, and the problem's exact derivatives where it has
+    them. None if the budget cannot pay for the 2 n + 1 evaluations of the differences.
     """
     st = settings or LocalSettings()
-    if counter.remaining < 2 * x.size + 1:
+    check = _Model(counter, st.fd_step, central=True)
+    if not check.exact and counter.remaining < 2 * x.size + 1:
         return None
     lower, upper = np.asarray(counter.problem.lower), np.asarray(counter.problem.upper)
-    check = _Model(counter, st.fd_step, central=True)
     grad, jac = check.derivatives(x)
     _, g = check.values(x)
     return first_order_optimality(grad, g, jac, x, lower, upper, st.active_tol)

@@ -30,8 +30,8 @@ from ..core.validation import (
     check_weights,
 )
 from ..robots.base import RobotModel
-from ..trajectory import DEGREE, RestToRest, SplineTrajectory
-from . import dense, evaluation, sampling
+from ..trajectory import DEGREE, RestToRest, SplineTrajectory, refine_control_points
+from . import dense, derivatives, evaluation, sampling
 from . import task as task_checks
 from .compiled_eval import CompiledKernel, KernelChoice, choose_kernel, pack_drive
 from .dense import DenseCheck
@@ -43,7 +43,13 @@ from .path import PathLimits
 from .sampling import DEFAULT_SAMPLES_PER_SPAN, Sampling
 from .task import Task
 
-__all__ = ["TrajectoryProblem"]
+__all__ = ["DEFAULT_N_CTRL", "TIME_DOMINANT_W2", "TrajectoryProblem"]
+
+#: Control points per joint when none is given.
+DEFAULT_N_CTRL = 8
+#: A problem whose n_ctrl was not given and whose (normalised) time weight w2 is at least
+#: this lets the optimiser refine the spline itself (:attr:`TrajectoryProblem.auto_refine`).
+TIME_DOMINANT_W2 = 0.9
 
 
 @dataclass(frozen=True, eq=False)
@@ -62,8 +68,11 @@ class TrajectoryProblem:
     limits : Limits
     time_guess : float, s
         Travel time T0 of the guess trajectory (paper: 2 s).
-    n_ctrl : int
-        Control points per crank, m (>= 5, or >= 7 with zero end accelerations).
+    n_ctrl : int, optional
+        Control points per crank, m (>= 5, or >= 7 with zero end accelerations). Not given:
+        ``DEFAULT_N_CTRL`` (8), and with a time-dominant weighting (w2 >=
+        ``TIME_DOMINANT_W2``) :func:`parapath.minimize` refines the spline itself
+        (:attr:`auto_refine`, ``docs/optimizers.md``).
     n_samples : int, optional
         Uniform time samples N for the quadrature and the constraints (odd). Default:
         ``samples_per_span`` per knot span, so that the grid follows the spline when
@@ -102,7 +111,9 @@ class TrajectoryProblem:
     energy_measure: EnergyMeasure = EnergyMeasure.ABSOLUTE
     limits: Limits = field(default_factory=Limits)
     time_guess: float = 2.0
-    n_ctrl: int = 8
+    # None (the default): not given, DEFAULT_N_CTRL; __post_init__ stores the int, so the
+    # attribute is an int for every reader (hence the cast of the default).
+    n_ctrl: int = cast(int, None)
     # None (the default): the grid of samples_per_span; __post_init__ stores the int.
     n_samples: int | None = None
     zero_acceleration: bool = False
@@ -121,6 +132,7 @@ class TrajectoryProblem:
     _e0: float = field(init=False, repr=False)
     _compiled: CompiledKernel | None = field(init=False, repr=False)
     _drive: np.ndarray | None = field(init=False, repr=False)
+    _n_ctrl_default: bool = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         self._check_arguments()
@@ -160,13 +172,60 @@ class TrajectoryProblem:
         # Normalised to sum to one (dividing by the larger first: no overflow at 1e308).
         self._set("weights", check_weights(self.weights))
         self._set("guess_shape", check_guess_shape(self.guess_shape))
-        self._set("n_ctrl", sampling.check_n_ctrl_for(self.n_ctrl, self.zero_acceleration))
+        self._set("_n_ctrl_default", self.n_ctrl is None)
+        n_ctrl = DEFAULT_N_CTRL if self.n_ctrl is None else self.n_ctrl
+        self._set("n_ctrl", sampling.check_n_ctrl_for(n_ctrl, self.zero_acceleration))
         sps = sampling.check_samples_per_span(self.samples_per_span)
         self._set("samples_per_span", sps)
         self._set("n_samples", sampling.resolve_n_samples(self.n_samples, self.n_ctrl, sps))
         self._set("constraint_points", sampling.check_constraint_points(self.constraint_points))
 
     # ------------------------------------------------------------------ design vector
+
+    @property
+    def auto_refine(self) -> bool:
+        """Whether the optimiser may refine the spline itself: n_ctrl was not given and the
+        weighting is time-dominant (w2 >= ``TIME_DOMINANT_W2``)."""
+        return self._n_ctrl_default and self.weights[1] >= TIME_DOMINANT_W2
+
+    def with_weights(self, weights: tuple[float, float]) -> TrajectoryProblem:
+        """The same problem (and control-point count) with another weighting (w1, w2)."""
+        return dataclasses.replace(self, weights=weights)
+
+    def at_n_ctrl(self, n_ctrl: int) -> TrajectoryProblem:
+        """The same problem with ``n_ctrl`` control points per joint (and the default grid
+        of ``samples_per_span`` per span; the constraint points are kept)."""
+        return dataclasses.replace(self, n_ctrl=int(n_ctrl), n_samples=None)
+
+    def refine_design(self, x: np.ndarray, n_ctrl: int) -> tuple[TrajectoryProblem, np.ndarray]:
+        """The problem at ``n_ctrl`` control points and the design x carried over to it.
+
+        Knot insertion when the spline spaces are nested (the span count of ``n_ctrl`` a
+        multiple of this problem's: the same trajectory to rounding), else the least-squares
+        projection (``parapath.trajectory.refine_control_points``); T is kept.
+
+        Parameters
+        ----------
+        x : array-like (n_var,)
+        n_ctrl : int
+            At least this problem's ``n_ctrl``.
+
+        Returns
+        -------
+        (TrajectoryProblem, ndarray (n_var of the new problem,))
+        """
+        if int(n_ctrl) < self.n_ctrl:
+            raise ParapathInputError(
+                f"n_ctrl = {n_ctrl} is below the problem's {self.n_ctrl}: refinement only adds "
+                "control points"
+            )
+        fine = self.at_n_ctrl(n_ctrl)
+        x = self.check_x(x)[:1]
+        cp = self._sampling.control_points(x)[0]  # (n, m)
+        cp_fine = refine_control_points(cp, fine.n_ctrl, self.rest_to_rest.n_fixed_per_end)
+        free = fine.rest_to_rest.free_points(cp_fine).ravel()
+        x_fine = np.concatenate([free, x[0, -1:]])
+        return fine, np.clip(x_fine, fine.lower, fine.upper)
 
     @property
     def n_grid(self) -> int:
@@ -337,6 +396,29 @@ class TrajectoryProblem:
         """
         return self.evaluate(x, sample_constraints=True).g  # type: ignore[return-value]
 
+    # ------------------------------------------------------------------ derivatives
+
+    @property
+    def has_exact_derivatives(self) -> bool:
+        """:meth:`objective_gradient` and :meth:`constraint_jacobian` are exact (to
+        rounding, almost everywhere for the exact |.| and max(., 0)): the optimizers use
+        them instead of finite differences (``docs/optimizers.md``, "Derivatives")."""
+        return True
+
+    def objective_gradient(
+        self, x: np.ndarray, *, smoothing: float = 0.0
+    ) -> tuple[float, np.ndarray]:
+        """The cost f of one design (n_var,) and its gradient (n_var,) (per unit of the
+        design variables: rad or m, and s), with ``smoothing`` as in :meth:`evaluate`."""
+        return derivatives.objective_gradient(self, x, smoothing)
+
+    def constraint_jacobian(
+        self, x: np.ndarray, *, smoothing: float = 0.0
+    ) -> tuple[np.ndarray, Any]:
+        """The per-sample constraints g (n_g,) of one design (:meth:`sample_constraints`)
+        and their Jacobian, a ``scipy.sparse.csr_matrix`` (n_g, n_var)."""
+        return derivatives.constraint_jacobian(self, x, smoothing)
+
     def energy_breakdown(self, x: np.ndarray, n_samples: int | None = None) -> dict[str, Any]:
         """Where the electrical energy of one design goes (``docs/actuators.md``).
 
@@ -370,8 +452,9 @@ class TrajectoryProblem:
         """Joint-first samples q, q_dot, q_ddot, q_dddot (n, P, N [+ K]) (benchmarks)."""
         return self._sampling.states(x, n_samples, extra)
 
-    def _basis(self, n_samples: int, extra: bool) -> np.ndarray:
-        """Basis (4, N [+ K], m) of the grid and the constraint points (tests)."""
+    def _basis(self, n_samples: int, extra: bool) -> Any:
+        """Banded basis (values (4, N [+ K], 5)) of the grid and the constraint points
+        (tests)."""
         return self._sampling.basis(n_samples, extra)
 
     def _dynamics(self, x: np.ndarray, n_samples: int, singularity: bool) -> dict[str, Any]:
