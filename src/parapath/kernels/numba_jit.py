@@ -198,13 +198,16 @@ class _GuardedCache:
         return getattr(self._inner, name)
 
 
-def jit(parallel: bool = False, inline: bool = False) -> Callable[[Callable[..., Any]], Any]:
+def jit(
+    parallel: bool = False, inline: bool = False, nogil: bool = False
+) -> Callable[[Callable[..., Any]], Any]:
     """``numba.njit(cache=True, fastmath=False, error_model="numpy")``, with fallbacks.
 
     * ``error_model="numpy"``: 1 / 0 and sqrt(-1) give inf and NaN as in the numpy kernels
       (unassembled states), never an exception;
     * no ``fastmath``: the sums keep the reference's order of operations (the 1e-12 test);
     * ``inline=True``: inlined into the callers in numba's IR (the per-state bodies);
+    * ``nogil=True``: the GIL is released while the function runs (callers on threads);
     * when no cache location is writable (the package folder read-only and
       ``NUMBA_CACHE_DIR`` unusable), numba refuses ``cache=True``: the function is then
       compiled in every process (a few seconds) instead of loaded;
@@ -219,6 +222,8 @@ def jit(parallel: bool = False, inline: bool = False) -> Callable[[Callable[...,
         opts: dict[str, Any] = {"fastmath": False, "error_model": "numpy", "parallel": parallel}
         if inline:  # inlined in numba's IR: the state loops see one body, and vectorise
             opts["inline"] = "always"
+        if nogil:
+            opts["nogil"] = True
         try:
             out = _nb.njit(cache=True, **opts)(fn)
         except RuntimeError as exc:  # "cannot cache function ...: no locator available"
