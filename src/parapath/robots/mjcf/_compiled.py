@@ -11,19 +11,21 @@ the passive forces of the file (joint springs, dampers, armature) and the projec
 actuated joints, ``tau_a = tree_a + G_p^T tree_p``. With free internal motions the passive
 accelerations and ``G_p`` minimise the kinetic energy (Gauss), from the composite-rigid-body
 mass matrix. Chunks of a batch run on numba's threads (``prange``), each from the home
-assembly, as the reference's thread chunks do. The equations are those of
-``docs/mjcf.md``; the reference is :meth:`.model.MjcfModel.motion` (MuJoCo per state).
+assembly, as the reference's thread chunks do; every buffer of a chunk is allocated once
+(:class:`Work`). The equations are those of ``docs/mjcf.md``; the reference is
+:meth:`.model.MjcfModel.motion` (MuJoCo per state).
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 from ...kernels.numba_jit import jit, prange
 
-# Joint types (mujoco.mjtJoint) and equality kinds of the compiled rows.
+# Joint types (mujoco.mjtJoint).
 FREE, BALL, SLIDE, HINGE = 0, 1, 2, 3
 #: Gauss-Newton: iterations, residual tolerance (times the length scale), largest
 #: continuation step of an actuated coordinate (rad, or times the length scale): the
@@ -31,6 +33,79 @@ FREE, BALL, SLIDE, HINGE = 0, 1, 2, 3
 MAX_ITER = 40
 TOL = 1e-10
 MAX_STEP = 0.1
+
+
+class Work(NamedTuple):
+    """The buffers of one chunk of states (:func:`work`)."""
+
+    xpos: np.ndarray  # (nb, 3) body frames
+    xmat: np.ndarray  # (nb, 3, 3)
+    xq: np.ndarray  # (nb, 4) body quaternions
+    cdof: np.ndarray  # (nv, 6) motion subspaces [angular; linear at the origin]
+    res: np.ndarray  # (rows,) equality residuals
+    jac: np.ndarray  # (rows, nv) equality Jacobian
+    normal: np.ndarray  # (k, k) Newton's normal matrix (k = n_p or rows)
+    rhs: np.ndarray  # (k,)
+    step: np.ndarray  # (nv,) Newton step, predictor velocity
+    target: np.ndarray  # (n,) continuation target
+    small: np.ndarray  # (8, 4) quaternions and 3-vectors of the kinematics
+    rot: np.ndarray  # (2, 3, 3)
+    com: np.ndarray  # (nb, 3) centres of mass
+    inertia: np.ndarray  # (nb, 3, 3) inertias about them, world frame
+    cvel: np.ndarray  # (nb, 6) spatial velocities
+    cacc: np.ndarray  # (nb, 6) spatial accelerations
+    frc: np.ndarray  # (nb, 6) spatial forces
+    comp: np.ndarray  # (nb, 6, 6) composite inertias
+    mass: np.ndarray  # (nv, nv) joint-space mass matrix (internal motions)
+    chol: np.ndarray  # (n_p, n_p) factor of J_p^T J_p
+    gp: np.ndarray  # (n_p, n) velocity map
+    qvel: np.ndarray  # (nv,)
+    qacc: np.ndarray  # (nv,)
+    zero: np.ndarray  # (nv,) zeros
+    tree: np.ndarray  # (nv,) joint forces
+    gamma: np.ndarray  # (rows,) Jdot qd
+    col: np.ndarray  # (n_p + rows, n + 1) right-hand sides
+    v6: np.ndarray  # (3, 6)
+
+
+@jit()
+def work(t):  # pragma: no cover - compiled
+    """The buffers of one chunk (see :class:`Work`)."""
+    nb, nv, rows, n, npd = t.nbody, t.nv, t.rows, t.adof.shape[0], t.pdof.shape[0]
+    k = npd if rows >= npd else rows
+    return Work(
+        np.zeros((nb, 3)),
+        np.zeros((nb, 3, 3)),
+        np.zeros((nb, 4)),
+        np.zeros((nv, 6)),
+        np.zeros(rows),
+        np.zeros((rows, nv)),
+        np.zeros((k, k)),
+        np.zeros(k),
+        np.zeros(nv),
+        np.zeros(n),
+        np.zeros((8, 4)),
+        np.zeros((2, 3, 3)),
+        np.zeros((nb, 3)),
+        np.zeros((nb, 3, 3)),
+        np.zeros((nb, 6)),
+        np.zeros((nb, 6)),
+        np.zeros((nb, 6)),
+        np.zeros((nb, 6, 6)),
+        np.zeros((nv, nv)),
+        np.zeros((npd, npd)),
+        np.zeros((npd, n)),
+        np.zeros(nv),
+        np.zeros(nv),
+        np.zeros(nv),
+        np.zeros(nv),
+        np.zeros(rows),
+        np.zeros((npd + rows, n + 1)),
+        np.zeros((3, 6)),
+    )
+
+
+# ------------------------------------------------------------------ small algebra
 
 
 @jit()
@@ -67,36 +142,39 @@ def _quat2mat(q, r):  # pragma: no cover - compiled
 
 
 @jit()
-def _axis_angle(axis, angle, out):  # pragma: no cover - compiled
-    s = math.sin(0.5 * angle)
-    out[0] = math.cos(0.5 * angle)
-    out[1], out[2], out[3] = axis[0] * s, axis[1] * s, axis[2] * s
+def _set_motion(cdof, d, r, k, p):  # pragma: no cover - compiled
+    """cdof[d] = [w; p x w], w = r[:, k]: a rotation about the axis w through p."""
+    w0, w1, w2 = r[0, k], r[1, k], r[2, k]
+    cdof[d, 0], cdof[d, 1], cdof[d, 2] = w0, w1, w2
+    cdof[d, 3] = p[1] * w2 - p[2] * w1
+    cdof[d, 4] = p[2] * w0 - p[0] * w2
+    cdof[d, 5] = p[0] * w1 - p[1] * w0
 
 
 @jit()
-def _set_motion(cdof, d, w, p):  # pragma: no cover - compiled
-    """cdof[d] = [w; p x w]: a rotation about the axis w through the point p."""
-    cdof[d, 0], cdof[d, 1], cdof[d, 2] = w[0], w[1], w[2]
-    cdof[d, 3] = p[1] * w[2] - p[2] * w[1]
-    cdof[d, 4] = p[2] * w[0] - p[0] * w[2]
-    cdof[d, 5] = p[0] * w[1] - p[1] * w[0]
+def _point(xpos, xmat, b, local, out):  # pragma: no cover - compiled
+    """out = the world position of the point local (3,) of body b."""
+    for k in range(3):
+        out[k] = xpos[b, k] + (
+            xmat[b, k, 0] * local[0] + xmat[b, k, 1] * local[1] + xmat[b, k, 2] * local[2]
+        )
+
+
+# ------------------------------------------------------------------ position level
 
 
 @jit()
-def kinematics(t, qpos, xpos, xmat, cdof):  # pragma: no cover - compiled
-    """Body frames xpos (nb, 3), xmat (nb, 3, 3) and the world-origin motion subspaces
-    cdof (nv, 6) = [angular; linear at the origin] of qpos (nq,), as ``mj_kinematics``."""
-    xq = np.empty((t.nbody, 4))
+def kinematics(t, qpos, w):  # pragma: no cover - compiled
+    """Body frames w.xpos, w.xmat and motion subspaces w.cdof of qpos (nq,), by
+    ``mj_kinematics``'s rules (hinge about its anchor, slide, ball, free)."""
+    xpos, xmat, xq, cdof = w.xpos, w.xmat, w.xq, w.cdof
+    q, qloc, p, anchor = w.small[0], w.small[1], w.small[2], w.small[3]
+    r, axis = w.rot[0], w.rot[1]
     xq[0, 0], xq[0, 1], xq[0, 2], xq[0, 3] = 1.0, 0.0, 0.0, 0.0
     xpos[0] = 0.0
-    xmat[0] = np.eye(3)
-    q = np.empty(4)
-    qloc = np.empty(4)
-    r = np.empty((3, 3))
-    p = np.empty(3)
-    anchor = np.empty(3)
-    axis = np.empty(3)
-    w = np.empty(3)
+    xmat[0] = 0.0
+    for k in range(3):
+        xmat[0, k, k] = 1.0
     for b in range(1, t.nbody):
         par = t.body_parent[b]
         j0, nj = t.body_jntadr[b], t.body_jntnum[b]
@@ -111,9 +189,7 @@ def kinematics(t, qpos, xpos, xmat, cdof):  # pragma: no cover - compiled
             for k in range(3):
                 cdof[d + k] = 0.0
                 cdof[d + k, 3 + k] = 1.0
-                for i in range(3):
-                    w[i] = xmat[b, i, k]
-                _set_motion(cdof, d + 3 + k, w, xpos[b])
+                _set_motion(cdof, d + 3 + k, xmat[b], k, xpos[b])
             continue
         for k in range(3):
             p[k] = xpos[par, k] + (
@@ -127,18 +203,20 @@ def kinematics(t, qpos, xpos, xmat, cdof):  # pragma: no cover - compiled
             jp, ja = t.jnt_pos[j], t.jnt_axis[j]
             for k in range(3):
                 anchor[k] = p[k] + r[k, 0] * jp[0] + r[k, 1] * jp[1] + r[k, 2] * jp[2]
-                axis[k] = r[k, 0] * ja[0] + r[k, 1] * ja[1] + r[k, 2] * ja[2]
+                axis[k, 0] = r[k, 0] * ja[0] + r[k, 1] * ja[1] + r[k, 2] * ja[2]
             a, d, typ = t.jnt_qposadr[j], t.jnt_dofadr[j], t.jnt_type[j]
             if typ == SLIDE:
                 dq = qpos[a] - t.qpos0[a]
                 for k in range(3):
-                    p[k] += axis[k] * dq
-                cdof[d, :3] = 0.0
-                cdof[d, 3:] = axis
+                    p[k] += axis[k, 0] * dq
+                    cdof[d, k] = 0.0
+                    cdof[d, 3 + k] = axis[k, 0]
                 continue
             if typ == HINGE:
-                _axis_angle(ja, qpos[a] - t.qpos0[a], qloc)
-                _set_motion(cdof, d, axis, anchor)
+                half = 0.5 * (qpos[a] - t.qpos0[a])
+                s = math.sin(half)
+                qloc[0], qloc[1], qloc[2], qloc[3] = math.cos(half), ja[0] * s, ja[1] * s, ja[2] * s
+                _set_motion(cdof, d, axis, 0, anchor)
             else:  # BALL (the last joint of its body, tree.py)
                 for k in range(4):
                     qloc[k] = qpos[a + k]
@@ -151,21 +229,12 @@ def kinematics(t, qpos, xpos, xmat, cdof):  # pragma: no cover - compiled
                 p[k] = anchor[k] - (r[k, 0] * jp[0] + r[k, 1] * jp[1] + r[k, 2] * jp[2])
             if typ == BALL:
                 for k in range(3):
-                    for i in range(3):
-                        w[i] = r[i, k]
-                    _set_motion(cdof, d + k, w, anchor)
+                    _set_motion(cdof, d + k, r, k, anchor)
         xq[b] = q
         _normalize4(xq[b])
         _quat2mat(xq[b], xmat[b])
-        xpos[b] = p
-
-
-@jit()
-def _point(xpos, xmat, b, local, out):  # pragma: no cover - compiled
-    for k in range(3):
-        out[k] = xpos[b, k] + (
-            xmat[b, k, 0] * local[0] + xmat[b, k, 1] * local[1] + xmat[b, k, 2] * local[2]
-        )
+        for k in range(3):
+            xpos[b, k] = p[k]
 
 
 @jit()
@@ -174,29 +243,28 @@ def _add_point_jac(t, cdof, b, p, sign, jac, row):  # pragma: no cover - compile
     while b > 0:
         d0 = t.body_dofadr[b]
         for d in range(d0, d0 + t.body_dofnum[b]):
-            c = cdof[d]
-            jac[row, d] += sign * (c[3] + c[1] * p[2] - c[2] * p[1])
-            jac[row + 1, d] += sign * (c[4] + c[2] * p[0] - c[0] * p[2])
-            jac[row + 2, d] += sign * (c[5] + c[0] * p[1] - c[1] * p[0])
+            jac[row, d] += sign * (cdof[d, 3] + cdof[d, 1] * p[2] - cdof[d, 2] * p[1])
+            jac[row + 1, d] += sign * (cdof[d, 4] + cdof[d, 2] * p[0] - cdof[d, 0] * p[2])
+            jac[row + 2, d] += sign * (cdof[d, 5] + cdof[d, 0] * p[1] - cdof[d, 1] * p[0])
         b = t.body_parent[b]
 
 
 @jit()
-def constraints(t, qpos, xpos, xmat, cdof, res, jac):  # pragma: no cover - compiled
-    """Equality residuals res (rows,) and Jacobian jac (rows, nv) at the kinematics of
-    qpos: connect rows p1 - p2 (MuJoCo's efc_pos, efc_J), then joint rows."""
+def constraints(t, qpos, w):  # pragma: no cover - compiled
+    """Equality residuals w.res (rows,) and Jacobian w.jac (rows, nv) at the kinematics
+    in w: connect rows p1 - p2 (MuJoCo's efc_pos, efc_J), then joint rows."""
+    res, jac = w.res, w.jac
+    p1, p2 = w.small[4], w.small[5]
     jac[:, :] = 0.0
-    p1 = np.empty(3)
-    p2 = np.empty(3)
     for e in range(t.conn_body.shape[0]):
         b1, b2 = t.conn_body[e, 0], t.conn_body[e, 1]
-        _point(xpos, xmat, b1, t.conn_anchor[e, :3], p1)
-        _point(xpos, xmat, b2, t.conn_anchor[e, 3:], p2)
+        _point(w.xpos, w.xmat, b1, t.conn_anchor[e, :3], p1)
+        _point(w.xpos, w.xmat, b2, t.conn_anchor[e, 3:], p2)
         row = 3 * e
         for k in range(3):
             res[row + k] = p1[k] - p2[k]
-        _add_point_jac(t, cdof, b1, p1, 1.0, jac, row)
-        _add_point_jac(t, cdof, b2, p2, -1.0, jac, row)
+        _add_point_jac(t, w.cdof, b1, p1, 1.0, jac, row)
+        _add_point_jac(t, w.cdof, b2, p2, -1.0, jac, row)
     row = 3 * t.conn_body.shape[0]
     for e in range(t.jeq_adr.shape[0]):
         a1, d1 = t.jeq_adr[e, 0], t.jeq_adr[e, 1]
@@ -214,70 +282,68 @@ def constraints(t, qpos, xpos, xmat, cdof, res, jac):  # pragma: no cover - comp
 
 
 @jit()
-def _quat_integrate(qpos, a, v0, v1, v2, scale):  # pragma: no cover - compiled
-    """qpos[a:a+4] = normalise(q) * exp(scale * v / 2) (``mju_quatIntegrate``)."""
+def _quat_integrate(qpos, a, vel, d, scale, tmp):  # pragma: no cover - compiled
+    """qpos[a:a+4] = normalise(q) * exp(scale * vel[d:d+3] / 2) (``mju_quatIntegrate``)."""
+    v0, v1, v2 = vel[d], vel[d + 1], vel[d + 2]
     norm = math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
-    q = np.empty(4)
+    q, rot = tmp[6], tmp[7]
     for k in range(4):
         q[k] = qpos[a + k]
     _normalize4(q)
-    rot = np.empty(4)
     if norm < 1e-15:
         rot[0], rot[1], rot[2], rot[3] = 1.0, 0.0, 0.0, 0.0
     else:
         ang = scale * norm
         s = math.sin(0.5 * ang) / norm
         rot[0], rot[1], rot[2], rot[3] = math.cos(0.5 * ang), v0 * s, v1 * s, v2 * s
-    out = np.empty(4)
-    _quat_mul(q, rot, out)
-    for k in range(4):
-        qpos[a + k] = out[k]
+    _quat_mul(q, rot, qpos[a : a + 4])
 
 
 @jit()
-def integrate_pos(t, qpos, vel, scale):  # pragma: no cover - compiled
+def integrate_pos(t, qpos, vel, scale, tmp):  # pragma: no cover - compiled
     """qpos += vel * scale on the joints' manifolds (``mj_integratePos``)."""
     for j in range(t.jnt_type.shape[0]):
         a, d, typ = t.jnt_qposadr[j], t.jnt_dofadr[j], t.jnt_type[j]
         if typ == FREE:
             for k in range(3):
                 qpos[a + k] += scale * vel[d + k]
-            _quat_integrate(qpos, a + 3, vel[d + 3], vel[d + 4], vel[d + 5], scale)
+            _quat_integrate(qpos, a + 3, vel, d + 3, scale, tmp)
         elif typ == BALL:
-            _quat_integrate(qpos, a, vel[d], vel[d + 1], vel[d + 2], scale)
+            _quat_integrate(qpos, a, vel, d, scale, tmp)
         else:
             qpos[a] += scale * vel[d]
 
 
 @jit()
-def _quat_diff(q1, q2, out, d):  # pragma: no cover - compiled
-    """out[d:d+3] = the rotation vector of conj(q1) * q2 (``mju_subQuat(q2, q1)``)."""
-    neg = np.empty(4)
-    neg[0], neg[1], neg[2], neg[3] = q1[0], -q1[1], -q1[2], -q1[3]
-    dif = np.empty(4)
-    _quat_mul(neg, q2, dif)
+def _quat_diff(q1, a, q2, vel, d, tmp):  # pragma: no cover - compiled
+    """vel[d:d+3] = the rotation vector of conj(q1) q2 (``mju_subQuat``), q at a."""
+    neg, dif = tmp[6], tmp[7]
+    neg[0] = q1[a]
+    for k in range(1, 4):
+        neg[k] = -q1[a + k]
+    _quat_mul(neg, q2[a : a + 4], dif)
     s = math.sqrt(dif[1] * dif[1] + dif[2] * dif[2] + dif[3] * dif[3])
     if s < 1e-15:
-        out[d], out[d + 1], out[d + 2] = 0.0, 0.0, 0.0
+        vel[d], vel[d + 1], vel[d + 2] = 0.0, 0.0, 0.0
         return
     speed = 2.0 * math.atan2(s, dif[0])
     if speed > math.pi:
         speed -= 2.0 * math.pi
     for k in range(3):
-        out[d + k] = dif[1 + k] / s * speed
+        vel[d + k] = dif[1 + k] / s * speed
 
 
 @jit()
-def differentiate_pos(t, q1, q2, vel):  # pragma: no cover - compiled
+def differentiate_pos(t, q1, q2, vel, tmp):  # pragma: no cover - compiled
     """vel = q2 - q1 on the joints' manifolds (``mj_differentiatePos``, dt = 1)."""
     for j in range(t.jnt_type.shape[0]):
         a, d, typ = t.jnt_qposadr[j], t.jnt_dofadr[j], t.jnt_type[j]
         if typ == FREE:
             for k in range(3):
                 vel[d + k] = q2[a + k] - q1[a + k]
-            _quat_diff(q1[a + 3 : a + 7], q2[a + 3 : a + 7], vel, d + 3)
+            _quat_diff(q1, a + 3, q2, vel, d + 3, tmp)
         elif typ == BALL:
-            _quat_diff(q1[a : a + 4], q2[a : a + 4], vel, d)
+            _quat_diff(q1, a, q2, vel, d, tmp)
         else:
             vel[d] = q2[a] - q1[a]
 
@@ -303,39 +369,59 @@ def chol_factor(a, floor):  # pragma: no cover - compiled
 
 
 @jit()
-def chol_solve(a, b):  # pragma: no cover - compiled
-    """Solve L L^T x = b in place (b (k,)), L from :func:`chol_factor`."""
+def chol_solve(a, b, col):  # pragma: no cover - compiled
+    """Solve L L^T x = b[:, col] in place, L (k, k) from :func:`chol_factor`."""
     n = a.shape[0]
     for i in range(n):
-        s = b[i]
+        s = b[i, col]
         for k in range(i):
-            s -= a[i, k] * b[k]
-        b[i] = s / a[i, i]
+            s -= a[i, k] * b[k, col]
+        b[i, col] = s / a[i, i]
     for i in range(n - 1, -1, -1):
-        s = b[i]
+        s = b[i, col]
         for k in range(i + 1, n):
-            s -= a[k, i] * b[k]
-        b[i] = s / a[i, i]
+            s -= a[k, i] * b[k, col]
+        b[i, col] = s / a[i, i]
 
 
 @jit()
-def newton(t, qpos, qa, xpos, xmat, cdof, res, jac):  # pragma: no cover - compiled
+def _normal_matrix(t, jac, out, tall):  # pragma: no cover - compiled
+    """out = J_p^T J_p (tall) or J_p J_p^T, of the passive columns of jac."""
+    pdof = t.pdof
+    rows, npd = jac.shape[0], pdof.shape[0]
+    if tall:
+        for i in range(npd):
+            for j in range(i + 1):
+                s = 0.0
+                for r in range(rows):
+                    s += jac[r, pdof[i]] * jac[r, pdof[j]]
+                out[i, j] = s
+                out[j, i] = s
+    else:
+        for i in range(rows):
+            for j in range(i + 1):
+                s = 0.0
+                for c in range(npd):
+                    s += jac[i, pdof[c]] * jac[j, pdof[c]]
+                out[i, j] = s
+                out[j, i] = s
+
+
+@jit()
+def newton(t, qpos, qa, w):  # pragma: no cover - compiled
     """Position closure at actuated coordinates qa (n,) from the passive coordinates in
-    qpos, in place; True if converged (the kinematics and jac are then of the result)."""
+    qpos, in place; True if converged (w then holds the kinematics and Jacobian of it)."""
     for k in range(t.aqpos.shape[0]):
         qpos[t.aqpos[k]] = qa[k]
     tol = TOL * t.length_scale
-    pdof = t.pdof
+    pdof, res, jac, v, rhs = t.pdof, w.res, w.jac, w.step, w.col
     npd, rows = pdof.shape[0], res.shape[0]
     tall = rows >= npd
-    size = npd if tall else rows
-    a = np.empty((size, size))
-    rhs = np.empty(size)
-    v = np.zeros(t.nv)
+    v[:] = 0.0
     extra = False
     for _ in range(MAX_ITER):
-        kinematics(t, qpos, xpos, xmat, cdof)
-        constraints(t, qpos, xpos, xmat, cdof, res, jac)
+        kinematics(t, qpos, w)
+        constraints(t, qpos, w)
         if rows == 0:
             return True
         err = 0.0
@@ -347,37 +433,27 @@ def newton(t, qpos, qa, xpos, xmat, cdof, res, jac):  # pragma: no cover - compi
             return err < tol
         if err < tol:
             extra = True
+        # Minimum-norm Gauss-Newton step by the normal equations, Cholesky with a floor
+        # on the pivots (redundant rows, free internal motions), as the reference.
+        _normal_matrix(t, jac, w.normal, tall)
+        chol_factor(w.normal, t.chol_floor)
         if tall:
             for i in range(npd):
-                for j in range(i + 1):
-                    s = 0.0
-                    for r in range(rows):
-                        s += jac[r, pdof[i]] * jac[r, pdof[j]]
-                    a[i, j] = s
-                    a[j, i] = s
                 s = 0.0
                 for r in range(rows):
                     s += jac[r, pdof[i]] * res[r]
-                rhs[i] = s
-            chol_factor(a, t.chol_floor)
-            chol_solve(a, rhs)
+                rhs[i, 0] = s
+            chol_solve(w.normal, rhs, 0)
             for i in range(npd):
-                v[pdof[i]] = -rhs[i]
+                v[pdof[i]] = -rhs[i, 0]
         else:
-            for i in range(rows):
-                for j in range(i + 1):
-                    s = 0.0
-                    for c in range(npd):
-                        s += jac[i, pdof[c]] * jac[j, pdof[c]]
-                    a[i, j] = s
-                    a[j, i] = s
-                rhs[i] = res[i]
-            chol_factor(a, t.chol_floor)
-            chol_solve(a, rhs)
+            for r in range(rows):
+                rhs[r, 0] = res[r]
+            chol_solve(w.normal, rhs, 0)
             for c in range(npd):
                 s = 0.0
                 for r in range(rows):
-                    s += jac[r, pdof[c]] * rhs[r]
+                    s += jac[r, pdof[c]] * rhs[r, 0]
                 v[pdof[c]] = -s
         big = 0.0
         for c in range(npd):
@@ -385,12 +461,12 @@ def newton(t, qpos, qa, xpos, xmat, cdof, res, jac):  # pragma: no cover - compi
         if big > 0.5:  # damp large steps (far from the solution)
             for c in range(npd):
                 v[pdof[c]] *= 0.5 / big
-        integrate_pos(t, qpos, v, 1.0)
+        integrate_pos(t, qpos, v, 1.0, w.small)
     return False
 
 
 @jit()
-def assemble(t, prev, before, has_before, qa, qpos, xpos, xmat, cdof, res, jac):  # pragma: no cover
+def assemble(t, prev, before, has_before, qa, qpos, w):  # pragma: no cover - compiled
     """Newton by continuation from the warm start prev (nq,) to qa (n,), with the secant
     predictor from ``before`` along a trajectory; qpos (nq,) gets the result."""
     n = qa.shape[0]
@@ -403,6 +479,7 @@ def assemble(t, prev, before, has_before, qa, qpos, xpos, xmat, cdof, res, jac):
     n_sub = max(1, int(math.ceil(big / MAX_STEP)))
     qpos[:] = prev
     if n_sub == 1 and has_before:
+        # Secant predictor: the passive coordinates move on as from the state before.
         norm = 0.0
         dot = 0.0
         for k in range(n):
@@ -412,43 +489,48 @@ def assemble(t, prev, before, has_before, qa, qpos, xpos, xmat, cdof, res, jac):
         if norm > 0.0:
             ratio = dot / norm
             if 0.0 < ratio < 2.0:
-                vel = np.empty(t.nv)
-                differentiate_pos(t, before, prev, vel)
-                integrate_pos(t, qpos, vel, ratio)
-    target = np.empty(n)
+                differentiate_pos(t, before, prev, w.step, w.small)
+                integrate_pos(t, qpos, w.step, ratio, w.small)
     for s in range(1, n_sub + 1):
         for k in range(n):
             q0 = prev[t.aqpos[k]]
-            target[k] = q0 + (s / n_sub) * (qa[k] - q0)
-        if not newton(t, qpos, target, xpos, xmat, cdof, res, jac):
+            w.target[k] = q0 + (s / n_sub) * (qa[k] - q0)
+        if not newton(t, qpos, w.target, w):
             return False
     return True
 
 
-@jit()
-def _cross_motion(v, s, out, scale):  # pragma: no cover - compiled
-    """out += scale * (v x s) of motion vectors [angular; linear]."""
-    out[0] += scale * (v[1] * s[2] - v[2] * s[1])
-    out[1] += scale * (v[2] * s[0] - v[0] * s[2])
-    out[2] += scale * (v[0] * s[1] - v[1] * s[0])
-    out[3] += scale * (v[1] * s[5] - v[2] * s[4] + v[4] * s[2] - v[5] * s[1])
-    out[4] += scale * (v[2] * s[3] - v[0] * s[5] + v[5] * s[0] - v[3] * s[2])
-    out[5] += scale * (v[0] * s[4] - v[1] * s[3] + v[3] * s[1] - v[4] * s[0])
+# ------------------------------------------------------------------ velocity level
 
 
 @jit()
-def propagate(t, cdof, qvel, qacc, base, cvel, cacc):  # pragma: no cover - compiled
-    """Body velocities cvel (nb, 6) and accelerations cacc (nb, 6) (world-origin spatial
-    vectors) of qvel, qacc (nv,), the world accelerating at ``base`` (6,). The axes of a
-    ball joint (and a free joint's rotation) are fixed in the child: their velocity
+def _cross_motion(v, s, d, out, scale):  # pragma: no cover - compiled
+    """out += scale * (v x s[d]) of motion vectors [angular; linear]."""
+    out[0] += scale * (v[1] * s[d, 2] - v[2] * s[d, 1])
+    out[1] += scale * (v[2] * s[d, 0] - v[0] * s[d, 2])
+    out[2] += scale * (v[0] * s[d, 1] - v[1] * s[d, 0])
+    out[3] += scale * (v[1] * s[d, 5] - v[2] * s[d, 4] + v[4] * s[d, 2] - v[5] * s[d, 1])
+    out[4] += scale * (v[2] * s[d, 3] - v[0] * s[d, 5] + v[5] * s[d, 0] - v[3] * s[d, 2])
+    out[5] += scale * (v[0] * s[d, 4] - v[1] * s[d, 3] + v[3] * s[d, 1] - v[4] * s[d, 0])
+
+
+@jit()
+def propagate(t, w, qvel, qacc, gravity):  # pragma: no cover - compiled
+    """Body velocities w.cvel and accelerations w.cacc (nb, 6) (world-origin spatial
+    vectors) of qvel, qacc (nv,), the world accelerating at -gravity when asked. The axes
+    of a ball joint (and of a free joint's rotation) are fixed in the child: their velocity
     product uses the body's velocity before the joint (``mj_comVel``)."""
+    cdof, cvel, cacc, v0 = w.cdof, w.cvel, w.cacc, w.v6[0]
     cvel[0] = 0.0
-    cacc[0] = base
-    v0 = np.empty(6)
+    cacc[0] = 0.0
+    if gravity:
+        for k in range(3):
+            cacc[0, 3 + k] = -t.gravity[k]
     for b in range(1, t.nbody):
         par = t.body_parent[b]
-        cvel[b] = cvel[par]
-        cacc[b] = cacc[par]
+        for i in range(6):
+            cvel[b, i] = cvel[par, i]
+            cacc[b, i] = cacc[par, i]
         for j in range(t.body_jntadr[b], t.body_jntadr[b] + t.body_jntnum[b]):
             d, typ = t.jnt_dofadr[j], t.jnt_type[j]
             if typ == FREE:
@@ -457,9 +539,10 @@ def propagate(t, cdof, qvel, qacc, base, cvel, cacc):  # pragma: no cover - comp
                     cacc[b, 3 + k] += qacc[d + k]
                 d += 3
             width = 3 if typ == FREE or typ == BALL else 1
-            v0[:] = cvel[b]
+            for i in range(6):
+                v0[i] = cvel[b, i]
             for k in range(d, d + width):
-                _cross_motion(v0, cdof[k], cacc[b], qvel[k])
+                _cross_motion(v0, cdof, k, cacc[b], qvel[k])
                 for i in range(6):
                     cacc[b, i] += cdof[k, i] * qacc[k]
             for k in range(d, d + width):
@@ -470,30 +553,30 @@ def propagate(t, cdof, qvel, qacc, base, cvel, cacc):  # pragma: no cover - comp
 @jit()
 def _point_acc(cvel, cacc, b, p, out, sign):  # pragma: no cover - compiled
     """out += sign * the acceleration (3,) of the point p fixed on body b."""
-    w, v, al, a = cvel[b, :3], cvel[b, 3:], cacc[b, :3], cacc[b, 3:]
-    vp = np.empty(3)
-    vp[0] = v[0] + w[1] * p[2] - w[2] * p[1]
-    vp[1] = v[1] + w[2] * p[0] - w[0] * p[2]
-    vp[2] = v[2] + w[0] * p[1] - w[1] * p[0]
-    out[0] += sign * (a[0] + al[1] * p[2] - al[2] * p[1] + w[1] * vp[2] - w[2] * vp[1])
-    out[1] += sign * (a[1] + al[2] * p[0] - al[0] * p[2] + w[2] * vp[0] - w[0] * vp[2])
-    out[2] += sign * (a[2] + al[0] * p[1] - al[1] * p[0] + w[0] * vp[1] - w[1] * vp[0])
+    w0, w1, w2 = cvel[b, 0], cvel[b, 1], cvel[b, 2]
+    vp0 = cvel[b, 3] + w1 * p[2] - w2 * p[1]
+    vp1 = cvel[b, 4] + w2 * p[0] - w0 * p[2]
+    vp2 = cvel[b, 5] + w0 * p[1] - w1 * p[0]
+    al0, al1, al2 = cacc[b, 0], cacc[b, 1], cacc[b, 2]
+    out[0] += sign * (cacc[b, 3] + al1 * p[2] - al2 * p[1] + w1 * vp2 - w2 * vp1)
+    out[1] += sign * (cacc[b, 4] + al2 * p[0] - al0 * p[2] + w2 * vp0 - w0 * vp2)
+    out[2] += sign * (cacc[b, 5] + al0 * p[1] - al1 * p[0] + w0 * vp1 - w1 * vp0)
 
 
 @jit()
-def jdot_qd(t, qpos, qvel, xpos, xmat, cvel, cacc, gamma):  # pragma: no cover - compiled
-    """Jdot qd (rows,) of the equality rows: the anchors' relative acceleration at zero
-    qacc (cacc from :func:`propagate` with qacc = 0, base = 0) and the joint polynomials'
+def jdot_qd(t, qpos, qvel, w):  # pragma: no cover - compiled
+    """Jdot qd w.gamma (rows,) of the equality rows: the anchors' relative acceleration
+    at zero qacc (w.cacc of :func:`propagate` without gravity) and the joint polynomials'
     second derivative."""
-    p = np.empty(3)
+    p, gamma = w.small[4], w.gamma
     for e in range(t.conn_body.shape[0]):
         g = gamma[3 * e : 3 * e + 3]
         g[:] = 0.0
         b1, b2 = t.conn_body[e, 0], t.conn_body[e, 1]
-        _point(xpos, xmat, b1, t.conn_anchor[e, :3], p)
-        _point_acc(cvel, cacc, b1, p, g, 1.0)
-        _point(xpos, xmat, b2, t.conn_anchor[e, 3:], p)
-        _point_acc(cvel, cacc, b2, p, g, -1.0)
+        _point(w.xpos, w.xmat, b1, t.conn_anchor[e, :3], p)
+        _point_acc(w.cvel, w.cacc, b1, p, g, 1.0)
+        _point(w.xpos, w.xmat, b2, t.conn_anchor[e, 3:], p)
+        _point_acc(w.cvel, w.cacc, b2, p, g, -1.0)
     row = 3 * t.conn_body.shape[0]
     for e in range(t.jeq_adr.shape[0]):
         a2, d2 = t.jeq_adr[e, 2], t.jeq_adr[e, 3]
@@ -505,37 +588,38 @@ def jdot_qd(t, qpos, qvel, xpos, xmat, cvel, cacc, gamma):  # pragma: no cover -
             gamma[row + e] = -curv * qvel[d2] * qvel[d2]
 
 
+# ------------------------------------------------------------------ dynamics
+
+
 @jit()
-def body_inertia(t, xpos, xmat, com, inertia):  # pragma: no cover - compiled
-    """Centres of mass com (nb, 3) and rotational inertias about them inertia (nb, 3, 3),
-    world frame."""
-    r = np.empty((3, 3))
-    ri = np.empty((3, 3))
+def body_inertia(t, w):  # pragma: no cover - compiled
+    """Centres of mass w.com (nb, 3) and inertias about them w.inertia (nb, 3, 3), world."""
+    xmat, r = w.xmat, w.rot[0]
     for b in range(1, t.nbody):
-        _point(xpos, xmat, b, t.body_ipos[b], com[b])
-        _quat2mat(t.body_iquat[b], ri)
+        _point(w.xpos, xmat, b, t.body_ipos[b], w.com[b])
+        ri = t.body_imat[b]
         for i in range(3):
             for j in range(3):
                 r[i, j] = xmat[b, i, 0] * ri[0, j] + xmat[b, i, 1] * ri[1, j] + xmat[b, i, 2] * ri[2, j]
         for i in range(3):
-            for j in range(3):
+            for j in range(i + 1):
                 s = 0.0
                 for k in range(3):
                     s += r[i, k] * t.body_inertia[b, k] * r[j, k]
-                inertia[b, i, j] = s
+                w.inertia[b, i, j] = s
+                w.inertia[b, j, i] = s
 
 
 @jit()
 def _momentum(m, c, ic, x, out):  # pragma: no cover - compiled
     """out = I x: the spatial momentum [angular about the origin; linear] (6,) of a rigid
     body (mass m, centre c, inertia ic about c) moving with x = [w; v at origin]."""
-    w = x[:3]
-    vc0 = x[3] + w[1] * c[2] - w[2] * c[1]
-    vc1 = x[4] + w[2] * c[0] - w[0] * c[2]
-    vc2 = x[5] + w[0] * c[1] - w[1] * c[0]
-    h0, h1, h2 = m * vc0, m * vc1, m * vc2
+    w0, w1, w2 = x[0], x[1], x[2]
+    h0 = m * (x[3] + w1 * c[2] - w2 * c[1])
+    h1 = m * (x[4] + w2 * c[0] - w0 * c[2])
+    h2 = m * (x[5] + w0 * c[1] - w1 * c[0])
     for i in range(3):
-        out[i] = ic[i, 0] * w[0] + ic[i, 1] * w[1] + ic[i, 2] * w[2]
+        out[i] = ic[i, 0] * w0 + ic[i, 1] * w1 + ic[i, 2] * w2
     out[0] += c[1] * h2 - c[2] * h1
     out[1] += c[2] * h0 - c[0] * h2
     out[2] += c[0] * h1 - c[1] * h0
@@ -543,25 +627,22 @@ def _momentum(m, c, ic, x, out):  # pragma: no cover - compiled
 
 
 @jit()
-def rne(t, qpos, qvel, qacc, cdof, com, inertia, cvel, cacc, frc, tree):  # pragma: no cover
+def rne(t, qpos, qvel, qacc, w, tree):  # pragma: no cover - compiled
     """Joint forces tree (nv,) = M(q) qacc + c(q, qvel) + g(q) - passive forces of the file
-    (springs, dampers; armature in M): recursive Newton-Euler, world-origin coordinates."""
-    base = np.zeros(6)
-    for k in range(3):
-        base[3 + k] = -t.gravity[k]
-    propagate(t, cdof, qvel, qacc, base, cvel, cacc)
-    hv = np.empty(6)
+    (springs, dampers; armature in M): recursive Newton-Euler, world-origin coordinates,
+    at the kinematics and w.com, w.inertia in w."""
+    propagate(t, w, qvel, qacc, True)
+    cvel, cacc, frc, hv, cdof = w.cvel, w.cacc, w.frc, w.v6[1], w.cdof
     for b in range(1, t.nbody):
-        _momentum(t.body_mass[b], com[b], inertia[b], cacc[b], frc[b])
-        _momentum(t.body_mass[b], com[b], inertia[b], cvel[b], hv)
-        w, v = cvel[b, :3], cvel[b, 3:]
-        n, f = hv[:3], hv[3:]
-        frc[b, 0] += w[1] * n[2] - w[2] * n[1] + v[1] * f[2] - v[2] * f[1]
-        frc[b, 1] += w[2] * n[0] - w[0] * n[2] + v[2] * f[0] - v[0] * f[2]
-        frc[b, 2] += w[0] * n[1] - w[1] * n[0] + v[0] * f[1] - v[1] * f[0]
-        frc[b, 3] += w[1] * f[2] - w[2] * f[1]
-        frc[b, 4] += w[2] * f[0] - w[0] * f[2]
-        frc[b, 5] += w[0] * f[1] - w[1] * f[0]
+        _momentum(t.body_mass[b], w.com[b], w.inertia[b], cacc[b], frc[b])
+        _momentum(t.body_mass[b], w.com[b], w.inertia[b], cvel[b], hv)
+        w0, w1, w2, v0, v1, v2 = cvel[b, 0], cvel[b, 1], cvel[b, 2], cvel[b, 3], cvel[b, 4], cvel[b, 5]
+        frc[b, 0] += w1 * hv[2] - w2 * hv[1] + v1 * hv[5] - v2 * hv[4]
+        frc[b, 1] += w2 * hv[0] - w0 * hv[2] + v2 * hv[3] - v0 * hv[5]
+        frc[b, 2] += w0 * hv[1] - w1 * hv[0] + v0 * hv[4] - v1 * hv[3]
+        frc[b, 3] += w1 * hv[5] - w2 * hv[4]
+        frc[b, 4] += w2 * hv[3] - w0 * hv[5]
+        frc[b, 5] += w0 * hv[4] - w1 * hv[3]
     for b in range(t.nbody - 1, 0, -1):
         par = t.body_parent[b]
         if par > 0:
@@ -580,29 +661,29 @@ def rne(t, qpos, qvel, qacc, cdof, com, inertia, cvel, cacc, frc, tree):  # prag
 
 
 @jit()
-def mass_matrix(t, cdof, com, inertia, mass):  # pragma: no cover - compiled
-    """Joint-space mass matrix (nv, nv) with armature: composite rigid bodies."""
-    comp = np.zeros((t.nbody, 6, 6))
+def mass_matrix(t, w):  # pragma: no cover - compiled
+    """Joint-space mass matrix w.mass (nv, nv) with armature: composite rigid bodies."""
+    comp, cdof, mass, f = w.comp, w.cdof, w.mass, w.v6[2]
     for b in range(1, t.nbody):
-        m, c, ic = t.body_mass[b], com[b], inertia[b]
+        m, c, ic = t.body_mass[b], w.com[b], w.inertia[b]
         cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2]
+        comp[b] = 0.0
         for i in range(3):
             for j in range(3):
                 comp[b, i, j] = ic[i, j] - m * c[i] * c[j]
             comp[b, i, i] += m * cc
             comp[b, 3 + i, 3 + i] = m
-        # m [c]x in the upper right, -m [c]x in the lower left
+        # m [c]x in the upper right block, its transpose in the lower left
         comp[b, 0, 4], comp[b, 0, 5] = -m * c[2], m * c[1]
         comp[b, 1, 3], comp[b, 1, 5] = m * c[2], -m * c[0]
         comp[b, 2, 3], comp[b, 2, 4] = -m * c[1], m * c[0]
         for i in range(3):
             for j in range(3):
-                comp[b, 3 + i, j] = -comp[b, i, 3 + j]
+                comp[b, 3 + i, j] = comp[b, j, 3 + i]
     for b in range(t.nbody - 1, 0, -1):
         par = t.body_parent[b]
         if par > 0:
             comp[par] += comp[b]
-    f = np.empty(6)
     mass[:, :] = 0.0
     for b in range(1, t.nbody):
         d0 = t.body_dofadr[b]
@@ -629,49 +710,46 @@ def mass_matrix(t, cdof, com, inertia, mass):  # pragma: no cover - compiled
 
 
 @jit()
-def passive_solve(t, jac, c, mass, lin):  # pragma: no cover - compiled
-    """Passive solution x (n_p, k) of J_p x = c (rows, k), least squares (minimum norm over
-    redundant rows); with internal motions (``t.n_internal``) the x minimising
-    x^T M_pp x / 2 + lin^T x on J_p x = c (the reference's ``_passive_solve``)."""
+def _kkt_solve(t, jac, mass, rhs, k):  # pragma: no cover - compiled
+    """Columns 0..k-1 of rhs (n_p + ..., ...): on entry -lin (n_p rows) then c (rows),
+    on return x (n_p rows) minimising x^T M_pp x / 2 + lin^T x on J_p x = c (Gauss, the
+    reference's KKT system with its regularisation)."""
     pdof = t.pdof
-    npd, rows, k = pdof.shape[0], jac.shape[0], c.shape[1]
-    jp = np.empty((rows, npd))
-    for r in range(rows):
-        for i in range(npd):
-            jp[r, i] = jac[r, pdof[i]]
-    if t.n_internal == 0:
-        a = jp.T @ jp
-        tr = 0.0
-        for i in range(npd):
-            tr += a[i, i]
-        reg = 1e-16 * tr / max(npd, 1) + 1e-300
-        for i in range(npd):
-            a[i, i] += reg
-        chol_factor(a, 0.0)
-        x = jp.T @ c
-        for col in range(k):
-            chol_solve(a, x[:, col])
-        return x
+    npd, rows = pdof.shape[0], jac.shape[0]
     size = npd + rows
     kkt = np.zeros((size, size))
     trm = 0.0
+    scale = 0.0
     for i in range(npd):
         trm += mass[pdof[i], pdof[i]]
         for j in range(npd):
             kkt[i, j] = mass[pdof[i], pdof[j]]
-    scale = 0.0
-    for r in range(rows):
-        for i in range(npd):
-            kkt[i, npd + r] = jp[r, i]
-            kkt[npd + r, i] = jp[r, i]
-            scale += jp[r, i] * jp[r, i]
+        for r in range(rows):
+            kkt[i, npd + r] = jac[r, pdof[i]]
+            kkt[npd + r, i] = jac[r, pdof[i]]
+            scale += jac[r, pdof[i]] * jac[r, pdof[i]]
     scale /= max(trm, 1e-300)
     for r in range(rows):
         kkt[npd + r, npd + r] = -1e-16 * scale
-    rhs = np.empty((size, k))
-    rhs[:npd] = -lin
-    rhs[npd:] = c
-    return np.linalg.solve(kkt, rhs)[:npd]
+    sol = np.linalg.solve(kkt, np.ascontiguousarray(rhs[:size, :k]))
+    rhs[:npd, :k] = sol[:npd]
+
+
+@jit()
+def _lsq_solve(t, w, k):  # pragma: no cover - compiled
+    """Columns 0..k-1 of w.col: on entry c (rows), on return the least-squares passive
+    solution x (n_p) of J_p x = c, by the factor w.chol of J_p^T J_p (regularised)."""
+    pdof, jac, col = t.pdof, w.jac, w.col
+    npd, rows = pdof.shape[0], jac.shape[0]
+    for j in range(k):
+        for i in range(npd):
+            s = 0.0
+            for r in range(rows):
+                s += jac[r, pdof[i]] * col[r, j]
+            w.step[i] = s
+        for i in range(npd):
+            col[i, j] = w.step[i]
+        chol_solve(w.chol, col, j)
 
 
 @jit()
@@ -690,69 +768,74 @@ def singularity(t, jac):  # pragma: no cover - compiled
 
 
 @jit()
-def state_dynamics(t, qpos, qd, qdd, xpos, xmat, cdof, jac, tau):  # pragma: no cover
+def state_dynamics(t, qpos, qd, qdd, w, tau):  # pragma: no cover - compiled
     """Velocity and acceleration closure and the actuated efforts tau (n,) at the
-    assembled qpos (kinematics and jac of it) with actuated rates qd, qdd (n,)."""
-    nv, n, rows = t.nv, t.adof.shape[0], jac.shape[0]
-    adof, pdof = t.adof, t.pdof
+    assembled qpos (kinematics and Jacobian of it in w), actuated rates qd, qdd (n,)."""
+    nv, n, rows = t.nv, t.adof.shape[0], t.rows
+    adof, pdof, jac, col = t.adof, t.pdof, w.jac, w.col
     npd = pdof.shape[0]
-    com = np.empty((t.nbody, 3))
-    inertia = np.empty((t.nbody, 3, 3))
-    body_inertia(t, xpos, xmat, com, inertia)
-    ja = np.empty((rows, n))
-    for r in range(rows):
+    internal = t.n_internal > 0
+    body_inertia(t, w)
+    # G_p = dqd_p/dqd_a: J_p G_p = -J_a (kinetic energy minimal along internal motions)
+    if internal:
+        mass_matrix(t, w)
         for a in range(n):
-            ja[r, a] = -jac[r, adof[a]]
-    mass = np.empty((nv, nv))
-    cvel = np.empty((t.nbody, 6))
-    cacc = np.empty((t.nbody, 6))
-    frc = np.empty((t.nbody, 6))
-    if t.n_internal:
-        mass_matrix(t, cdof, com, inertia, mass)
-    lin = np.empty((npd, n))
+            for i in range(npd):
+                col[i, a] = -w.mass[pdof[i], adof[a]]
+            for r in range(rows):
+                col[npd + r, a] = -jac[r, adof[a]]
+        _kkt_solve(t, jac, w.mass, col, n)
+    else:
+        _normal_matrix(t, jac, w.chol, True)
+        tr = 0.0
+        for i in range(npd):
+            tr += w.chol[i, i]
+        reg = 1e-16 * tr / max(npd, 1) + 1e-300
+        for i in range(npd):
+            w.chol[i, i] += reg
+        chol_factor(w.chol, 0.0)
+        for a in range(n):
+            for r in range(rows):
+                col[r, a] = -jac[r, adof[a]]
+        _lsq_solve(t, w, n)
+    gp, qvel, qacc = w.gp, w.qvel, w.qacc
     for i in range(npd):
         for a in range(n):
-            lin[i, a] = mass[pdof[i], adof[a]] if t.n_internal else 0.0
-    gp = passive_solve(t, jac, ja, mass, lin)  # (n_p, n): J_p G_p = -J_a
-    qvel = np.zeros(nv)
+            gp[i, a] = col[i, a]
     for a in range(n):
         qvel[adof[a]] = qd[a]
+        qacc[adof[a]] = qdd[a]
     for i in range(npd):
         s = 0.0
         for a in range(n):
             s += gp[i, a] * qd[a]
         qvel[pdof[i]] = s
-    zero = np.zeros(nv)
-    propagate(t, cdof, qvel, zero, np.zeros(6), cvel, cacc)
-    gamma = np.empty(rows)
-    jdot_qd(t, qpos, qvel, xpos, xmat, cvel, cacc, gamma)
-    c = np.empty((rows, 1))
-    for r in range(rows):
-        s = gamma[r]
-        for a in range(n):
-            s -= ja[r, a] * qdd[a]  # ja holds -J_a
-        c[r, 0] = -s
-    lin1 = np.zeros((npd, 1))
-    if t.n_internal:
-        bias = np.empty(nv)
-        rne(t, qpos, qvel, zero, cdof, com, inertia, cvel, cacc, frc, bias)
+    # J_p qdd_p = -J_a qdd_a - Jdot qd (internal motions: Gauss's least constraint)
+    propagate(t, w, qvel, w.zero, False)
+    jdot_qd(t, qpos, qvel, w)
+    if internal:
+        rne(t, qpos, qvel, w.zero, w, w.tree)  # the bias c + g - passive
         for i in range(npd):
-            s = bias[pdof[i]]
+            s = w.tree[pdof[i]]
             for a in range(n):
-                s += mass[pdof[i], adof[a]] * qdd[a]
-            lin1[i, 0] = s
-    qacc = np.zeros(nv)
-    for a in range(n):
-        qacc[adof[a]] = qdd[a]
-    xp = passive_solve(t, jac, c, mass, lin1)
+                s += w.mass[pdof[i], adof[a]] * qdd[a]
+            col[i, 0] = -s
+    for r in range(rows):
+        s = w.gamma[r]
+        for a in range(n):
+            s += jac[r, adof[a]] * qdd[a]
+        col[(npd if internal else 0) + r, 0] = -s
+    if internal:
+        _kkt_solve(t, jac, w.mass, col, 1)
+    else:
+        _lsq_solve(t, w, 1)
     for i in range(npd):
-        qacc[pdof[i]] = xp[i, 0]
-    tree = np.empty(nv)
-    rne(t, qpos, qvel, qacc, cdof, com, inertia, cvel, cacc, frc, tree)
+        qacc[pdof[i]] = col[i, 0]
+    rne(t, qpos, qvel, qacc, w, w.tree)
     for a in range(n):
-        s = tree[adof[a]]
+        s = w.tree[adof[a]]
         for i in range(npd):
-            s += gp[i, a] * tree[pdof[i]]
+            s += gp[i, a] * w.tree[pdof[i]]
         tau[a] = s
 
 
@@ -761,27 +844,22 @@ def motion_batch(t, home, qa, qd, qdd, bounds, want_sing, tau, ok, qpos_out, sin
     """Closure and efforts of states qa, qd, qdd (M, n) in chunks bounds (c + 1,), each
     chunk in order from the home assembly (nq,): tau (M, n), ok (M,), the assembled
     qpos_out (M, nq) and, with want_sing, the singularity measure sing (M,)."""
-    rows = t.rows
     for ch in prange(bounds.shape[0] - 1):
+        w = work(t)
         prev = home.copy()
         before = home.copy()
-        has_before = False
         qpos = home.copy()
-        xpos = np.empty((t.nbody, 3))
-        xmat = np.empty((t.nbody, 3, 3))
-        cdof = np.zeros((t.nv, 6))
-        res = np.empty(rows)
-        jac = np.empty((rows, t.nv))
+        has_before = False
         for i in range(bounds[ch], bounds[ch + 1]):
-            if assemble(t, prev, before, has_before, qa[i], qpos, xpos, xmat, cdof, res, jac):
+            if assemble(t, prev, before, has_before, qa[i], qpos, w):
                 before[:] = prev
                 has_before = True
                 prev[:] = qpos
                 ok[i] = True
                 qpos_out[i] = qpos
-                state_dynamics(t, qpos, qd[i], qdd[i], xpos, xmat, cdof, jac, tau[i])
+                state_dynamics(t, qpos, qd[i], qdd[i], w, tau[i])
                 if want_sing:
-                    sing[i] = singularity(t, jac)
+                    sing[i] = singularity(t, w.jac)
             else:
                 has_before = False
                 ok[i] = False

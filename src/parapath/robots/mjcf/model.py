@@ -236,6 +236,10 @@ class MjcfModel:
             move = np.r_[lo + 0.25 * (hi - lo), lo + 0.75 * (hi - lo)]
         self._move = (move[: self.n].copy(), move[self.n :].copy())
         self._ratio, self._effort_limits = self._transmissions()
+        from .tree import TreePath
+
+        #: The compiled path of :meth:`motion` (``tree.py``), or why the reference runs.
+        self.tree_path = TreePath(self)
 
     @classmethod
     def from_file(
@@ -813,7 +817,9 @@ class MjcfModel:
     def motion(
         self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, *, singularity: bool = False
     ) -> RobotMotion:
-        """Inverse dynamics of joint-first states (n, M): closure, ``mj_rne``, projection.
+        """Inverse dynamics of joint-first states (n, M): closure, inverse dynamics of the
+        tree, projection; compiled (:attr:`tree_path`) where it can, else
+        :meth:`reference_motion`.
 
         States are solved in order (warm start from the previous one); a state whose
         closure fails gets NaN and ``ok = False``. ``singularity``: the measure of
@@ -825,6 +831,15 @@ class MjcfModel:
                 f"motion takes joint-first arrays of shape ({self.n}, M), got {q.shape}, "
                 f"{qd.shape}, {qdd.shape}"
             )
+        fast = self.tree_path.motion(q, qd, qdd, singularity)
+        return self.reference_motion(q, qd, qdd, singularity=singularity) if fast is None else fast
+
+    def reference_motion(
+        self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, *, singularity: bool = False
+    ) -> RobotMotion:
+        """:meth:`motion` by MuJoCo per state (``mj_fwdPosition``, ``mj_rne``): the
+        reference of the compiled path."""
+        q, qd, qdd = (np.asarray(x, dtype=float) for x in (q, qd, qdd))
         with np.errstate(all="ignore"):
             b, _ = self._closure(q.T, qd.T, qdd.T)
             assert b.tau is not None

@@ -11,6 +11,7 @@ runs a batch of states through them on numba's threads. The reference stays
 
 from __future__ import annotations
 
+import os
 import warnings
 from typing import TYPE_CHECKING, Any, NamedTuple
 
@@ -18,11 +19,12 @@ import mujoco
 import numpy as np
 
 from ...kernels.numba_jit import numba_available
+from ..base import RobotMotion
 
 if TYPE_CHECKING:
     from .model import MjcfModel
 
-__all__ = ["CompiledTree", "TreeArrays", "compiled_tree", "unsupported"]
+__all__ = ["CompiledTree", "TreeArrays", "TreePath", "compiled_tree", "unsupported"]
 
 _CONNECT = int(mujoco.mjtEq.mjEQ_CONNECT)
 _JOINT_EQ = int(mujoco.mjtEq.mjEQ_JOINT)
@@ -44,7 +46,7 @@ class TreeArrays(NamedTuple):
     body_pos: np.ndarray
     body_quat: np.ndarray
     body_ipos: np.ndarray
-    body_iquat: np.ndarray
+    body_imat: np.ndarray  # (nb, 3, 3) principal axes of inertia in the body frames
     body_mass: np.ndarray
     body_inertia: np.ndarray
     body_jntadr: np.ndarray
@@ -111,6 +113,14 @@ def unsupported(m: Any) -> str | None:
     return None
 
 
+def _quat_mats(quat: np.ndarray) -> np.ndarray:
+    """Rotation matrices (k, 3, 3) of unit quaternions (k, 4) (w, x, y, z)."""
+    out = np.empty((quat.shape[0], 9))
+    for i, q in enumerate(quat):
+        mujoco.mju_quat2Mat(out[i], q)
+    return out.reshape(-1, 3, 3)
+
+
 def _arrays(robot: MjcfModel) -> TreeArrays:
     m = robot.model
     f = np.ascontiguousarray
@@ -143,7 +153,7 @@ def _arrays(robot: MjcfModel) -> TreeArrays:
         body_pos=f(m.body_pos, dtype=float),
         body_quat=f(m.body_quat, dtype=float),
         body_ipos=f(m.body_ipos, dtype=float),
-        body_iquat=f(m.body_iquat, dtype=float),
+        body_imat=f(_quat_mats(m.body_iquat)),
         body_mass=f(m.body_mass, dtype=float),
         body_inertia=f(m.body_inertia, dtype=float),
         body_jntadr=f(m.body_jntadr, dtype=i64),
@@ -229,3 +239,53 @@ def warn_fallback(robot: MjcfModel, why: str) -> None:
         "(slower, same results)",
         stacklevel=3,
     )
+
+
+class TreePath:
+    """Which path :meth:`.model.MjcfModel.motion` takes, and the compiled one.
+
+    Compiled unless numba is missing, the model has a feature :func:`unsupported` names,
+    ``PARAPATH_KERNEL=numpy`` is set, or the kernels fail to compile; then the MuJoCo
+    reference runs, and (except for ``PARAPATH_KERNEL=numpy``) the first call warns once
+    with the reason (:attr:`reason`).
+    """
+
+    def __init__(self, robot: MjcfModel) -> None:
+        self._robot = robot
+        self.tree, self.reason = compiled_tree(robot)
+        self._warned = False
+        self._pqpos = np.asarray(robot._pqpos, dtype=int)
+
+    @property
+    def active(self) -> bool:
+        """The compiled path runs (numba, a covered model, not ``PARAPATH_KERNEL=numpy``)."""
+        return self.tree is not None and os.environ.get("PARAPATH_KERNEL") != "numpy"
+
+    def _fallback(self, why: str) -> None:
+        if not self._warned:
+            self._warned = True
+            warn_fallback(self._robot, why)
+
+    def motion(
+        self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, singularity: bool
+    ) -> RobotMotion | None:
+        """The compiled :class:`RobotMotion` of joint-first states (n, M), or None (the
+        reference must run)."""
+        if self.tree is None:
+            self._fallback(self.reason)
+            return None
+        if not self.active:
+            return None
+        try:
+            tau, ok, qpos, sing = self.tree.motion(q.T, qd.T, qdd.T, singularity)
+        except Exception as exc:  # noqa: BLE001 - a numba failure: the reference runs
+            self.tree, self.reason = None, f"the compiled path failed ({type(exc).__name__}: {exc})"
+            self._fallback(self.reason)
+            return None
+        ok &= np.isfinite(tau).all(axis=1)
+        return RobotMotion(
+            tau=np.where(ok[:, None], tau, np.nan).T.copy(),
+            ok=ok,
+            passive=np.where(ok[:, None], qpos[:, self._pqpos], np.nan).T.copy(),
+            singularity=np.where(ok, sing, 0.0) if singularity else None,
+        )
