@@ -108,7 +108,7 @@ def work(t):  # pragma: no cover - compiled
 # ------------------------------------------------------------------ small algebra
 
 
-@jit()
+@jit(inline=True)
 def _quat_mul(a, b, out):  # pragma: no cover - compiled
     w = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3]
     x = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2]
@@ -117,7 +117,7 @@ def _quat_mul(a, b, out):  # pragma: no cover - compiled
     out[0], out[1], out[2], out[3] = w, x, y, z
 
 
-@jit()
+@jit(inline=True)
 def _normalize4(q):  # pragma: no cover - compiled
     s = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
     if s < 1e-15:
@@ -127,7 +127,7 @@ def _normalize4(q):  # pragma: no cover - compiled
             q[k] /= s
 
 
-@jit()
+@jit(inline=True)
 def _quat2mat(q, r):  # pragma: no cover - compiled
     w, x, y, z = q[0], q[1], q[2], q[3]
     r[0, 0] = w * w + x * x - y * y - z * z
@@ -141,7 +141,7 @@ def _quat2mat(q, r):  # pragma: no cover - compiled
     r[2, 1] = 2.0 * (y * z + w * x)
 
 
-@jit()
+@jit(inline=True)
 def _set_motion(cdof, d, r, k, p):  # pragma: no cover - compiled
     """cdof[d] = [w; p x w], w = r[:, k]: a rotation about the axis w through p."""
     w0, w1, w2 = r[0, k], r[1, k], r[2, k]
@@ -151,7 +151,7 @@ def _set_motion(cdof, d, r, k, p):  # pragma: no cover - compiled
     cdof[d, 5] = p[0] * w1 - p[1] * w0
 
 
-@jit()
+@jit(inline=True)
 def _point(xpos, xmat, b, local, out):  # pragma: no cover - compiled
     """out = the world position of the point local (3,) of body b."""
     for k in range(3):
@@ -200,10 +200,11 @@ def kinematics(t, qpos, w):  # pragma: no cover - compiled
         _quat_mul(xq[par], t.body_quat[b], q)
         for j in range(j0, j0 + nj):
             _quat2mat(q, r)
-            jp, ja = t.jnt_pos[j], t.jnt_axis[j]
+            jp0, jp1, jp2 = t.jnt_pos[j, 0], t.jnt_pos[j, 1], t.jnt_pos[j, 2]
+            ja0, ja1, ja2 = t.jnt_axis[j, 0], t.jnt_axis[j, 1], t.jnt_axis[j, 2]
             for k in range(3):
-                anchor[k] = p[k] + r[k, 0] * jp[0] + r[k, 1] * jp[1] + r[k, 2] * jp[2]
-                axis[k, 0] = r[k, 0] * ja[0] + r[k, 1] * ja[1] + r[k, 2] * ja[2]
+                anchor[k] = p[k] + r[k, 0] * jp0 + r[k, 1] * jp1 + r[k, 2] * jp2
+                axis[k, 0] = r[k, 0] * ja0 + r[k, 1] * ja1 + r[k, 2] * ja2
             a, d, typ = t.jnt_qposadr[j], t.jnt_dofadr[j], t.jnt_type[j]
             if typ == SLIDE:
                 dq = qpos[a] - t.qpos0[a]
@@ -215,7 +216,7 @@ def kinematics(t, qpos, w):  # pragma: no cover - compiled
             if typ == HINGE:
                 half = 0.5 * (qpos[a] - t.qpos0[a])
                 s = math.sin(half)
-                qloc[0], qloc[1], qloc[2], qloc[3] = math.cos(half), ja[0] * s, ja[1] * s, ja[2] * s
+                qloc[0], qloc[1], qloc[2], qloc[3] = math.cos(half), ja0 * s, ja1 * s, ja2 * s
                 _set_motion(cdof, d, axis, 0, anchor)
             else:  # BALL (the last joint of its body, tree.py)
                 for k in range(4):
@@ -226,7 +227,7 @@ def kinematics(t, qpos, w):  # pragma: no cover - compiled
             q[:] = xq[b]
             _quat2mat(q, r)
             for k in range(3):
-                p[k] = anchor[k] - (r[k, 0] * jp[0] + r[k, 1] * jp[1] + r[k, 2] * jp[2])
+                p[k] = anchor[k] - (r[k, 0] * jp0 + r[k, 1] * jp1 + r[k, 2] * jp2)
             if typ == BALL:
                 for k in range(3):
                     _set_motion(cdof, d + k, r, k, anchor)
@@ -237,7 +238,7 @@ def kinematics(t, qpos, w):  # pragma: no cover - compiled
             xpos[b, k] = p[k]
 
 
-@jit()
+@jit(inline=True)
 def _add_point_jac(t, cdof, b, p, sign, jac, row):  # pragma: no cover - compiled
     """jac[row:row+3] += sign * translational Jacobian of the point p fixed on body b."""
     while b > 0:
@@ -281,7 +282,7 @@ def constraints(t, qpos, w):  # pragma: no cover - compiled
             res[row + e] = qpos[a1] - t.qpos0[a1] - c[0]
 
 
-@jit()
+@jit(inline=True)
 def _quat_integrate(qpos, a, vel, d, scale, tmp):  # pragma: no cover - compiled
     """qpos[a:a+4] = normalise(q) * exp(scale * vel[d:d+3] / 2) (``mju_quatIntegrate``)."""
     v0, v1, v2 = vel[d], vel[d + 1], vel[d + 2]
@@ -314,7 +315,7 @@ def integrate_pos(t, qpos, vel, scale, tmp):  # pragma: no cover - compiled
             qpos[a] += scale * vel[d]
 
 
-@jit()
+@jit(inline=True)
 def _quat_diff(q1, a, q2, vel, d, tmp):  # pragma: no cover - compiled
     """vel[d:d+3] = the rotation vector of conj(q1) q2 (``mju_subQuat``), q at a."""
     neg, dif = tmp[6], tmp[7]
@@ -503,7 +504,7 @@ def assemble(t, prev, before, has_before, qa, qpos, w):  # pragma: no cover - co
 # ------------------------------------------------------------------ velocity level
 
 
-@jit()
+@jit(inline=True)
 def _cross_motion(v, s, d, out, scale):  # pragma: no cover - compiled
     """out += scale * (v x s[d]) of motion vectors [angular; linear]."""
     out[0] += scale * (v[1] * s[d, 2] - v[2] * s[d, 1])
@@ -550,7 +551,7 @@ def propagate(t, w, qvel, qacc, gravity):  # pragma: no cover - compiled
                     cvel[b, i] += cdof[k, i] * qvel[k]
 
 
-@jit()
+@jit(inline=True)
 def _point_acc(cvel, cacc, b, p, out, sign):  # pragma: no cover - compiled
     """out += sign * the acceleration (3,) of the point p fixed on body b."""
     w0, w1, w2 = cvel[b, 0], cvel[b, 1], cvel[b, 2]
@@ -610,7 +611,7 @@ def body_inertia(t, w):  # pragma: no cover - compiled
                 w.inertia[b, j, i] = s
 
 
-@jit()
+@jit(inline=True)
 def _momentum(m, c, ic, x, out):  # pragma: no cover - compiled
     """out = I x: the spatial momentum [angular about the origin; linear] (6,) of a rigid
     body (mass m, centre c, inertia ic about c) moving with x = [w; v at origin]."""
@@ -754,16 +755,22 @@ def _lsq_solve(t, w, k):  # pragma: no cover - compiled
 
 @jit()
 def singularity(t, jac):  # pragma: no cover - compiled
-    """sigma_r / sigma_1 of the scaled passive block J_p diag(1/L or 1) (r: t.rank)."""
+    """sigma_r / sigma_1 of the scaled passive block J_p diag(1/L or 1) (r: t.rank), from
+    the eigenvalues of its smaller Gram matrix (LAPACK's symmetric solver is four times
+    faster than its SVD here; the ratio s is then exact to about eps / (2 s))."""
     if t.rank == 0:
         return 1.0
     pdof = t.pdof
-    jp = np.empty((jac.shape[0], pdof.shape[0]))
-    for r in range(jac.shape[0]):
-        for i in range(pdof.shape[0]):
+    rows, npd = jac.shape[0], pdof.shape[0]
+    jp = np.empty((rows, npd))
+    for r in range(rows):
+        for i in range(npd):
             jp[r, i] = jac[r, pdof[i]] * t.col_scale[pdof[i]]
-    s = np.linalg.svd(jp)[1]
-    out = s[t.rank - 1] / max(s[0], 1e-300)
+    gram = jp.T @ jp if rows >= npd else jp @ jp.T
+    lam = np.linalg.eigvalsh(gram)
+    size = lam.shape[0]
+    top = lam[size - 1]
+    out = math.sqrt(max(lam[size - t.rank], 0.0) / top) if top > 0.0 else 0.0
     return min(max(out, 0.0), 1.0)
 
 

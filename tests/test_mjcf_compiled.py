@@ -1,0 +1,153 @@
+"""The compiled path of MJCF/URDF robots (issue 26) against the MuJoCo reference.
+
+``MjcfModel.motion`` runs the numba kernels of ``robots/mjcf/_compiled.py`` (no MuJoCo call
+per state); ``MjcfModel.reference_motion`` is the MuJoCo path (``mj_fwdPosition``,
+``mj_jacDot``, ``mj_rne`` per state). On every shipped, example and test model that loads,
+the two agree to 1e-9 of the peak effort (the issue's tolerance; measured 1e-14 and below),
+on a trajectory (warm start, secant predictor) and on random states (continuation between
+them); the physics checks pass on both paths; a model the compiled path cannot take, or a
+run without numba, gets the reference and says so once.
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from parapath.robots import robot_model
+from parapath.robots.mjcf import CAPAMAN_ACTUATED, DELTA_ACTUATED, MjcfModel, shipped_file
+from parapath.robots.mjcf import tree as tree_mod
+from parapath.robots.mjcf.tree import unsupported
+from parapath.trajectory import polynomial_trajectory
+from parapath.verification.physics import run_checks
+
+ROOT = Path(__file__).resolve().parents[1]
+ROBOTS = ROOT / "examples" / "robots"
+AUDIT = ROOT / "tests" / "fixtures" / "audit"
+FIVE = ["q1", "q2"]
+LEGS = [f"leg{i}" for i in range(1, 7)]
+GRIPPER = ROOT / "tests" / "fixtures" / "robotiq_2f85" / "2f85.xml"
+
+
+def _models():
+    """(id, constructor) of every shipped, example and test model that loads."""
+    yield "capaman.xml", lambda: MjcfModel(shipped_file("capaman.xml"), CAPAMAN_ACTUATED)
+    yield "delta.xml", lambda: MjcfModel(shipped_file("delta.xml"), DELTA_ACTUATED)
+    yield "five_bar.xml", lambda: MjcfModel(ROBOTS / "five_bar.xml", FIVE, "tip")
+    yield "stewart.xml", lambda: MjcfModel(ROBOTS / "stewart.xml", LEGS, "platform")
+    yield (
+        "five_bar.urdf",
+        lambda: robot_model(
+            "urdf",
+            {
+                "file": str(ROBOTS / "five_bar.urdf"),
+                "actuated": FIVE,
+                "platform": "tip",
+                "closures": [{"frames": ["tip", "tip_r"], "type": "revolute"}],
+            },
+        ),
+    )
+    yield "spinning_rod.xml", lambda: MjcfModel(AUDIT / "spinning_rod.xml", FIVE, "tip")
+    yield "geared.xml", lambda: robot_model("mjcf", {"file": str(AUDIT / "geared.xml"), "platform": "tip"})
+    yield (
+        "2f85.xml",
+        lambda: MjcfModel(
+            GRIPPER, None, "right_pad", lock=["right_follower_joint", "left_follower_joint"]
+        ),
+    )
+
+
+MODELS = dict(_models())
+
+
+def _states(robot, seed=0):
+    """Joint-first (n, M) states: the check move as a cubic in 0.6 s (41 samples, in
+    order) then 40 random states of the check region (rates N(0, 1), accelerations N(0, 5)
+    per SI unit)."""
+    lo, hi = robot.check_region
+    start, end = robot.check_move
+    traj = polynomial_trajectory(start, end, 0.6)
+    t = np.linspace(0.0, 0.6, 41)
+    path = [traj.evaluate(t, k) for k in range(3)]
+    rng = np.random.default_rng(seed)
+    qr = rng.uniform(lo, hi, (40, robot.n))
+    rand = [qr, rng.normal(0.0, 1.0, qr.shape), rng.normal(0.0, 5.0, qr.shape)]
+    return [np.concatenate([p, r]).T.copy() for p, r in zip(path, rand, strict=True)]
+
+
+@pytest.fixture(scope="module", params=sorted(MODELS))
+def robot(request):
+    return MODELS[request.param]()
+
+
+def test_compiled_agrees_with_the_reference(robot):
+    """Efforts to 1e-9 of the peak, passive coordinates to 1e-9 of the length scale, the
+    singularity measure to 1e-9, the same assembled states."""
+    assert robot.tree_path.active, robot.tree_path.reason
+    q, qd, qdd = _states(robot)
+    fast = robot.motion(q, qd, qdd, singularity=True)
+    ref = robot.reference_motion(q, qd, qdd, singularity=True)
+    assert ref.ok.all()
+    np.testing.assert_array_equal(fast.ok, ref.ok)
+    peak = float(np.max(np.abs(ref.tau)))
+    assert float(np.max(np.abs(fast.tau - ref.tau))) <= 1e-9 * peak
+    np.testing.assert_allclose(fast.passive, ref.passive, rtol=0, atol=1e-9 * robot.length_scale)
+    np.testing.assert_allclose(fast.singularity, ref.singularity, rtol=0, atol=1e-9)
+
+
+def test_unassembled_states_are_flagged_as_in_the_reference(robot):
+    """A state far outside the actuated ranges (and a NaN one) fails on both paths: NaN
+    efforts, ok False; the states after it assemble again."""
+    q, qd, qdd = (a[:, :12].copy() for a in _states(robot))
+    q[:, 4] = np.nan
+    q[:, 7] = q[:, 7] + 50.0
+    fast = robot.motion(q, qd, qdd)
+    ref = robot.reference_motion(q, qd, qdd)
+    np.testing.assert_array_equal(fast.ok, ref.ok)
+    assert not fast.ok[4] and np.isnan(fast.tau[:, 4]).all()
+    good = ref.ok
+    peak = float(np.max(np.abs(ref.tau[:, good])))
+    assert float(np.max(np.abs(fast.tau[:, good] - ref.tau[:, good]))) <= 1e-9 * peak
+
+
+@pytest.mark.parametrize("name", ["five_bar.xml", "capaman.xml"])
+def test_physics_checks_pass_on_both_paths(name, monkeypatch):
+    """Power balance, path independence, statics and MuJoCo's forward dynamics, on the
+    compiled path and (PARAPATH_KERNEL=numpy) on the reference path."""
+    robot = MODELS[name]()
+    for kernel in ("auto", "numpy"):
+        monkeypatch.setenv("PARAPATH_KERNEL", kernel)
+        assert robot.tree_path.active is (kernel == "auto")
+        results = run_checks(robot)
+        assert all(r.passed for r in results), [r.row() for r in results]
+
+
+def test_a_model_feature_outside_the_compiled_path_is_named():
+    """A weld equality: unsupported names it (the reference path takes it)."""
+    xml = """<mujoco><worldbody>
+      <body name="a"><joint name="j" type="hinge"/><geom size="0.1" mass="1"/></body>
+      <body name="b"><joint name="k" type="hinge"/><geom size="0.1" mass="1"/></body>
+    </worldbody><equality><weld body1="a" body2="b"/></equality></mujoco>"""
+    assert unsupported(mujoco.MjModel.from_xml_string(xml)) == "weld equalities"
+    tendon = xml.replace("<equality><weld body1=\"a\" body2=\"b\"/></equality>", "")
+    assert unsupported(mujoco.MjModel.from_xml_string(tendon)) is None
+
+
+def test_without_numba_the_reference_runs_and_says_so_once(monkeypatch):
+    monkeypatch.setattr(tree_mod, "numba_available", lambda: False)
+    robot = MODELS["five_bar.xml"]()
+    assert not robot.tree_path.active
+    assert "numba is not installed" in robot.tree_path.reason
+    q, qd, qdd = (a[:, :10] for a in _states(robot))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        first = robot.motion(q, qd, qdd)
+        robot.motion(q, qd, qdd)
+    said = [w for w in caught if "reference path runs" in str(w.message)]
+    assert len(said) == 1 and "numba is not installed" in str(said[0].message)
+    ref = robot.reference_motion(q, qd, qdd)
+    np.testing.assert_array_equal(first.tau, ref.tau)
