@@ -52,7 +52,10 @@ def _models():
         ),
     )
     yield "spinning_rod.xml", lambda: MjcfModel(AUDIT / "spinning_rod.xml", FIVE, "tip")
-    yield "geared.xml", lambda: robot_model("mjcf", {"file": str(AUDIT / "geared.xml"), "platform": "tip"})
+    yield (
+        "geared.xml",
+        lambda: robot_model("mjcf", {"file": str(AUDIT / "geared.xml"), "platform": "tip"}),
+    )
     yield (
         "2f85.xml",
         lambda: MjcfModel(
@@ -133,7 +136,7 @@ def test_a_model_feature_outside_the_compiled_path_is_named():
       <body name="b"><joint name="k" type="hinge"/><geom size="0.1" mass="1"/></body>
     </worldbody><equality><weld body1="a" body2="b"/></equality></mujoco>"""
     assert unsupported(mujoco.MjModel.from_xml_string(xml)) == "weld equalities"
-    tendon = xml.replace("<equality><weld body1=\"a\" body2=\"b\"/></equality>", "")
+    tendon = xml.replace('<equality><weld body1="a" body2="b"/></equality>', "")
     assert unsupported(mujoco.MjModel.from_xml_string(tendon)) is None
 
 

@@ -601,7 +601,9 @@ def body_inertia(t, w):  # pragma: no cover - compiled
         ri = t.body_imat[b]
         for i in range(3):
             for j in range(3):
-                r[i, j] = xmat[b, i, 0] * ri[0, j] + xmat[b, i, 1] * ri[1, j] + xmat[b, i, 2] * ri[2, j]
+                r[i, j] = (
+                    xmat[b, i, 0] * ri[0, j] + xmat[b, i, 1] * ri[1, j] + xmat[b, i, 2] * ri[2, j]
+                )
         for i in range(3):
             for j in range(i + 1):
                 s = 0.0
@@ -637,7 +639,14 @@ def rne(t, qpos, qvel, qacc, w, tree):  # pragma: no cover - compiled
     for b in range(1, t.nbody):
         _momentum(t.body_mass[b], w.com[b], w.inertia[b], cacc[b], frc[b])
         _momentum(t.body_mass[b], w.com[b], w.inertia[b], cvel[b], hv)
-        w0, w1, w2, v0, v1, v2 = cvel[b, 0], cvel[b, 1], cvel[b, 2], cvel[b, 3], cvel[b, 4], cvel[b, 5]
+        w0, w1, w2, v0, v1, v2 = (
+            cvel[b, 0],
+            cvel[b, 1],
+            cvel[b, 2],
+            cvel[b, 3],
+            cvel[b, 4],
+            cvel[b, 5],
+        )
         frc[b, 0] += w1 * hv[2] - w2 * hv[1] + v1 * hv[5] - v2 * hv[4]
         frc[b, 1] += w2 * hv[0] - w0 * hv[2] + v2 * hv[3] - v0 * hv[5]
         frc[b, 2] += w0 * hv[1] - w1 * hv[0] + v0 * hv[4] - v1 * hv[3]
@@ -847,7 +856,9 @@ def state_dynamics(t, qpos, qd, qdd, w, tau):  # pragma: no cover - compiled
 
 
 @jit(parallel=True, nogil=True)
-def motion_batch(t, home, qa, qd, qdd, bounds, want_sing, tau, ok, qpos_out, sing):  # pragma: no cover
+def motion_batch(
+    t, home, qa, qd, qdd, bounds, want_sing, tau, ok, qpos_out, sing
+):  # pragma: no cover
     """Closure and efforts of states qa, qd, qdd (M, n) in chunks bounds (c + 1,), each
     chunk in order from the home assembly (nq,): tau (M, n), ok (M,), the assembled
     qpos_out (M, nq) and, with want_sing, the singularity measure sing (M,)."""

@@ -91,12 +91,18 @@ def unsupported(m: Any) -> str | None:
         if kind not in (_CONNECT, _JOINT_EQ):
             return f"{_EQ_NAMES.get(kind, str(kind))} equalities"
     checks = [
-        (m.ntendon and (np.any(m.tendon_stiffness) or np.any(m.tendon_damping)), "tendon springs or dampers"),
+        (
+            m.ntendon and (np.any(m.tendon_stiffness) or np.any(m.tendon_damping)),
+            "tendon springs or dampers",
+        ),
         (m.opt.density > 0 or m.opt.viscosity > 0, "fluid forces (density or viscosity)"),
         (np.any(m.body_gravcomp) or np.any(m.jnt_actgravcomp), "gravity compensation"),
         (m.nmocap > 0, "mocap bodies"),
         (m.nflex > 0, "flexes"),
-        (np.any(m.jnt_stiffnesspoly) or np.any(m.dof_dampingpoly), "polynomial springs or dampers"),
+        (
+            np.any(m.jnt_stiffnesspoly) or np.any(m.dof_dampingpoly),
+            "polynomial springs or dampers",
+        ),
         (np.any(np.isfinite(m.jnt_springyield) & (m.jnt_springyield > 0)), "yielding springs"),
         (m.nu and np.any(m.actuator_damping), "actuator damping"),
     ]
@@ -122,7 +128,7 @@ def _quat_mats(quat: np.ndarray) -> np.ndarray:
 
 
 def _arrays(robot: MjcfModel) -> TreeArrays:
-    m = robot.model
+    m, lay = robot.model, robot._layout
     f = np.ascontiguousarray
     conn, anchors, jeqs, coefs = [], [], [], []
     for e in range(m.neq):
@@ -175,13 +181,13 @@ def _arrays(robot: MjcfModel) -> TreeArrays:
         conn_anchor=np.array(anchors, dtype=float).reshape(-1, 6),
         jeq_adr=np.array(jeqs, dtype=i64).reshape(-1, 4),
         jeq_coef=np.array(coefs, dtype=float).reshape(-1, 5),
-        aqpos=f(robot._aqpos, dtype=i64),
-        adof=f(robot._adof, dtype=i64),
-        pdof=f(robot._pdof, dtype=i64),
-        act_scale=f(robot._act_scale, dtype=float),
-        col_scale=f(robot._col_scale, dtype=float),
-        length_scale=float(robot.length_scale),
-        chol_floor=float(robot._chol_floor),
+        aqpos=f(lay.aqpos, dtype=i64),
+        adof=f(lay.adof, dtype=i64),
+        pdof=f(lay.pdof, dtype=i64),
+        act_scale=f(lay.act_scale, dtype=float),
+        col_scale=f(lay.col_scale, dtype=float),
+        length_scale=float(lay.length_scale),
+        chol_floor=float(lay.chol_floor),
         n_internal=int(robot.n_internal),
         rank=int(robot._rank),
     )
@@ -278,8 +284,11 @@ class TreePath:
             return None
         try:
             tau, ok, qpos, sing = self.tree.motion(q.T, qd.T, qdd.T, singularity)
-        except Exception as exc:  # noqa: BLE001 - a numba failure: the reference runs
-            self.tree, self.reason = None, f"the compiled path failed ({type(exc).__name__}: {exc})"
+        except Exception as exc:
+            self.tree, self.reason = (
+                None,
+                f"the compiled path failed ({type(exc).__name__}: {exc})",
+            )
             self._fallback(self.reason)
             return None
         ok &= np.isfinite(tau).all(axis=1)
