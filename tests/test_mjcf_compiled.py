@@ -57,6 +57,16 @@ def _models():
         lambda: robot_model("mjcf", {"file": str(AUDIT / "geared.xml"), "platform": "tip"}),
     )
     yield (
+        "cassie_like.xml",
+        lambda: MjcfModel(
+            ROOT / "tests" / "fixtures" / "cassie_like" / "cassie_like.xml",
+            lock=[
+                f"{leg}-{j}" for leg in ("fl", "fr", "rl", "rr") for j in ("shin", "heel-spring")
+            ],
+            platform="fl-foot",
+        ),
+    )
+    yield (
         "2f85.xml",
         lambda: MjcfModel(
             GRIPPER, None, "right_pad", lock=["right_follower_joint", "left_follower_joint"]

@@ -477,7 +477,7 @@ def assemble(t, prev, before, has_before, qa, qpos, w):  # pragma: no cover - co
     big = 0.0
     for k in range(n):
         big = max(big, abs(qa[k] - prev[t.aqpos[k]]) * t.act_scale[k])
-    n_sub = max(1, int(math.ceil(big / MAX_STEP)))
+    n_sub = max(1, math.ceil(big / MAX_STEP))
     qpos[:] = prev
     if n_sub == 1 and has_before:
         # Secant predictor: the passive coordinates move on as from the state before.
@@ -539,7 +539,7 @@ def propagate(t, w, qvel, qacc, gravity):  # pragma: no cover - compiled
                     cvel[b, 3 + k] += qvel[d + k]
                     cacc[b, 3 + k] += qacc[d + k]
                 d += 3
-            width = 3 if typ == FREE or typ == BALL else 1
+            width = 3 if typ in (FREE, BALL) else 1
             for i in range(6):
                 v0[i] = cvel[b, i]
             for k in range(d, d + width):
@@ -787,7 +787,7 @@ def singularity(t, jac):  # pragma: no cover - compiled
 def state_dynamics(t, qpos, qd, qdd, w, tau):  # pragma: no cover - compiled
     """Velocity and acceleration closure and the actuated efforts tau (n,) at the
     assembled qpos (kinematics and Jacobian of it in w), actuated rates qd, qdd (n,)."""
-    nv, n, rows = t.nv, t.adof.shape[0], t.rows
+    n, rows = t.adof.shape[0], t.rows
     adof, pdof, jac, col = t.adof, t.pdof, w.jac, w.col
     npd = pdof.shape[0]
     internal = t.n_internal > 0
