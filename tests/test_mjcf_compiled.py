@@ -1,12 +1,12 @@
 """The compiled path of MJCF/URDF robots (issue 26) against the MuJoCo reference.
 
-``MjcfModel.motion`` runs the numba kernels of ``robots/mjcf/_compiled.py`` (no MuJoCo call
+``MjcfModel.motion`` runs the numba kernels of ``robots/mjcf/_compiled*.py`` (no MuJoCo call
 per state); ``MjcfModel.reference_motion`` is the MuJoCo path (``mj_fwdPosition``,
 ``mj_jacDot``, ``mj_rne`` per state). On every shipped, example and test model that loads,
 the two agree to 1e-9 of the peak effort (the issue's tolerance; measured 1e-14 and below),
-on a trajectory (warm start, secant predictor) and on random states (continuation between
-them); the physics checks pass on both paths; a model the compiled path cannot take, or a
-run without numba, gets the reference and says so once.
+on a trajectory (warm start, secant predictor), on random states (continuation between
+them) and at rest; the physics checks pass on both paths; a model the compiled path
+cannot take, or a run without numba, gets the reference and says so once.
 """
 
 from __future__ import annotations
@@ -21,8 +21,8 @@ import pytest
 from parapath.robots import robot_model
 from parapath.robots.mjcf import CAPAMAN_ACTUATED, DELTA_ACTUATED, MjcfModel, shipped_file
 from parapath.robots.mjcf import tree as tree_mod
+from parapath.robots.mjcf.agreement import check_states
 from parapath.robots.mjcf.tree import unsupported
-from parapath.trajectory import polynomial_trajectory
 from parapath.verification.physics import run_checks
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -78,18 +78,10 @@ MODELS = dict(_models())
 
 
 def _states(robot, seed=0):
-    """Joint-first (n, M) states: the check move as a cubic in 0.6 s (41 samples, in
-    order) then 40 random states of the check region (rates N(0, 1), accelerations N(0, 5)
-    per SI unit)."""
-    lo, hi = robot.check_region
-    start, end = robot.check_move
-    traj = polynomial_trajectory(start, end, 0.6)
-    t = np.linspace(0.0, 0.6, 41)
-    path = [traj.evaluate(t, k) for k in range(3)]
-    rng = np.random.default_rng(seed)
-    qr = rng.uniform(lo, hi, (40, robot.n))
-    rand = [qr, rng.normal(0.0, 1.0, qr.shape), rng.normal(0.0, 5.0, qr.shape)]
-    return [np.concatenate([p, r]).T.copy() for p, r in zip(path, rand, strict=True)]
+    """Joint-first (n, M) states of the MuJoCo agreement check (``agreement.check_states``):
+    the check move as a cubic in 1 s (21 samples, in order), 12 random states of the check
+    region (rates N(0, 1), accelerations N(0, 5) per SI unit) and the same poses at rest."""
+    return [a.T.copy() for a in check_states(robot, seed)]
 
 
 @pytest.fixture(scope="module", params=sorted(MODELS))

@@ -43,7 +43,7 @@ _HERE = Path(__file__).resolve().parent
 #: state functions): their hash names the cache folder.
 KERNEL_SOURCES: tuple[Path, ...] = (
     *sorted(_HERE.glob("*.py")),
-    *sorted(_HERE.parent.glob("robots/*/_compiled.py")),
+    *sorted(_HERE.parent.glob("robots/*/_compiled*.py")),
 )
 
 

@@ -208,7 +208,7 @@ class CompiledTree:
         measure (M,) (zeros unless asked) of the states qa, qd, qdd (M, n)."""
         import numba
 
-        from ._compiled import motion_batch
+        from ._compiled_dynamics import motion_batch
 
         count, n = qa.shape
         chunks = max(1, min(numba.get_num_threads(), count // _MIN_CHUNK))
