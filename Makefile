@@ -4,7 +4,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 DEV_STAMP := $(VENV)/.installed-dev
 
-.PHONY: demo test lint bench bench-quick clean report-check
+.PHONY: demo test lint bench bench-quick clean report-check docs
 
 # What make demo needs: parapath and its dependencies, without byte-compiling them all
 # (Python compiles what a run imports, once; most of plotly's and dask's files never are).
@@ -13,9 +13,10 @@ $(STAMP): pyproject.toml
 	$(BIN)/pip install --quiet --no-compile -e .
 	touch $(STAMP)
 
-# make test also needs the dev tools (pytest, ruff, mypy, hypothesis, import-linter).
+# make test also needs the dev tools (pytest, ruff, mypy, hypothesis, import-linter, the
+# notebook runner) and the docs tools (tests/test_docs.py builds the site).
 $(DEV_STAMP): $(STAMP)
-	$(BIN)/pip install --quiet -e '.[dev]'
+	$(BIN)/pip install --quiet -e '.[dev,docs]'
 	touch $(DEV_STAMP)
 
 demo: $(STAMP)
@@ -26,6 +27,12 @@ REPORTS ?= results/paper
 report-check: $(STAMP)
 	@test -f results/paper/report.html || $(MAKE) demo
 	$(BIN)/python -m parapath.reporting.browser_check $(REPORTS)
+
+# The documentation site into site/, offline and strict (mkdocs.yml): a broken link, a missing
+# reference or a docstring warning fails. It runs the tutorial notebook (docs/hooks.py).
+# make test builds it too (tests/test_docs.py).
+docs: $(DEV_STAMP)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
 
 test: $(DEV_STAMP)
 	$(BIN)/ruff check .
@@ -42,6 +49,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_optimizers.py
 	$(BIN)/python benchmarks/bench_time_optimal.py
 	$(BIN)/python benchmarks/bench_animation.py
+	$(BIN)/python benchmarks/bench_view3d.py
 	$(BIN)/python benchmarks/bench_delta.py
 	$(BIN)/python benchmarks/bench_mjcf.py
 	$(BIN)/python benchmarks/bench_sweep.py
@@ -52,4 +60,4 @@ bench-quick: $(STAMP)
 	$(BIN)/python benchmarks/bench_quick.py
 
 clean:
-	rm -rf $(VENV) results build src/*.egg-info .pytest_cache .ruff_cache
+	rm -rf $(VENV) results build site src/*.egg-info .pytest_cache .ruff_cache

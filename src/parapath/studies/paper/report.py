@@ -32,6 +32,7 @@ from ...reporting.html import (
     render_report,
 )
 from ...reporting.interactive import pareto_interactive, time_series_interactive
+from ...reporting.view3d import skeleton_view
 from ...verification.physics import CheckResult
 from .pipeline import motion_states
 from .published import PAPER_E0, PAPER_T0, PAPER_TABLE2
@@ -86,6 +87,7 @@ class MotionFigures:
     figures: tuple[Path, ...]
     animation: Path
     explore: tuple[InteractiveFigure, ...]
+    view: InteractiveFigure | None = None  # the 3D view of the animation's motions
 
 
 @dataclass(frozen=True)
@@ -146,7 +148,12 @@ def motion_figures(
         for _, key_s, quantity, title in _SERIES
         if quantity in ("angle", "torque")
     )
-    return MotionFigures(figures=tuple(paths), animation=anim, explore=explore)
+    view = skeleton_view(
+        robot,
+        [Motion("guess", guess["t"], guess["q"].T), Motion("optimum", opt["t"], opt["q"].T)],
+        title="CaPaMan, (w1, w2) = (0.8, 0.2): guess (grey) and optimum",
+    )
+    return MotionFigures(figures=tuple(paths), animation=anim, explore=explore, view=view)
 
 
 def front_figures(
@@ -315,7 +322,10 @@ def write_figures_and_report(
                     ),
                 ),
             ),
-            code=(table2_md.split("## What can and cannot be compared")[-1].strip(),),
+            notes=(
+                "**What can and cannot be compared**\n\n"
+                + table2_md.split("## What can and cannot be compared")[-1].strip(),
+            ),
         ),
         ReportSection(
             heading="The motion (w1 = 0.8, w2 = 0.2, paper preset)",
@@ -323,9 +333,11 @@ def write_figures_and_report(
                 "The whole mechanism in real time, guess (T0 = 2 s) beside the optimum: base "
                 "and frame links, cranks, followers, couplers, prismatic strokes, connecting "
                 "bars, the platform and the trace of its centre. parapath animate "
-                "RESULT_DIR makes the same animation of any result folder.",
+                "RESULT_DIR makes the same animation of any result folder. Below it the same "
+                "motion in 3D: turn it, zoom, scrub the time or play it.",
             ),
             figures=(FigureRef(path=anim, caption=ANIMATION_FILE, alt="animation"),),
+            interactive=() if motion.view is None else (motion.view,),
         ),
         ReportSection(
             heading="Explore: joint curves, torques and the front",
