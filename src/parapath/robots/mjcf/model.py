@@ -35,6 +35,7 @@ from .closure import Layout, Work, assemble, equality_rows, jacobian, new_work, 
 from .dynamics import Batch, Home, WorkPool, closure, passive_solve, positions, singularity
 from .ik import euler_zyx_from_matrix
 from .transmissions import FileActuator, coordinate_transmissions, read_actuators
+from .tree import TreePath
 
 __all__ = ["MjcfModel"]
 
@@ -138,6 +139,8 @@ class MjcfModel:
             raise ParapathInputError(why)
         self._region, self._move = self._check_states()
         self._ratio, self._effort_limits = coordinate_transmissions(self)
+        #: The compiled path of :meth:`motion` (``tree.py``), or why the reference runs.
+        self.tree_path = TreePath(self)
 
     def _index(self) -> Layout:
         """The layout of the per-state functions: index arrays, scales, the passive joints
@@ -467,7 +470,9 @@ class MjcfModel:
     def motion(
         self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, *, singularity: bool = False
     ) -> RobotMotion:
-        """Inverse dynamics of joint-first states (n, M): closure, ``mj_rne``, projection.
+        """Inverse dynamics of joint-first states (n, M): closure, inverse dynamics of the
+        tree, projection; compiled (:attr:`tree_path`) where it can, else
+        :meth:`reference_motion`.
 
         States are solved in order (warm start from the previous one); a state whose
         closure fails gets NaN and ``ok = False``. ``singularity``: the measure of
@@ -479,6 +484,15 @@ class MjcfModel:
                 f"motion takes joint-first arrays of shape ({self.n}, M), got {q.shape}, "
                 f"{qd.shape}, {qdd.shape}"
             )
+        fast = self.tree_path.motion(q, qd, qdd, singularity)
+        return self.reference_motion(q, qd, qdd, singularity=singularity) if fast is None else fast
+
+    def reference_motion(
+        self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, *, singularity: bool = False
+    ) -> RobotMotion:
+        """:meth:`motion` by MuJoCo per state (``mj_fwdPosition``, ``mj_rne``): the
+        reference of the compiled path."""
+        q, qd, qdd = (np.asarray(x, dtype=float) for x in (q, qd, qdd))
         with np.errstate(all="ignore"):
             b, _ = self._closure(q.T, qd.T, qdd.T)
             assert b.tau is not None
