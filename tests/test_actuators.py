@@ -99,7 +99,11 @@ def test_breakdown_sums_to_total(kind, mode):
     assert abs(b["rotor_kinetic"]) < 1e-9
     for k in ("gearbox_loss", "friction", "copper_loss", "braking_loss", "regenerated"):
         assert b[k] >= -1e-15, k
-    assert b["mechanical_work"] == pytest.approx(b["mechanical_net"], rel=1e-12, abs=1e-14)
+    # mechanical_work is integrated by the drive rule (graded end zones), mechanical_net by
+    # plain Simpson: two quadratures of a smooth integrand on N = 101, at most 2.1e-9 of the
+    # energy drawn apart (measured, Delta).
+    tol = 1e-8 * b["electrical"]
+    assert b["mechanical_work"] == pytest.approx(b["mechanical_net"], rel=0.0, abs=tol)
     assert b["recovered"] == pytest.approx(b["regenerated"] - b["braking_loss"], abs=1e-15)
     if mode is Regeneration.NONE:
         assert b["recovered"] == pytest.approx(0.0, abs=1e-15)

@@ -46,9 +46,9 @@ from importlib import resources
 from typing import Any
 
 import numpy as np
-from scipy.integrate import simpson
 
 from .core.errors import ParapathInputError
+from .drive_quadrature import drive_integral
 from .robots.base import Joint, JointKind
 
 __all__ = [
@@ -321,7 +321,8 @@ class ActuatorSet:
         Parameters
         ----------
         tau, q_dot, q_ddot : ndarray (n, P, N)
-            Joint-first samples on a uniform grid over [0, T] (N odd, composite Simpson).
+            Joint-first samples on a uniform grid over [0, T] (N odd; integrated by
+            :func:`parapath.drive_quadrature.drive_integral`).
         duration : ndarray (P,), s
 
         Returns
@@ -337,30 +338,37 @@ class ActuatorSet:
             (``regenerated - braking_loss``: what the bus or supply reused) and
             ``electrical_mean_power`` (W).
         """
-        n_t = tau.shape[-1]
-        dt = np.asarray(duration, dtype=float) / (n_t - 1)
+        names = (*BREAKDOWN_TERMS, "electrical", "regenerated")
+        stacked = drive_integral(self._breakdown_terms, tau, q_dot, q_ddot, duration)
+        out = dict(zip(names, stacked, strict=True))
+        out["recovered"] = out["regenerated"] - out["braking_loss"]
+        out["electrical_mean_power"] = out["electrical"] / duration
+        return out
+
+    def _breakdown_terms(
+        self, tau: np.ndarray, q_dot: np.ndarray, q_ddot: np.ndarray
+    ) -> np.ndarray:
+        """The integrands of :meth:`breakdown` (8, P, N), W, in its order."""
         r = self._col("ratio")
         tau_m, omega, sign, tau_g = self._motor(tau, q_dot, q_ddot)
         i = tau_m / self._col("torque_constant")
         power = tau * q_dot
         p_e = tau_m * omega + self._col("resistance") * i * i
         drawn = self.drawn_power(p_e)
-        terms = {
-            "mechanical_work": power.sum(axis=0),
-            "gearbox_loss": (tau_g * omega - power).sum(axis=0),
-            "friction": (
-                self._col("viscous") * omega * omega + self._col("coulomb") * sign * omega
-            ).sum(axis=0),
-            "copper_loss": (self._col("resistance") * i * i).sum(axis=0),
-            "rotor_kinetic": (self._col("rotor_inertia") * r * q_ddot * omega).sum(axis=0),
-            "braking_loss": drawn - p_e.sum(axis=0),
-            "electrical": drawn,
-            "regenerated": np.maximum(-p_e, 0.0).sum(axis=0),
-        }
-        out = {k: simpson(v, dx=1.0, axis=-1) * dt for k, v in terms.items()}
-        out["recovered"] = out["regenerated"] - out["braking_loss"]
-        out["electrical_mean_power"] = out["electrical"] / duration
-        return out
+        return np.stack(
+            [
+                power.sum(axis=0),
+                (tau_g * omega - power).sum(axis=0),
+                (self._col("viscous") * omega * omega + self._col("coulomb") * sign * omega).sum(
+                    axis=0
+                ),
+                (self._col("resistance") * i * i).sum(axis=0),
+                (self._col("rotor_inertia") * r * q_ddot * omega).sum(axis=0),
+                drawn - p_e.sum(axis=0),
+                drawn,
+                np.maximum(-p_e, 0.0).sum(axis=0),
+            ]
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready record (SI; speeds also in rpm)."""

@@ -15,6 +15,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..actuators import ActuatorSet
+from ..drive_quadrature import drive_integral
 from ..core.errors import ParapathInputError
 from ..robots.base import JointKind, RobotModel
 
@@ -189,8 +190,9 @@ def sampled_energy(
         act = actuators
         if act is None:
             raise ParapathInputError(f"energy_measure = '{measure.value}' needs actuators")
-        integrand = act.supply_power(tau, motion[0], motion[1], eps)
-        energy = (integrand @ simpson_weights(integrand.shape[-1])) * T / (integrand.shape[-1] - 1)
+        energy = drive_integral(
+            lambda a, b, c: act.supply_power(a, b, c, eps), tau, motion[0], motion[1], T
+        )
         if measure is EnergyMeasure.MEAN_ELECTRICAL_POWER:
             energy = energy / T
         return energy
