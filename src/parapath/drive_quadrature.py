@@ -15,7 +15,7 @@ last knot span, where q_dot is a polynomial), evaluates the drive model on a sub
 geometrically towards the rest end (:func:`zone_rule`), with the states interpolated from
 the grid samples of the zone (Lagrange, degree ``ZONE_INTERVALS``). The rule needs no extra
 dynamics; it is exact for the states' polynomial part and resolves any t_s down to
-1e-12 of the grid step (``docs/actuators.md``, "Quadrature").
+1e-7 of the grid step (``docs/actuators.md``, "Quadrature").
 """
 
 from __future__ import annotations
@@ -38,10 +38,10 @@ __all__ = [
 #: Grid intervals at each end integrated on the graded sub-grid (even: whole Simpson panels;
 #: at most the minimum samples per knot span, 8, so that the zone lies in one span).
 ZONE_INTERVALS = 8
-#: Halvings of the first interval towards the rest end (down to 2^-40 of the grid step).
-GEOMETRIC_LEVELS = 40
+#: Halvings of the first interval towards the rest end (down to 2^-24 of the grid step).
+GEOMETRIC_LEVELS = 24
 #: Gauss-Legendre points per sub-interval.
-GAUSS_POINTS = 4
+GAUSS_POINTS = 3
 
 
 def _zone_size(n_samples: int) -> int:
@@ -55,7 +55,7 @@ def _zone_size(n_samples: int) -> int:
 def zone_rule(k: int = ZONE_INTERVALS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The graded sub-grid of an end zone of k grid intervals (units of the grid step h).
 
-    Sub-intervals of h / 2 from h to k, and [h 2^-(l+1), h 2^-l] for l = 0 ..
+    Sub-intervals of h / 2 from h to 2 h and of h from 2 h to k h, and [h 2^-(l+1), h 2^-l] for l = 0 ..
     GEOMETRIC_LEVELS - 1 towards 0 (the rest end), and [0, h 2^-GEOMETRIC_LEVELS], each with
     GAUSS_POINTS Gauss-Legendre points (exact for polynomials of degree 2 GAUSS_POINTS - 1).
 
@@ -69,7 +69,7 @@ def zone_rule(k: int = ZONE_INTERVALS) -> tuple[np.ndarray, np.ndarray, np.ndarr
         Interpolation of samples at z = 0 .. k to the nodes (degree k).
     """
     edges = np.concatenate(
-        [[0.0], 2.0 ** -np.arange(GEOMETRIC_LEVELS, 0, -1), np.arange(1.0, k + 0.25, 0.5)]
+        [[0.0], 2.0 ** -np.arange(GEOMETRIC_LEVELS, 0, -1), [1.0, 1.5], np.arange(2.0, k + 0.5)]
     )
     x, wx = np.polynomial.legendre.leggauss(GAUSS_POINTS)
     a, b = edges[:-1, None], edges[1:, None]

@@ -15,8 +15,8 @@ from functools import lru_cache
 import numpy as np
 
 from ..actuators import ActuatorSet
-from ..drive_quadrature import drive_integral
 from ..core.errors import ParapathInputError
+from ..drive_quadrature import drive_integral
 from ..robots.base import JointKind, RobotModel
 
 __all__ = [
@@ -115,7 +115,8 @@ def energy_from_power(
     q_ddot: np.ndarray | None = None,
     actuators: ActuatorSet | None = None,
 ) -> np.ndarray:
-    """Energy of sampled trajectories by composite Simpson quadrature.
+    """Energy of sampled trajectories by composite Simpson quadrature (the electrical
+    measures: :func:`parapath.drive_quadrature.drive_integral`, graded at the rest ends).
 
     Parameters
     ----------
@@ -142,10 +143,13 @@ def energy_from_power(
                 f"energy_measure = '{measure.value}' needs the drive model: give actuators "
                 "(parapath.actuators) and the joint speeds and accelerations"
             )
-        integrand = actuators.supply_power(
-            np.moveaxis(tau, -1, 0), np.moveaxis(q_dot, -1, 0), np.moveaxis(q_ddot, -1, 0), eps
-        )
-    elif measure is EnergyMeasure.TORQUE_SQUARED:
+        act = actuators
+        states = [np.moveaxis(a, -1, 0) for a in (tau, q_dot, q_ddot)]
+        energy = drive_integral(lambda a, b, c: act.supply_power(a, b, c, eps), *states, duration)
+        if measure is EnergyMeasure.MEAN_ELECTRICAL_POWER:
+            energy = energy / duration
+        return energy
+    if measure is EnergyMeasure.TORQUE_SQUARED:
         integrand = (tau * tau).sum(axis=-1)
     elif measure is EnergyMeasure.NET:
         integrand = power.sum(axis=-1)

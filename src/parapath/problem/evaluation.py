@@ -19,6 +19,7 @@ import numpy as np
 
 from ..core.errors import ParapathInputError
 from ..core.validation import check_n_samples
+from ..drive_quadrature import zone_correction, zone_indices
 from .compiled_eval import CompiledKernel, run_compiled
 from .constraints import compiled_violations, sample_g, violations
 from .dynamics import dynamics
@@ -174,15 +175,20 @@ def _evaluate_compiled(
     """:func:`evaluate` by the robot's compiled kernel: one fused pass, no chunks."""
     r, n_limits = run_compiled(problem, kernel, x, n, sample_constraints, eps)
     T = x[:, -1]
-    f = problem.cost(r["energy"], T)
-    f_exact = problem.cost(r["exact"], T) if smoothing > 0.0 else None
+    energy, exact = r["energy"], r["exact"]
+    if problem.energy_measure.electrical:  # the kernel's Simpson, plus the end zones
+        energy = energy + _zone_correction(problem, x, n, eps)
+        if smoothing > 0.0:
+            exact = exact + _zone_correction(problem, x, n, 0.0)
+    f = problem.cost(energy, T)
+    f_exact = problem.cost(exact, T) if smoothing > 0.0 else None
     names, cons = problem.constraint_names, problem.constraints
     viol, scale = compiled_violations(
         names, cons, problem.limits, T, r["n_ok"], r["cmax"], n_limits
     )
     return Evaluation(
         f=f,
-        energy=r["energy"],
+        energy=energy,
         time=T,
         violation=viol,
         cv=(viol / scale).sum(axis=-1),
@@ -191,6 +197,23 @@ def _evaluate_compiled(
         f_exact=f_exact,
         names=names,
     )
+
+
+def _zone_correction(problem: TrajectoryProblem, x: np.ndarray, n: int, eps: float) -> np.ndarray:
+    """What the graded end zones of the drive quadrature add to the compiled kernel's
+    composite Simpson on n samples (P,), in the unit of the measure: the states at the
+    2 (k + 1) zone samples by the numpy dynamics (:func:`parapath.drive_quadrature.zone_correction`)."""
+    act = problem.actuators
+    u = zone_indices(n) / (n - 1.0)
+    d = dynamics(problem, x, 0, singularity=False, extra=False, path=False, u=u)
+    _, tau, _ = joint_power(d)
+    T = x[:, -1]
+    corr = zone_correction(
+        lambda a, b, c: act.supply_power(a, b, c, eps), tau, d["q_dot"], d["q_ddot"], T, n
+    )
+    if problem.energy_measure is EnergyMeasure.MEAN_ELECTRICAL_POWER:
+        corr = corr / T
+    return corr
 
 
 def guess_energy(problem: TrajectoryProblem, x0: np.ndarray) -> tuple[float, float]:
