@@ -184,9 +184,11 @@ class DenseCheck:
     f_grid : float
         The cost on the problem's own quadrature grid (what the optimiser minimised).
     f_error : float
-        Estimated error of ``f``: |f - f_half| / 3, with f_half the cost on every other
-        dense sample (Richardson for the O(h^2) error that the kinks of |p| leave; smooth
-        integrands converge faster, so this is an upper estimate).
+        Estimated error of ``f``: |f - f_half|, with f_half the cost on every other dense
+        sample. An upper bound wherever the error falls at least linearly with h (the
+        regularised switches where a drive reverses mid-move: first order; the kinks of |p|
+        and max(p, 0): second; smooth integrands: fourth), tested against a 16x finer grid
+        for every measure on CaPaMan and the Delta (``tests/test_drive_quadrature.py``).
     assembled : bool
         The mechanism assembles at every dense sample.
     limits : dict of str to LimitCheck
@@ -430,7 +432,7 @@ def _dense_group(problem: TrajectoryProblem, x: np.ndarray, n: int) -> list[Dens
         act,
         (motion[0][..., ::2], motion[1][..., ::2]),
     )
-    f_err = np.abs(problem.weights[0] * (energy - half) / problem.energy_guess) / 3.0
+    f_err = np.abs(problem.weights[0] * (energy - half) / problem.energy_guess)
     f_grid = problem.evaluate(x).f
     series = limit_series(problem, d)
     u = np.linspace(0.0, 1.0, n)
