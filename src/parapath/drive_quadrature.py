@@ -55,9 +55,9 @@ def _zone_size(n_samples: int) -> int:
 def zone_rule(k: int = ZONE_INTERVALS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The graded sub-grid of an end zone of k grid intervals (units of the grid step h).
 
-    Sub-intervals of h / 2 from h to 2 h and of h from 2 h to k h, and [h 2^-(l+1), h 2^-l] for l = 0 ..
-    GEOMETRIC_LEVELS - 1 towards 0 (the rest end), and [0, h 2^-GEOMETRIC_LEVELS], each with
-    GAUSS_POINTS Gauss-Legendre points (exact for polynomials of degree 2 GAUSS_POINTS - 1).
+    Sub-intervals of h / 2 from h to 2 h and of h from 2 h to k h, and [h 2^-(l+1), h 2^-l]
+    for l = 0 .. GEOMETRIC_LEVELS - 1 towards 0 (the rest end), and [0, h 2^-GEOMETRIC_LEVELS],
+    each with GAUSS_POINTS Gauss-Legendre points (exact to degree 2 GAUSS_POINTS - 1).
 
     Returns
     -------
@@ -129,7 +129,7 @@ def zone_correction(
     h = np.asarray(duration, dtype=float) / (n_samples - 1)
     if k < 2:
         return np.zeros(np.shape(integrand(tau, q_dot, q_ddot))[:-1])
-    z, w, lag = zone_rule(k)
+    _, w, lag = zone_rule(k)
     out = 0.0
     for part in (slice(0, k + 1), slice(k + 1, 2 * k + 2)):
         st = [a[..., part] for a in (tau, q_dot, q_ddot)]
@@ -167,5 +167,5 @@ def drive_integral(
     h = np.asarray(duration, dtype=float) / (n_t - 1)
     simpson = (integrand(tau, q_dot, q_ddot) @ _simpson(n_t)) * h
     idx = zone_indices(n_t)
-    zone = [a[..., idx] for a in (tau, q_dot, q_ddot)]
-    return simpson + zone_correction(integrand, *zone, duration, n_t)
+    zt, zqd, zqdd = (a[..., idx] for a in (tau, q_dot, q_ddot))
+    return simpson + zone_correction(integrand, zt, zqd, zqdd, duration, n_t)

@@ -144,8 +144,10 @@ def energy_from_power(
                 "(parapath.actuators) and the joint speeds and accelerations"
             )
         act = actuators
-        states = [np.moveaxis(a, -1, 0) for a in (tau, q_dot, q_ddot)]
-        energy = drive_integral(lambda a, b, c: act.supply_power(a, b, c, eps), *states, duration)
+        t, qd, qdd = (np.moveaxis(a, -1, 0) for a in (tau, q_dot, q_ddot))
+        energy = drive_integral(
+            lambda a, b, c: act.supply_power(a, b, c, eps), t, qd, qdd, duration
+        )
         if measure is EnergyMeasure.MEAN_ELECTRICAL_POWER:
             energy = energy / duration
         return energy

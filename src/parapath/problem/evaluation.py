@@ -202,8 +202,11 @@ def _evaluate_compiled(
 def _zone_correction(problem: TrajectoryProblem, x: np.ndarray, n: int, eps: float) -> np.ndarray:
     """What the graded end zones of the drive quadrature add to the compiled kernel's
     composite Simpson on n samples (P,), in the unit of the measure: the states at the
-    2 (k + 1) zone samples by the numpy dynamics (:func:`parapath.drive_quadrature.zone_correction`)."""
+    2 (k + 1) zone samples by the numpy dynamics
+    (:func:`parapath.drive_quadrature.zone_correction`)."""
     act = problem.actuators
+    if act is None:
+        raise ParapathInputError("the electrical energy needs the drive model (actuators)")
     u = zone_indices(n) / (n - 1.0)
     d = dynamics(problem, x, 0, singularity=False, extra=False, path=False, u=u)
     _, tau, _ = joint_power(d)
