@@ -62,8 +62,10 @@ def test_ideal_drive_is_mechanical_work(mode, mechanical):
     x = designs(mech, 12, seed=13)
     e_m = mech.evaluate(x).energy
     e_e = elec.evaluate(x).energy
-    # Same samples, the same integrand up to rounding: 1e-9 relative (issue 13's tolerance).
-    np.testing.assert_allclose(e_e, e_m, rtol=1e-9, atol=1e-12)
+    # Same samples and integrand; the electrical measure integrates the end zones on a
+    # graded sub-grid (docs/actuators.md, "Quadrature"), the mechanical one by Simpson: they
+    # differ by the quadrature error of N = 101 (measured <= 7e-6, docs/problem.md section 8).
+    np.testing.assert_allclose(e_e, e_m, rtol=2e-5, atol=1e-12)
 
 
 def test_ideal_bus_lies_between_full_and_none():
