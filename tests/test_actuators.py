@@ -62,8 +62,10 @@ def test_ideal_drive_is_mechanical_work(mode, mechanical):
     x = designs(mech, 12, seed=13)
     e_m = mech.evaluate(x).energy
     e_e = elec.evaluate(x).energy
-    # Same samples, the same integrand up to rounding: 1e-9 relative (issue 13's tolerance).
-    np.testing.assert_allclose(e_e, e_m, rtol=1e-9, atol=1e-12)
+    # Same samples and integrand; the electrical measure integrates the end zones on a
+    # graded sub-grid (docs/actuators.md, "Quadrature"), the mechanical one by Simpson: they
+    # differ by the quadrature error of N = 101 (measured <= 7e-6, docs/problem.md section 8).
+    np.testing.assert_allclose(e_e, e_m, rtol=2e-5, atol=1e-12)
 
 
 def test_ideal_bus_lies_between_full_and_none():
@@ -99,7 +101,11 @@ def test_breakdown_sums_to_total(kind, mode):
     assert abs(b["rotor_kinetic"]) < 1e-9
     for k in ("gearbox_loss", "friction", "copper_loss", "braking_loss", "regenerated"):
         assert b[k] >= -1e-15, k
-    assert b["mechanical_work"] == pytest.approx(b["mechanical_net"], rel=1e-12, abs=1e-14)
+    # mechanical_work is integrated by the drive rule (graded end zones), mechanical_net by
+    # plain Simpson: two quadratures of a smooth integrand on N = 101, at most 2.1e-9 of the
+    # energy drawn apart (measured, Delta).
+    tol = 1e-8 * b["electrical"]
+    assert b["mechanical_work"] == pytest.approx(b["mechanical_net"], rel=0.0, abs=tol)
     assert b["recovered"] == pytest.approx(b["regenerated"] - b["braking_loss"], abs=1e-15)
     if mode is Regeneration.NONE:
         assert b["recovered"] == pytest.approx(0.0, abs=1e-15)
