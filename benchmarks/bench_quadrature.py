@@ -32,7 +32,7 @@ def energy(problem, x: np.ndarray, n: int) -> float:
 
 
 def design(problem) -> np.ndarray:
-    """The guess perturbed and sped up (as tests/test_drive_quadrature.py, seed 3): larger
+    """The guess perturbed and sped up (as tests/test_quadrature.py, seed 3): larger
     end accelerations than the guess's, like an optimum's."""
     rng = np.random.default_rng(3)
     x = problem.x_guess.copy()

@@ -22,7 +22,9 @@ from parapath.cli import main
 from parapath.config import paper_problem, problem_from_config
 from parapath.core.errors import ParapathInputError
 from parapath.problem import EnergyMeasure, TrajectoryProblem
+from parapath.problem.dynamics import dynamics
 from parapath.robots.base import Joint, JointKind
+from parapath.trajectory.quadrature import drive_integral
 
 MODES = tuple(Regeneration)
 
@@ -60,12 +62,21 @@ def test_ideal_drive_is_mechanical_work(mode, mechanical):
     mech = paper_problem((0.8, 0.2), mechanical)
     elec = with_drives(mech, ActuatorSet.ideal(3, mode))
     x = designs(mech, 12, seed=13)
-    e_m = mech.evaluate(x).energy
     e_e = elec.evaluate(x).energy
-    # Same samples and integrand; the electrical measure integrates the end zones on a
-    # graded sub-grid (docs/actuators.md, "Quadrature"), the mechanical one by Simpson: they
-    # differ by the quadrature error of N = 101 (measured <= 7e-6, docs/problem.md section 8).
-    np.testing.assert_allclose(e_e, e_m, rtol=2e-5, atol=1e-12)
+    # The identity itself: the drive rule (Simpson, graded end zones) applied to the crank
+    # power gives the drawn energy to rounding, 1e-9 relative (issue 13's tolerance).
+    d = dynamics(mech, x, mech.n_samples, singularity=False, extra=False, path=False)
+    tau = d["tau"]
+
+    def crank(t, qd, _qdd):
+        p = t * qd
+        return (np.maximum(p, 0.0) if mode == "none" else p).sum(axis=0)
+
+    e_rule = drive_integral(crank, tau, d["q_dot"], d["q_ddot"], x[:, -1])
+    np.testing.assert_allclose(e_e, e_rule, rtol=1e-9, atol=1e-12)
+    # Against the mechanical measure's plain Simpson: the two rules differ by the quadrature
+    # error of N = 101, measured <= 7e-6 relative (docs/problem.md, section 8); 2e-5 allowed.
+    np.testing.assert_allclose(e_e, mech.evaluate(x).energy, rtol=2e-5, atol=1e-12)
 
 
 def test_ideal_bus_lies_between_full_and_none():
@@ -101,11 +112,8 @@ def test_breakdown_sums_to_total(kind, mode):
     assert abs(b["rotor_kinetic"]) < 1e-9
     for k in ("gearbox_loss", "friction", "copper_loss", "braking_loss", "regenerated"):
         assert b[k] >= -1e-15, k
-    # mechanical_work is integrated by the drive rule (graded end zones), mechanical_net by
-    # plain Simpson: two quadratures of a smooth integrand on N = 101, at most 2.1e-9 of the
-    # energy drawn apart (measured, Delta).
-    tol = 1e-8 * b["electrical"]
-    assert b["mechanical_work"] == pytest.approx(b["mechanical_net"], rel=0.0, abs=tol)
+    # The crank work and the drive terms by the same rule: equal to rounding (1e-12).
+    assert b["mechanical_work"] == pytest.approx(b["mechanical_net"], rel=1e-12, abs=1e-14)
     assert b["recovered"] == pytest.approx(b["regenerated"] - b["braking_loss"], abs=1e-15)
     if mode is Regeneration.NONE:
         assert b["recovered"] == pytest.approx(0.0, abs=1e-15)

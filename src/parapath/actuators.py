@@ -48,8 +48,8 @@ from typing import Any
 import numpy as np
 
 from .core.errors import ParapathInputError
-from .drive_quadrature import drive_integral
 from .robots.base import Joint, JointKind
+from .trajectory.quadrature import drive_integral
 
 __all__ = [
     "BREAKDOWN_TERMS",
@@ -371,7 +371,7 @@ class ActuatorSet:
         ----------
         tau, q_dot, q_ddot : ndarray (n, P, N)
             Joint-first samples on a uniform grid over [0, T] (N odd; integrated by
-            :func:`parapath.drive_quadrature.drive_integral`).
+            :func:`parapath.trajectory.quadrature.drive_integral`).
         duration : ndarray (P,), s
 
         Returns

@@ -188,7 +188,7 @@ class DenseCheck:
         sample. An upper bound wherever the error falls at least linearly with h (the
         regularised switches where a drive reverses mid-move: first order; the kinks of |p|
         and max(p, 0): second; smooth integrands: fourth), tested against a 16x finer grid
-        for every measure on CaPaMan and the Delta (``tests/test_drive_quadrature.py``).
+        for every measure on CaPaMan and the Delta (``tests/test_quadrature.py``).
     assembled : bool
         The mechanism assembles at every dense sample.
     limits : dict of str to LimitCheck

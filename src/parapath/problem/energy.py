@@ -10,14 +10,13 @@ compiled kernel, in ``compiled.MeasureCode``).
 from __future__ import annotations
 
 from enum import StrEnum
-from functools import lru_cache
 
 import numpy as np
 
 from ..actuators import ActuatorSet
 from ..core.errors import ParapathInputError
-from ..drive_quadrature import drive_integral
 from ..robots.base import JointKind, RobotModel
+from ..trajectory.quadrature import drive_integral, simpson_weights
 
 __all__ = [
     "ENERGY_UNITS",
@@ -87,23 +86,6 @@ def energy_unit(measure: EnergyMeasure | str, robot: RobotModel | None = None) -
     return ENERGY_UNITS[m] if kinds == {JointKind.REVOLUTE} else "SI^2 s"
 
 
-@lru_cache(maxsize=32)
-def simpson_weights(n_samples: int) -> np.ndarray:
-    """Composite Simpson weights for n (odd) uniform samples with unit spacing, (n,).
-
-    (1, 4, 2, 4, ..., 2, 4, 1) / 3; the same rule as ``scipy.integrate.simpson`` for odd n
-    (checked in the tests), as a vector so that the quadrature is one matrix product.
-    """
-    if n_samples < 3 or n_samples % 2 == 0:
-        raise ParapathInputError(f"n_samples = {n_samples} must be odd and >= 3 for Simpson")
-    w = np.full(n_samples, 2.0)
-    w[1::2] = 4.0
-    w[0] = w[-1] = 1.0
-    w /= 3.0
-    w.setflags(write=False)
-    return w
-
-
 def energy_from_power(
     power: np.ndarray,
     tau: np.ndarray,
@@ -116,7 +98,7 @@ def energy_from_power(
     actuators: ActuatorSet | None = None,
 ) -> np.ndarray:
     """Energy of sampled trajectories by composite Simpson quadrature (the electrical
-    measures: :func:`parapath.drive_quadrature.drive_integral`, graded at the rest ends).
+    measures: :func:`parapath.trajectory.quadrature.drive_integral`, graded at the rest ends).
 
     Parameters
     ----------

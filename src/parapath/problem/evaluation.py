@@ -19,11 +19,11 @@ import numpy as np
 
 from ..core.errors import ParapathInputError
 from ..core.validation import check_n_samples
-from ..drive_quadrature import zone_correction, zone_indices
+from ..trajectory.quadrature import drive_integral, zone_correction, zone_indices
 from .compiled_eval import CompiledKernel, run_compiled
 from .constraints import compiled_violations, sample_g, violations
 from .dynamics import dynamics
-from .energy import EnergyMeasure, energy_from_power, energy_unit, joint_power, sampled_energy
+from .energy import EnergyMeasure, energy_unit, joint_power, sampled_energy
 from .limits import CONSTRAINT_NAMES
 
 if TYPE_CHECKING:
@@ -203,7 +203,7 @@ def _zone_correction(problem: TrajectoryProblem, x: np.ndarray, n: int, eps: flo
     """What the graded end zones of the drive quadrature add to the compiled kernel's
     composite Simpson on n samples (P,), in the unit of the measure: the states at the
     2 (k + 1) zone samples by the numpy dynamics
-    (:func:`parapath.drive_quadrature.zone_correction`)."""
+    (:func:`parapath.trajectory.quadrature.zone_correction`)."""
     act = problem.actuators
     if act is None:
         raise ParapathInputError("the electrical energy needs the drive model (actuators)")
@@ -248,7 +248,7 @@ def energy_breakdown(
     x = problem.check_x(x)[:1]
     n = problem.n_grid if n_samples is None else check_n_samples(n_samples)
     d = dynamics(problem, x, n, singularity=False, extra=False, path=False)
-    power, tau, ok = joint_power(d)
+    _, tau, ok = joint_power(d)
     T = x[:, -1]
     out: dict[str, Any] = {
         k: float(v[0]) for k, v in actuators.breakdown(tau, d["q_dot"], d["q_ddot"], T).items()
@@ -256,9 +256,21 @@ def energy_breakdown(
     for k, unit in (("torque", "nm"), ("current", "a"), ("speed", "rad_s")):
         v = np.where(ok[None], d[f"motor_{k}"], 0.0)
         out[f"peak_motor_{k}_{unit}"] = np.abs(v).max(axis=-1)[:, 0].tolist()
-    for m in (EnergyMeasure.ABSOLUTE, EnergyMeasure.POSITIVE, EnergyMeasure.NET):
-        out[f"mechanical_{m.value}"] = float(
-            energy_from_power(np.moveaxis(power, 0, -1), np.moveaxis(tau, 0, -1), T, m)[0]
+    # The crank work by the same rule as the drive terms (Simpson, graded end zones), so that
+    # the record is consistent to rounding (mechanical_net == mechanical_work).
+    crank = {
+        EnergyMeasure.ABSOLUTE: np.abs,
+        EnergyMeasure.POSITIVE: lambda p: np.maximum(p, 0.0),
+        EnergyMeasure.NET: lambda p: p,
+    }
+    for m, part in crank.items():
+        integral = drive_integral(
+            lambda t, qd, _qdd, part=part: part(t * qd).sum(axis=0),
+            tau,
+            d["q_dot"],
+            d["q_ddot"],
+            T,
         )
+        out[f"mechanical_{m.value}"] = float(integral[0])
     out["regeneration"] = actuators.regeneration.value
     return out

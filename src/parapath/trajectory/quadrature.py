@@ -25,11 +25,14 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..core.errors import ParapathInputError
+
 __all__ = [
     "GAUSS_POINTS",
     "GEOMETRIC_LEVELS",
     "ZONE_INTERVALS",
     "drive_integral",
+    "simpson_weights",
     "zone_correction",
     "zone_indices",
     "zone_rule",
@@ -85,11 +88,21 @@ def zone_rule(k: int = ZONE_INTERVALS) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return z, w, lagrange
 
 
-def _simpson(n: int) -> np.ndarray:
-    w = np.full(n, 2.0)
+@lru_cache(maxsize=32)
+def simpson_weights(n_samples: int) -> np.ndarray:
+    """Composite Simpson weights for n (odd) uniform samples with unit spacing, (n,).
+
+    (1, 4, 2, 4, ..., 2, 4, 1) / 3; the same rule as ``scipy.integrate.simpson`` for odd n
+    (checked in the tests), as a vector so that the quadrature is one matrix product.
+    """
+    if n_samples < 3 or n_samples % 2 == 0:
+        raise ParapathInputError(f"n_samples = {n_samples} must be odd and >= 3 for Simpson")
+    w = np.full(n_samples, 2.0)
     w[1::2] = 4.0
     w[0] = w[-1] = 1.0
-    return w / 3.0
+    w /= 3.0
+    w.setflags(write=False)
+    return w
 
 
 def zone_indices(n_samples: int) -> np.ndarray:
@@ -134,7 +147,7 @@ def zone_correction(
     for part in (slice(0, k + 1), slice(k + 1, 2 * k + 2)):
         st = [a[..., part] for a in (tau, q_dot, q_ddot)]
         fine = [np.einsum("mj,npj->npm", lag, a, optimize=False) for a in st]
-        out = out + integrand(*fine) @ w - integrand(*st) @ _simpson(k + 1)
+        out = out + integrand(*fine) @ w - integrand(*st) @ simpson_weights(k + 1)
     return out * h
 
 
@@ -165,7 +178,7 @@ def drive_integral(
     """
     n_t = tau.shape[-1]
     h = np.asarray(duration, dtype=float) / (n_t - 1)
-    simpson = (integrand(tau, q_dot, q_ddot) @ _simpson(n_t)) * h
+    simpson = (integrand(tau, q_dot, q_ddot) @ simpson_weights(n_t)) * h
     idx = zone_indices(n_t)
     zt, zqd, zqdd = (a[..., idx] for a in (tau, q_dot, q_ddot))
     return simpson + zone_correction(integrand, zt, zqd, zqdd, duration, n_t)

@@ -1,4 +1,4 @@
-"""The drive energy's quadrature: the graded end zones (parapath.drive_quadrature) and the
+"""The drive energy's quadrature: the graded end zones (parapath.trajectory.quadrature) and the
 dense check's error estimate (issue 28)."""
 
 from __future__ import annotations
@@ -13,9 +13,9 @@ from scipy.integrate import quad
 
 from parapath.config import problem_from_config
 from parapath.core.errors import ParapathInputError
-from parapath.drive_quadrature import drive_integral, zone_rule
 from parapath.problem.dynamics import dynamics
 from parapath.problem.energy import EnergyMeasure, joint_power, sampled_energy
+from parapath.trajectory.quadrature import drive_integral, zone_rule
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 CONFIGS = {"capaman": "electrical.toml", "delta": "delta_electrical.toml"}
