@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import partial
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -237,6 +238,18 @@ def guess_energy(problem: TrajectoryProblem, x0: np.ndarray) -> tuple[float, flo
     return float(np.abs(power).mean()), float(e0)
 
 
+def _crank_power(
+    measure: EnergyMeasure, tau: np.ndarray, q_dot: np.ndarray, _q_ddot: np.ndarray
+) -> np.ndarray:
+    """The integrand (..., P, M) of a mechanical measure from joint-first states (n, P, M), W."""
+    p = tau * q_dot
+    if measure is EnergyMeasure.ABSOLUTE:
+        p = np.abs(p)
+    elif measure is EnergyMeasure.POSITIVE:
+        p = np.maximum(p, 0.0)
+    return p.sum(axis=0)
+
+
 def energy_breakdown(
     problem: TrajectoryProblem, x: np.ndarray, n_samples: int | None = None
 ) -> dict[str, Any]:
@@ -258,19 +271,8 @@ def energy_breakdown(
         out[f"peak_motor_{k}_{unit}"] = np.abs(v).max(axis=-1)[:, 0].tolist()
     # The crank work by the same rule as the drive terms (Simpson, graded end zones), so that
     # the record is consistent to rounding (mechanical_net == mechanical_work).
-    crank = {
-        EnergyMeasure.ABSOLUTE: np.abs,
-        EnergyMeasure.POSITIVE: lambda p: np.maximum(p, 0.0),
-        EnergyMeasure.NET: lambda p: p,
-    }
-    for m, part in crank.items():
-        integral = drive_integral(
-            lambda t, qd, _qdd, part=part: part(t * qd).sum(axis=0),
-            tau,
-            d["q_dot"],
-            d["q_ddot"],
-            T,
-        )
+    for m in (EnergyMeasure.ABSOLUTE, EnergyMeasure.POSITIVE, EnergyMeasure.NET):
+        integral = drive_integral(partial(_crank_power, m), tau, d["q_dot"], d["q_ddot"], T)
         out[f"mechanical_{m.value}"] = float(integral[0])
     out["regeneration"] = actuators.regeneration.value
     return out
