@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...optimizers import Result, pareto
+from ...optimizers import ParetoResult, Result, pareto
 from ...problem import TrajectoryProblem, cycle_summary, return_problem
 from ..common import run_record, solve, write_guess_folder, write_result_folder
 from .cases import (
@@ -107,16 +107,7 @@ def run_delta_study(
         case = _solve_case(w, st, progress)
         cases.append(case)
         say(f"{case_label(w):16s} {case.summary.line()}; kept the {case.kept} run")
-    front = pareto(
-        study_problem(STUDY_WEIGHTS[0]),
-        seed=st.seed,
-        method=st.pareto_method,  # type: ignore[arg-type]
-        n_points=st.pareto_points,
-        pop_size=st.pareto_pop,
-        generations=st.pareto_generations,
-        seeds_x=np.vstack([c.out.x for c in cases]),
-        progress=progress,
-    )
+    front = _study_front(st, cases, progress)
     say(
         f"Pareto front ({front.settings['method']}, outbound move): "
         f"{len(front.energy)} non-dominated points"
@@ -133,32 +124,7 @@ def run_delta_study(
             for name, res in case.moves.items():
                 write_result_folder(tmp / case_folder(case.weights) / name, res)
         write_guess_folder(tmp / "guess", guess_problem)
-        write_json(
-            tmp / "run.json",
-            run_record(
-                "parapath delta",
-                st,
-                reproduce=settings_command(st),
-                cases=[
-                    {
-                        "weights": list(c.weights),
-                        "folder": case_folder(c.weights),
-                        "kept": c.kept,
-                        "own_f": c.own_f,
-                        "cycle": c.summary.to_dict(),
-                    }
-                    for c in cases
-                ],
-                pareto={
-                    "move": "out",
-                    "cycle_rule": "cycle = 2 x the outbound move (time-reversal symmetry)",
-                    "energy_j": front.energy,
-                    "time_s": front.time,
-                    "settings": front.settings,
-                    "n_evaluations": front.n_evaluations,
-                },
-            ),
-        )
+        write_json(tmp / "run.json", _run_json(st, cases, front))
         wall = time.perf_counter() - t0
         write_figures_and_report(
             tmp, cases=cases, rows=rows, front=front, settings=st, wall_time=wall
@@ -173,4 +139,45 @@ def run_delta_study(
         rows=rows,
         wall_time=time.perf_counter() - t0,
         files=[out / f for f in files],
+    )
+
+
+def _study_front(st: DeltaStudySettings, cases: list[DeltaCase], progress: bool) -> ParetoResult:
+    """The outbound move's energy-time front, seeded with the cases' outbound optima."""
+    return pareto(
+        study_problem(STUDY_WEIGHTS[0]),
+        seed=st.seed,
+        method=st.pareto_method,  # type: ignore[arg-type]
+        n_points=st.pareto_points,
+        pop_size=st.pareto_pop,
+        generations=st.pareto_generations,
+        seeds_x=np.vstack([c.out.x for c in cases]),
+        progress=progress,
+    )
+
+
+def _run_json(st: DeltaStudySettings, cases: list[DeltaCase], front: ParetoResult) -> dict:
+    """The study's ``run.json`` record: settings, how to reproduce, the cases and the front."""
+    return run_record(
+        "parapath delta",
+        st,
+        reproduce=settings_command(st),
+        cases=[
+            {
+                "weights": list(c.weights),
+                "folder": case_folder(c.weights),
+                "kept": c.kept,
+                "own_f": c.own_f,
+                "cycle": c.summary.to_dict(),
+            }
+            for c in cases
+        ],
+        pareto={
+            "move": "out",
+            "cycle_rule": "cycle = 2 x the outbound move (time-reversal symmetry)",
+            "energy_j": front.energy,
+            "time_s": front.time,
+            "settings": front.settings,
+            "n_evaluations": front.n_evaluations,
+        },
     )
