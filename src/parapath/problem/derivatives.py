@@ -30,6 +30,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..trajectory import DEGREE, BandedBasis, banded_basis
+from ..trajectory.quadrature import zone_correction_partials, zone_indices
 from .energy import EnergyMeasure, simpson_weights
 from .limits import Constraint
 from .sampling import states_of
@@ -198,14 +199,8 @@ def _energy_partials(problem: TrajectoryProblem, lin: _Linearised, eps: float) -
     qd, qdd = lin.z[1, :, :N], lin.z[2, :, :N]
     measure = problem.energy_measure
     if measure.electrical:
-        act = problem.actuators
-        if act is None:  # the problem refuses this at construction
-            raise ValueError(f"energy measure {measure.value!r} needs actuators")
-        part = act.motor_partials(tau[:, None], qd[:, None], qdd[:, None])
-        slope = act.drawn_partials(part["p_e"], eps)  # (n, 1, N)
-        phi_tau = (slope * part["dp_dtau"])[:, 0]
-        phi_qd = (slope * part["dp_dqd"])[:, 0]
-        phi_qdd = (slope * part["dp_dqdd"])[:, 0]
+        phi = _electrical_partials(problem, eps)(tau[:, None], qd[:, None], qdd[:, None])
+        phi_tau, phi_qd, phi_qdd = phi[:, :, 0]
     else:
         power = tau * qd
         if measure is EnergyMeasure.TORQUE_SQUARED:
@@ -223,11 +218,40 @@ def _energy_partials(problem: TrajectoryProblem, lin: _Linearised, eps: float) -
                 a = power / np.sqrt(power * power + eps * eps) if eps > 0.0 else np.sign(power)
             phi_tau, phi_qd = a * qd, a * tau
         phi_qdd = np.zeros_like(tau)
+    if measure.electrical:  # the graded end zones of the drive quadrature, per sample
+        idx = zone_indices(N)
+        zone = zone_correction_partials(
+            _electrical_partials(problem, eps),
+            tau[:, None, idx],
+            qd[:, None, idx],
+            qdd[:, None, idx],
+            N,
+        )[:, :, 0]  # (3, n, Z)
+        extra = np.zeros((3, n, N))
+        np.add.at(extra, (slice(None), slice(None), idx), zone)
+        # The caller weights sample s by simpson_s c; the zone term is c * extra.
+        extra /= simpson_weights(N)
+        phi_tau, phi_qd, phi_qdd = phi_tau + extra[0], phi_qd + extra[1], phi_qdd + extra[2]
     out = np.zeros((N, 4, n))
     out[:, :3] = np.einsum("jn,jdkn->ndk", phi_tau, dtau, optimize=False)
     out[:, 1] += phi_qd.T
     out[:, 2] += phi_qdd.T
     return out
+
+
+def _electrical_partials(problem: TrajectoryProblem, eps: float):
+    """The partials (3, n, P, M) of the drawn power (W) with respect to each joint's tau,
+    q_dot and q_ddot, as a function of joint-first states (n, P, M)."""
+    act = problem.actuators
+    if act is None:  # the problem refuses this at construction
+        raise ValueError(f"energy measure {problem.energy_measure.value!r} needs actuators")
+
+    def partials(tau: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        part = act.motor_partials(tau, qd, qdd)
+        slope = act.drawn_partials(part["p_e"], eps)
+        return np.stack([slope * part["dp_dtau"], slope * part["dp_dqd"], slope * part["dp_dqdd"]])
+
+    return partials
 
 
 def objective_gradient(

@@ -34,6 +34,7 @@ __all__ = [
     "drive_integral",
     "simpson_weights",
     "zone_correction",
+    "zone_correction_partials",
     "zone_indices",
     "zone_rule",
 ]
@@ -149,6 +150,50 @@ def zone_correction(
         fine = [np.einsum("mj,npj->npm", lag, a, optimize=False) for a in st]
         out = out + integrand(*fine) @ w - integrand(*st) @ simpson_weights(k + 1)
     return out * h
+
+
+def zone_correction_partials(
+    partials: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
+    tau: np.ndarray,
+    q_dot: np.ndarray,
+    q_ddot: np.ndarray,
+    n_samples: int,
+) -> np.ndarray:
+    """The derivative of :func:`zone_correction` / h with respect to the zone samples' states.
+
+    The zone rule interpolates the states linearly (Lagrange) from the zone's grid samples,
+    so the derivative with respect to sample j is sum_m w_m f'(z_m) L_mj - s_j f'(z_j),
+    with f' the integrand's partials at the fine nodes and at the samples.
+
+    Parameters
+    ----------
+    partials : callable
+        ``partials(tau, q_dot, q_ddot)`` of joint-first arrays (n, P, M) returns the
+        integrand's partial derivatives (3, n, P, M): with respect to tau, q_dot, q_ddot of
+        each joint.
+    tau, q_dot, q_ddot : ndarray (n, P, 2 (k + 1))
+        The states at the grid samples :func:`zone_indices` (both zones).
+    n_samples : int
+        The grid (N odd).
+
+    Returns
+    -------
+    ndarray (3, n, P, 2 (k + 1))
+        In the order of :func:`zone_indices`; multiply by h = T / (N - 1) for the
+        derivative of the correction itself (0 on a grid too short for zones).
+    """
+    k = _zone_size(n_samples)
+    out = np.zeros((3, *np.shape(tau)))
+    if k < 2:
+        return out
+    _, w, lag = zone_rule(k)
+    wl = w[:, None] * lag  # (M, k + 1)
+    for part in (slice(0, k + 1), slice(k + 1, 2 * k + 2)):
+        st = [a[..., part] for a in (tau, q_dot, q_ddot)]
+        fine = [np.einsum("mj,npj->npm", lag, a, optimize=False) for a in st]
+        out[..., part] = np.einsum("cnpm,mj->cnpj", partials(*fine), wl, optimize=False)
+        out[..., part] -= partials(*st) * simpson_weights(k + 1)
+    return out
 
 
 def drive_integral(
