@@ -227,8 +227,9 @@ def _energy_partials(problem: TrajectoryProblem, lin: _Linearised, eps: float) -
             qdd[:, None, idx],
             N,
         )[:, :, 0]  # (3, n, Z)
-        extra = np.zeros((3, n, N))
-        np.add.at(extra, (slice(None), slice(None), idx), zone)
+        extra = np.zeros((N, 3, n))  # samples first: a sample in both zones adds up
+        np.add.at(extra, idx, np.moveaxis(zone, -1, 0))
+        extra = np.moveaxis(extra, 0, -1)
         # The caller weights sample s by simpson_s c; the zone term is c * extra.
         extra /= simpson_weights(N)
         phi_tau, phi_qd, phi_qdd = phi_tau + extra[0], phi_qd + extra[1], phi_qdd + extra[2]
