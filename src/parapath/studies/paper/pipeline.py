@@ -17,7 +17,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -34,6 +34,9 @@ from ..common import (
 )
 from .published import PAPER_E0, PAPER_T0, PAPER_TABLE2
 from .settings import PaperSettings
+
+if TYPE_CHECKING:
+    from ...reporting.worker import Worker
 
 __all__ = [
     "TABLE2_COLUMNS",
@@ -61,6 +64,12 @@ TABLE2_COLUMNS = (
 )
 
 MEASURES = (EnergyMeasure.MEAN_ABSOLUTE_POWER, EnergyMeasure.ABSOLUTE)
+#: The case of Figs. 5-10 and of the front: the paper preset, (w1, w2) = (0.8, 0.2).
+MAIN_CASE = (EnergyMeasure.MEAN_ABSOLUTE_POWER.value, PAPER_WEIGHTS[0])
+#: The cases the worker process solves while this one goes on (Table 2's second half): it
+#: also draws Figs. 5-10 and report.html, so it takes as many as balance the two processes
+#: (docs/kernels.md, "parapath paper").
+WORKER_CASES = ((EnergyMeasure.ABSOLUTE.value, PAPER_WEIGHTS[2]),)
 
 
 @dataclass(frozen=True, eq=False)
@@ -194,18 +203,13 @@ def reproduce_paper(
         Write into a folder that holds files parapath did not write, keeping them
         (``docs/outputs.md``, "Output folders").
     """
-    from ...reporting.files import atomic_write_text
     from ...reporting.folders import check_output_dir, output_files, staged_output_dir
-    from ...reporting.outputs import result_to_dict, write_json
-    from ...reporting.worker import Job, Worker
+    from ...reporting.worker import Worker
 
     st = settings or PaperSettings()
     check_output_dir(out_dir, force=force)  # before the work, not after it
     say = log or (lambda msg: None)
     t0 = time.perf_counter()
-    results: dict[tuple[str, tuple[float, float]], Result] = {}
-    key = (EnergyMeasure.MEAN_ABSOLUTE_POWER.value, PAPER_WEIGHTS[0])
-    files: list[Path] = []
     # The worker process draws the figures and runs the checks while this one optimises
     # (reporting.worker); it writes into the staging folder, and is stopped before the
     # folder is removed on an error.
@@ -214,115 +218,150 @@ def reproduce_paper(
         Worker() as worker,
         kernel_threads(1) if worker.forked else contextlib.nullcontext(),
     ):
-        problems = {(m.value, w): paper_problem(w, m) for m in MEASURES for w in PAPER_WEIGHTS}
-        checks_job = worker.submit(_checks, problems[key].robot, st.seed, st.mujoco)
-        away: dict[tuple[str, tuple[float, float]], Job] = {}
-        motion_job = None
-        for case, problem in problems.items():
-            if case in away:
-                continue
-            results[case] = res = solve(problem, st, progress=progress)
-            say(_case_line(problem, res))
-            if case == key and worker.forked:
-                # The absolute cases (Table 2's second half) in the worker, now that the
-                # kernels are compiled (and cached); then Figs. 5-10, which need only this
-                # case. The front needs only the paper preset's cases, solved here.
-                for c in problems:
-                    if c[0] != EnergyMeasure.MEAN_ABSOLUTE_POWER.value:
-                        away[c] = worker.submit(_solve, c, st)
-            if case == key:
-                motion_job = worker.submit(
-                    _motion_figures,
-                    tmp,
-                    res.problem.robot,
-                    motion_states(res.problem, res.problem.x_guess),
-                    motion_states(res.problem, res.x),
-                )
-        main_problem: TrajectoryProblem = results[key].problem
-        gaot = minimize(
-            main_problem,
-            "gaot",
-            seed=st.seed,
-            options={"generations": st.gaot_generations},
-            progress=progress,
-        )
-        if gaot.interrupted:  # a Ctrl-C in one optimisation stops the whole run
-            raise KeyboardInterrupt
-        for case, job in away.items():  # the result, with this process's problem
-            results[case] = dataclasses.replace(job.result(), problem=problems[case])
-            say(_case_line(problems[case], results[case]))
-        results = {case: results[case] for case in problems}  # Table 2's order
-        rows = [_row(problems[case], res) for case, res in results.items()]
-        say(
-            f"gaot (the paper's GA as published), w = (0.8, 0.2): f = {gaot.f:.4f}, "
-            f"{gaot.n_evaluations} evaluations"
-        )
-        seeds = np.vstack(
-            [results[(EnergyMeasure.MEAN_ABSOLUTE_POWER.value, w)].x for w in PAPER_WEIGHTS]
-        )
-        front = pareto(
-            main_problem,
-            method=st.pareto_method,  # type: ignore[arg-type]
-            seed=st.seed,
-            n_points=st.pareto_points,
-            pop_size=st.pareto_pop,
-            generations=st.pareto_generations,
-            seeds_x=seeds,
-            progress=progress,
-        )
-        say(f"Pareto front ({front.settings['method']}): {len(front.energy)} non-dominated points")
-        checks = checks_job.result()
-        say("verification: " + ", ".join(f"{c.name} {c.value:.1e}" for c in checks))
-
-        atomic_write_text(tmp / "table2.csv", table2_csv(rows))
-        atomic_write_text(tmp / "table2.md", table2_markdown(rows))
-        for (measure_name, w), res in results.items():
-            write_result_folder(tmp / case_folder(measure_name, w), res)
-        write_guess_folder(tmp / "guess", main_problem)
-        write_json(
-            tmp / "run.json",
-            run_record(
-                "parapath paper",
-                st,
-                gaot=result_to_dict(gaot)["result"] | {"n_evaluations": gaot.n_evaluations},
-                pareto={
-                    "energy": front.energy,
-                    "time_s": front.time,
-                    "settings": front.settings,
-                    "n_evaluations": front.n_evaluations,
-                },
-                checks=[
-                    {"name": c.name, "value": c.value, "tolerance": c.tolerance} for c in checks
-                ],
-            ),
-        )
-        wall = time.perf_counter() - t0
-        report_job = worker.submit(
-            _write_figures_and_report,
-            tmp,
-            results=results,
-            rows=rows,
-            pareto=front,
-            gaot=gaot,
-            checks=checks,
-            settings=st,
-            wall_time=wall,
-            table2_md=table2_markdown(rows),
-            motion=cast(Job, motion_job).result(),
-        )
-        report_job.result()
-        worker.close()
+        try:
+            run = _compute(tmp, worker, st, progress=progress, say=say)
+            # report.html in the worker while this process writes the tables and records.
+            report_job = worker.submit(
+                _write_figures_and_report,
+                tmp,
+                results=run.results,
+                rows=run.rows,
+                pareto=run.pareto,
+                gaot=run.gaot,
+                checks=run.checks,
+                settings=st,
+                wall_time=time.perf_counter() - t0,
+                table2_md=table2_markdown(run.rows),
+            )
+            _write_records(tmp, run, st)
+            report_job.result()
+            worker.close()
+        finally:
+            _DRAWN.pop(str(tmp), None)  # drawn here (no worker process) but not reported
         files = output_files(tmp)
     out = Path(out_dir)
-    return PaperRun(
+    return dataclasses.replace(
+        run,
         out_dir=out,
+        wall_time=time.perf_counter() - t0,
+        files=[out / f for f in files],
+    )
+
+
+def _compute(
+    tmp: Path,
+    worker: Worker,
+    st: PaperSettings,
+    *,
+    progress: bool,
+    say: Callable[[str], None],
+) -> PaperRun:
+    """Every number of the run (``out_dir`` the staging folder ``tmp``, no files yet).
+
+    This process solves the paper preset's cases (the front starts from them), the GAOT
+    comparison and the front; the worker runs the checks, imports the plotting modules, draws
+    Figs. 5-10 once the main case is solved and solves :data:`WORKER_CASES` meanwhile.
+    """
+    problems = {(m.value, w): paper_problem(w, m) for m in MEASURES for w in PAPER_WEIGHTS}
+    main_problem = problems[MAIN_CASE]
+    checks_job = worker.submit(_checks, main_problem.robot, st.seed, st.mujoco)
+    worker.submit(_prepare_plotting)
+    results = {MAIN_CASE: solve(main_problem, st, progress=progress)}
+    say(_case_line(main_problem, results[MAIN_CASE]))
+    motion_job = worker.submit(
+        _motion_figures,
+        tmp,
+        main_problem.robot,
+        motion_states(main_problem, main_problem.x_guess),
+        motion_states(main_problem, results[MAIN_CASE].x),
+    )
+    away = {c: worker.submit(_solve, c, st) for c in WORKER_CASES if worker.forked}
+    for case, problem in problems.items():
+        if case not in results and case not in away:
+            results[case] = solve(problem, st, progress=progress)
+            say(_case_line(problem, results[case]))
+    gaot = minimize(
+        main_problem,
+        "gaot",
+        seed=st.seed,
+        options={"generations": st.gaot_generations},
+        progress=progress,
+    )
+    if gaot.interrupted:  # a Ctrl-C in one optimisation stops the whole run
+        raise KeyboardInterrupt
+    say(
+        f"gaot (the paper's GA as published), w = (0.8, 0.2): f = {gaot.f:.4f}, "
+        f"{gaot.n_evaluations} evaluations"
+    )
+    front = _front(main_problem, results, st, progress)
+    say(f"Pareto front ({front.settings['method']}): {len(front.energy)} non-dominated points")
+    for case, job in away.items():  # the result, with this process's problem
+        results[case] = dataclasses.replace(job.result(), problem=problems[case])
+        say(_case_line(problems[case], results[case]))
+    results = {case: results[case] for case in problems}  # Table 2's order
+    checks = checks_job.result()
+    say("verification: " + ", ".join(f"{c.name} {c.value:.1e}" for c in checks))
+    motion_job.result()  # its error, if any, here (the figures stay in the worker)
+    return PaperRun(
+        out_dir=tmp,
         results=results,
-        rows=rows,
+        rows=[_row(problems[case], res) for case, res in results.items()],
         pareto=front,
         gaot=gaot,
         checks=checks,
-        wall_time=time.perf_counter() - t0,
-        files=[out / f for f in files],
+        wall_time=0.0,
+    )
+
+
+def _front(
+    problem: TrajectoryProblem,
+    results: dict[tuple[str, tuple[float, float]], Result],
+    st: PaperSettings,
+    progress: bool,
+) -> ParetoResult:
+    """The energy-time front of the main problem, started from the paper preset's optima."""
+    seeds = np.vstack(
+        [results[(EnergyMeasure.MEAN_ABSOLUTE_POWER.value, w)].x for w in PAPER_WEIGHTS]
+    )
+    return pareto(
+        problem,
+        method=st.pareto_method,  # type: ignore[arg-type]
+        seed=st.seed,
+        n_points=st.pareto_points,
+        pop_size=st.pareto_pop,
+        generations=st.pareto_generations,
+        seeds_x=seeds,
+        progress=progress,
+    )
+
+
+def _write_records(tmp: Path, run: PaperRun, st: PaperSettings) -> None:
+    """table2.csv, table2.md, the case and guess folders and run.json into ``tmp``."""
+    from ...reporting.files import atomic_write_text
+    from ...reporting.outputs import result_to_dict, write_json
+
+    atomic_write_text(tmp / "table2.csv", table2_csv(run.rows))
+    atomic_write_text(tmp / "table2.md", table2_markdown(run.rows))
+    for (measure_name, w), res in run.results.items():
+        write_result_folder(tmp / case_folder(measure_name, w), res)
+    write_guess_folder(tmp / "guess", run.results[MAIN_CASE].problem)
+    gaot, front = run.gaot, run.pareto
+    write_json(
+        tmp / "run.json",
+        run_record(
+            "parapath paper",
+            st,
+            gaot=result_to_dict(gaot)["result"] | {"n_evaluations": gaot.n_evaluations},
+            pareto={
+                "energy": front.energy,
+                "time_s": front.time,
+                "settings": front.settings,
+                "n_evaluations": front.n_evaluations,
+            },
+            checks=[
+                {"name": c.name, "value": c.value, "tolerance": c.tolerance} for c in run.checks
+            ],
+        ),
     )
 
 
@@ -364,15 +403,26 @@ def _checks(robot: Any, seed: int, mujoco: bool) -> list[CheckResult]:
     return run_checks(robot, seed=seed, mujoco=mujoco)
 
 
-def _motion_figures(*args: Any) -> Any:
-    """:func:`.report.motion_figures`."""
+#: Figs. 5-10 drawn by :func:`_motion_figures`, by staging folder, until the report takes
+#: them: they stay in the process that drew them, so that this one never unpickles (and so
+#: imports) the plotting modules.
+_DRAWN: dict[str, Any] = {}
+
+
+def _prepare_plotting() -> None:
+    """Import the plotting modules (matplotlib, plotly: about 1 s) before they are needed."""
+    from . import report  # noqa: F401
+
+
+def _motion_figures(out: Path, *args: Any) -> None:
+    """:func:`.report.motion_figures`, kept for :func:`_write_figures_and_report`."""
     from . import report
 
-    return report.motion_figures(*args)
+    _DRAWN[str(out)] = report.motion_figures(out, *args)
 
 
 def _write_figures_and_report(out: Path, **kwargs: Any) -> list[Path]:
-    """:func:`.report.write_figures_and_report`."""
+    """:func:`.report.write_figures_and_report`, with the motion figures drawn before."""
     from . import report
 
-    return report.write_figures_and_report(out, **kwargs)
+    return report.write_figures_and_report(out, motion=_DRAWN.pop(str(out), None), **kwargs)

@@ -9,7 +9,6 @@ from typing import Any
 
 import numpy as np
 
-from ...config import PAPER_WEIGHTS
 from ...optimizers import ParetoResult, Result
 from ...problem import EnergyMeasure, TrajectoryProblem
 from ...reporting.animation import Motion, write_animation
@@ -34,7 +33,7 @@ from ...reporting.interactive import pareto_interactive, time_series_interactive
 from ...reporting.view3d import skeleton_view
 from ...verification.physics import CheckResult
 from ..common import reproduce_section
-from .pipeline import motion_states
+from .pipeline import MAIN_CASE, motion_states
 from .published import PAPER_E0, PAPER_T0, PAPER_TABLE2
 from .settings import settings_command
 
@@ -76,8 +75,6 @@ _SERIES: tuple[tuple[str, str, Quantity, str], ...] = (
 
 #: The main case's label in titles.
 _TAG = "(w1, w2) = (0.8, 0.2), mean_absolute_power"
-#: Its key in the results.
-_MAIN = (EnergyMeasure.MEAN_ABSOLUTE_POWER.value, PAPER_WEIGHTS[0])
 
 
 @dataclass(frozen=True)
@@ -200,7 +197,7 @@ def _front_inputs(
     settings: Any,
 ) -> dict[str, Any]:
     """The arguments of :func:`front_figures` (after ``out``) from the run's results."""
-    problem: TrajectoryProblem = results[_MAIN].problem
+    problem: TrajectoryProblem = results[MAIN_CASE].problem
     mean = EnergyMeasure.MEAN_ABSOLUTE_POWER.value
     hist = {
         f"{settings.method}, w = ({w[0]}, {w[1]})": (
@@ -252,7 +249,7 @@ def write_figures_and_report(
     ``motion``: Figs. 5-10 and the animation already drawn (:func:`motion_figures`, by the
     worker process while the optimisations went on); None: drawn here.
     """
-    main = results[_MAIN]
+    main = results[MAIN_CASE]
     problem: TrajectoryProblem = main.problem
     if motion is None:
         motion = motion_figures(
@@ -263,82 +260,9 @@ def write_figures_and_report(
         )
     front = front_figures(out, **_front_inputs(results, pareto, gaot, settings))
     paths = [*motion.figures, front.pareto, front.convergence]
-    anim = motion.animation
-    explore = [*motion.explore, front.explore]
-    weighted = _weighted(results)
-    distances = [(label, pareto.distance(e, t)) for e, t, label in weighted]
     sections = [
-        ReportSection(
-            heading="Table 2: the paper's values beside parapath's",
-            paragraphs=tuple(p for p in table2_md.split("\n\n")[1:2]),
-            tables=(
-                Table(
-                    columns=(
-                        "measure",
-                        "w1",
-                        "w2",
-                        "f",
-                        "E",
-                        "unit",
-                        "E/E0",
-                        "T [s]",
-                        "f index %",
-                        "E index %",
-                        "T index %",
-                    ),
-                    rows=tuple(
-                        (
-                            r["energy_measure"],
-                            f"{r['w1']:.2f}",
-                            f"{r['w2']:.2f}",
-                            f"{r['f_optimum']:.4f}",
-                            f"{r['energy_optimum']:.5g}",
-                            r["energy_unit"],
-                            f"{r['energy_optimum'] / r['energy_initial']:.3f}",
-                            f"{r['time_optimum_s']:.4f}",
-                            f"{r['f_index_pct']:.1f}",
-                            f"{r['energy_index_pct']:.1f}",
-                            f"{r['time_index_pct']:.1f}",
-                        )
-                        for r in rows
-                    ),
-                    caption="parapath, seed and settings in run.json",
-                ),
-                Table(
-                    columns=("w1", "w2", "f", 'E ["Nm/s^2"]', "E/E0", "T [s]"),
-                    rows=tuple(
-                        (
-                            f"{w[0]}",
-                            f"{w[1]}",
-                            f"{f:.2f}",
-                            f"{e:.2f}",
-                            f"{e / PAPER_E0:.3f}",
-                            f"{t:.1f}",
-                        )
-                        for w, (f, e, t) in PAPER_TABLE2.items()
-                    ),
-                    caption=(
-                        f"The paper's printed Table 2 (E0 = {PAPER_E0:.2f}, T0 = {PAPER_T0:.1f} s)"
-                    ),
-                ),
-            ),
-            notes=(
-                "**What can and cannot be compared**\n\n"
-                + table2_md.split("## What can and cannot be compared")[-1].strip(),
-            ),
-        ),
-        ReportSection(
-            heading="The motion (w1 = 0.8, w2 = 0.2, paper preset)",
-            paragraphs=(
-                "The whole mechanism in real time, guess (T0 = 2 s) beside the optimum: base "
-                "and frame links, cranks, followers, couplers, prismatic strokes, connecting "
-                "bars, the platform and the trace of its centre. parapath animate "
-                "RESULT_DIR makes the same animation of any result folder. Below it the same "
-                "motion in 3D: turn it, zoom, scrub the time or play it.",
-            ),
-            figures=(FigureRef(path=anim, caption=ANIMATION_FILE, alt="animation"),),
-            interactive=() if motion.view is None else (motion.view,),
-        ),
+        _table2_section(rows, table2_md),
+        _motion_section(motion),
         ReportSection(
             heading="Explore: joint curves, torques and the front",
             paragraphs=(
@@ -346,32 +270,14 @@ def write_figures_and_report(
                 "for the values (each front point's travel time and energy); the static "
                 "figures above and below are the same data.",
             ),
-            interactive=tuple(explore),
+            interactive=(*motion.explore, front.explore),
         ),
         ReportSection(
             heading="Figures 5-10 (w1 = 0.8, w2 = 0.2, paper preset)",
             paragraphs=("Guess dashed, optimum solid.",),
             figures=tuple(FigureRef(path=p, caption=p.name, alt=p.stem) for p in paths[:6]),
         ),
-        ReportSection(
-            heading="Beyond the paper: the energy-time front and convergence",
-            paragraphs=(
-                f"NSGA-II ({pareto.settings.get('pop_size')} x "
-                f"{pareto.settings.get('generations')}) found {len(pareto.energy)} "
-                "non-dominated feasible points. Normalised distance of each weighted optimum "
-                "to the front (0 = on it): "
-                + "; ".join(f"{lbl}: {d:.3g}" for lbl, d in distances),
-                "The paper's GA as published (method gaot: GAOT's float GA, own "
-                f"implementation, population {gaot.settings.get('pop_size')}, generation "
-                f"limit {gaot.settings.get('generations')}): f = {gaot.f:.4f} after "
-                f"{gaot.n_evaluations} evaluations, against the {settings.method}'s "
-                f"f = {main.f:.4f} after {main.n_evaluations}.",
-            ),
-            figures=(
-                FigureRef(path=paths[6], caption="pareto.png", alt="Pareto front"),
-                FigureRef(path=paths[7], caption="convergence.png", alt="convergence"),
-            ),
-        ),
+        _front_section(results, pareto, gaot, settings, front),
         ReportSection(
             heading="Verification of the model",
             tables=(Table(columns=CheckResult.COLUMNS, rows=tuple(c.row() for c in checks)),),
@@ -398,3 +304,102 @@ def write_figures_and_report(
     )
     atomic_write_text(out / "report.html", html)
     return paths
+
+
+def _table2_section(rows: list[dict[str, Any]], table2_md: str) -> ReportSection:
+    """Table 2: parapath's rows and the paper's, with what can be compared."""
+    ours = Table(
+        columns=(
+            "measure",
+            "w1",
+            "w2",
+            "f",
+            "E",
+            "unit",
+            "E/E0",
+            "T [s]",
+            "f index %",
+            "E index %",
+            "T index %",
+        ),
+        rows=tuple(
+            (
+                r["energy_measure"],
+                f"{r['w1']:.2f}",
+                f"{r['w2']:.2f}",
+                f"{r['f_optimum']:.4f}",
+                f"{r['energy_optimum']:.5g}",
+                r["energy_unit"],
+                f"{r['energy_optimum'] / r['energy_initial']:.3f}",
+                f"{r['time_optimum_s']:.4f}",
+                f"{r['f_index_pct']:.1f}",
+                f"{r['energy_index_pct']:.1f}",
+                f"{r['time_index_pct']:.1f}",
+            )
+            for r in rows
+        ),
+        caption="parapath, seed and settings in run.json",
+    )
+    theirs = Table(
+        columns=("w1", "w2", "f", 'E ["Nm/s^2"]', "E/E0", "T [s]"),
+        rows=tuple(
+            (f"{w[0]}", f"{w[1]}", f"{f:.2f}", f"{e:.2f}", f"{e / PAPER_E0:.3f}", f"{t:.1f}")
+            for w, (f, e, t) in PAPER_TABLE2.items()
+        ),
+        caption=f"The paper's printed Table 2 (E0 = {PAPER_E0:.2f}, T0 = {PAPER_T0:.1f} s)",
+    )
+    return ReportSection(
+        heading="Table 2: the paper's values beside parapath's",
+        paragraphs=tuple(p for p in table2_md.split("\n\n")[1:2]),
+        tables=(ours, theirs),
+        notes=(
+            "**What can and cannot be compared**\n\n"
+            + table2_md.split("## What can and cannot be compared")[-1].strip(),
+        ),
+    )
+
+
+def _motion_section(motion: MotionFigures) -> ReportSection:
+    """The animation of the main case and its 3D view."""
+    return ReportSection(
+        heading="The motion (w1 = 0.8, w2 = 0.2, paper preset)",
+        paragraphs=(
+            "The whole mechanism in real time, guess (T0 = 2 s) beside the optimum: base "
+            "and frame links, cranks, followers, couplers, prismatic strokes, connecting "
+            "bars, the platform and the trace of its centre. parapath animate "
+            "RESULT_DIR makes the same animation of any result folder. Below it the same "
+            "motion in 3D: turn it, zoom, scrub the time or play it.",
+        ),
+        figures=(FigureRef(path=motion.animation, caption=ANIMATION_FILE, alt="animation"),),
+        interactive=() if motion.view is None else (motion.view,),
+    )
+
+
+def _front_section(
+    results: dict[tuple[str, tuple[float, float]], Result],
+    pareto: ParetoResult,
+    gaot: Result,
+    settings: Any,
+    front: FrontFigures,
+) -> ReportSection:
+    """The energy-time front, the weighted optima's distance to it and the convergence."""
+    main = results[MAIN_CASE]
+    distances = [(label, pareto.distance(e, t)) for e, t, label in _weighted(results)]
+    return ReportSection(
+        heading="Beyond the paper: the energy-time front and convergence",
+        paragraphs=(
+            f"NSGA-II ({pareto.settings.get('pop_size')} x "
+            f"{pareto.settings.get('generations')}) found {len(pareto.energy)} "
+            "non-dominated feasible points. Normalised distance of each weighted optimum "
+            "to the front (0 = on it): " + "; ".join(f"{lbl}: {d:.3g}" for lbl, d in distances),
+            "The paper's GA as published (method gaot: GAOT's float GA, own "
+            f"implementation, population {gaot.settings.get('pop_size')}, generation "
+            f"limit {gaot.settings.get('generations')}): f = {gaot.f:.4f} after "
+            f"{gaot.n_evaluations} evaluations, against the {settings.method}'s "
+            f"f = {main.f:.4f} after {main.n_evaluations}.",
+        ),
+        figures=(
+            FigureRef(path=front.pareto, caption="pareto.png", alt="Pareto front"),
+            FigureRef(path=front.convergence, caption="convergence.png", alt="convergence"),
+        ),
+    )
