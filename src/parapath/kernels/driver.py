@@ -166,6 +166,11 @@ def _motion(c, q, qd, qdd, tau, passive, ok, sing):  # pragma: no cover - compil
             sing[lo + i] = w[(r_ok + 1) * BL + i]
 
 
+def _no_states(c, w, nb):  # pragma: no cover - compiled
+    """A state loop that computes nothing: the robot's, in :meth:`Drivers.compile_shared`."""
+    return None
+
+
 # ------------------------------------------------------------------ the generator
 
 
@@ -220,6 +225,51 @@ class Drivers:
     serial: Callable[..., None]
     parallel: Callable[..., None]
     motion: Callable[..., None]
+
+    def compile_shared(self, args: tuple) -> bool:
+        """Compile the robot-independent blocks the serial driver calls for these arguments
+        (:func:`.fused.candidate_block`, :func:`.fused.reduce_block`,
+        :func:`.fused.finish_candidate`, into numba's cache), not the robot's state loop;
+        only when the serial driver itself is not cached for them. Returns whether it did.
+
+        A first run compiles the driver in one process, its parts in the order it calls
+        them: the state loop (about half of the compile) second. Another process compiling
+        the blocks meanwhile (``parapath paper``'s worker, issue 25) lets the first load
+        them from the cache after the state loop instead. Here numba types the candidate
+        template with a state loop that does nothing, which compiles (and caches) each
+        block it calls, and lowers nothing itself. A numba whose internals differ compiles
+        nothing here (False): the speed-up is lost, never a result.
+        """
+        if not numba_available():
+            return False
+        import numba
+        from numba.core import compiler, typed_passes
+        from numba.core import types as nbt
+        from numba.core.compiler_lock import global_compiler_lock
+        from numba.core.registry import cpu_target
+
+        sig = tuple(numba.typeof(a) for a in args)
+        driver: Any = self.serial  # a numba dispatcher
+        holds = getattr(getattr(driver, "_cache", None), "holds", None)  # numba_jit's guard
+        if holds is None or holds(sig, driver.targetctx):
+            return False
+        ns = {**driver.py_func.__globals__, "_block": numba.njit(cache=False)(_no_states)}
+        fn = types.FunctionType(_candidate.__code__, ns, _candidate.__name__)
+        # _serial calls _candidate(p, c, w, cp, ...): its other arguments and w, zeros.
+        cand = (nbt.int64, sig[0], nbt.float64[::1], *sig[1:])
+        try:
+            with global_compiler_lock:
+                cpu_target.target_context.refresh()
+                typed_passes.type_inference_stage(
+                    cpu_target.typing_context,
+                    cpu_target.target_context,
+                    compiler.run_frontend(fn),
+                    cand,
+                    None,
+                )
+        except Exception:  # numba's internals moved: the main process compiles them
+            return False
+        return True
 
     def kernel(self, consts: np.ndarray) -> CompiledKernel | None:
         """The compiled kernel of a robot with these packed constants (None without

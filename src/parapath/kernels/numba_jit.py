@@ -177,6 +177,19 @@ class _GuardedCache:
             )
         self._follow()
 
+    def holds(self, sig: Any, target_context: Any) -> bool:
+        """Whether the cache's index lists ``sig`` (nothing is loaded or compiled).
+
+        True also when that cannot be told (the index API is numba's own), so that a caller
+        skips work worth doing only on a cold cache (:meth:`.Drivers.compile_shared`).
+        """
+        self._follow()
+        try:
+            key = self._inner._index_key(sig, target_context.codegen())
+            return key in self._inner._cache_file._load_index()
+        except Exception:
+            return True
+
     def load_overload(self, sig: Any, target_context: Any) -> Any:
         self._follow()
         try:

@@ -264,6 +264,8 @@ def _compute(
     """
     problems = {(m.value, w): paper_problem(w, m) for m in MEASURES for w in PAPER_WEIGHTS}
     main_problem = problems[MAIN_CASE]
+    if worker.forked:  # on a cold cache, half of the first compile in the worker
+        worker.submit(_compile_shared_blocks)
     checks_job = worker.submit(_checks, main_problem.robot, st.seed, st.mujoco)
     worker.submit(_prepare_plotting)
     results = {MAIN_CASE: solve(main_problem, st, progress=progress)}
@@ -396,6 +398,24 @@ def _solve(case: tuple[str, tuple[float, float]], st: PaperSettings) -> Result:
     """
     with kernel_threads(1):
         return solve(paper_problem(case[1], case[0]), st)
+
+
+def _compile_shared_blocks() -> bool:
+    """On a cold numba cache, compile the kernel's robot-independent blocks for the paper
+    problem while the main process compiles CaPaMan's state loop, which it calls first: it
+    then loads them from the cache (:meth:`parapath.kernels.CompiledKernel.compile_shared`;
+    about 4 s of a first run). Returns whether it compiled; nothing on a warm cache."""
+    from ...problem.compiled_eval import choose_kernel, run_compiled
+
+    problem = paper_problem(MAIN_CASE[1], MAIN_CASE[0])
+    kernel = choose_kernel(problem)[1]
+    if kernel is None:
+        return False
+    x = np.atleast_2d(problem.x_guess)
+    with kernel_threads(1):
+        blocks: Any = kernel.shared_blocks()  # run_compiled calls its evaluate
+        r, _ = run_compiled(problem, blocks, x, problem.n_grid, False, 0.0)
+    return bool(r["compiled"])
 
 
 def _checks(robot: Any, seed: int, mujoco: bool) -> list[CheckResult]:
