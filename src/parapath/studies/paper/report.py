@@ -43,6 +43,7 @@ __all__ = [
     "FrontFigures",
     "MotionFigures",
     "front_figures",
+    "front_name",
     "motion_figures",
     "write_figures_and_report",
 ]
@@ -162,12 +163,14 @@ def front_figures(
     guess: tuple[float, float],
     histories: dict[str, tuple[np.ndarray, np.ndarray]],
     unit: str,
+    method: str = "NSGA-II",
 ) -> FrontFigures:
     """Write pareto.png and convergence.png into ``out``; the interactive front.
 
     ``energy``, ``time_s`` (K,): the front (unit, s); ``weighted``: (E, T, label) of the
     weighted optima; ``guess``: (E, T) of the guess; ``histories``: label -> (evaluations,
-    best f) of the runs in the convergence plot.
+    best f) of the runs in the convergence plot; ``method``: how the front was found
+    (``ParetoResult.settings["method"]``), in the interactive front's title.
     """
     fig = pareto_figure(
         energy,
@@ -185,7 +188,7 @@ def front_figures(
         energy_label=f"E, mean absolute power [{unit}]",
         weighted=list(weighted),
         guess=guess,
-        title="Energy-time front (NSGA-II), mean_absolute_power",
+        title=f"Energy-time front ({method}), mean_absolute_power",
     )
     return FrontFigures(pareto=pareto_png, convergence=convergence_png, explore=explore)
 
@@ -218,7 +221,17 @@ def _front_inputs(
         "guess": (problem.energy_guess, problem.time_guess),
         "histories": hist,
         "unit": problem.energy_unit,
+        "method": str(pareto.settings.get("method", "")),
     }
+
+
+def front_name(settings: dict[str, Any]) -> str:
+    """How the front was found, for the report: ``ParetoResult.settings`` in words."""
+    method = str(settings.get("method", "the front"))
+    if method.startswith("NSGA-II"):
+        return f"NSGA-II ({settings.get('pop_size')} x {settings.get('generations')})"
+    n = settings.get("n_points")
+    return f"The {method}" + ("" if n is None else f" ({n} travel times)")
 
 
 def _weighted(
@@ -388,8 +401,7 @@ def _front_section(
     return ReportSection(
         heading="Beyond the paper: the energy-time front and convergence",
         paragraphs=(
-            f"NSGA-II ({pareto.settings.get('pop_size')} x "
-            f"{pareto.settings.get('generations')}) found {len(pareto.energy)} "
+            f"{front_name(pareto.settings)} found {len(pareto.energy)} "
             "non-dominated feasible points. Normalised distance of each weighted optimum "
             "to the front (0 = on it): " + "; ".join(f"{lbl}: {d:.3g}" for lbl, d in distances),
             "The paper's GA as published (method gaot: GAOT's float GA, own "
