@@ -9,6 +9,7 @@ numpy, with the same results.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -170,6 +171,9 @@ class CompiledKernel:
 
     consts: np.ndarray
     drivers: Drivers
+    #: :meth:`evaluate` compiles what it would, but the robot's state loop, and evaluates
+    #: nothing (:meth:`shared_blocks`).
+    shared_only: bool = False
 
     @property
     def name(self) -> str:
@@ -239,38 +243,9 @@ class CompiledKernel:
         Returns
         -------
         dict with ``energy``, ``exact`` (P,), ``peak`` (P, n), ``n_ok`` (P,), ``cmax``
-        (P, C) (largest excess of each constraint, -inf if none counted) and ``g``.
+        (P, C) (largest excess of each constraint, -inf if none counted) and ``g``;
+        ``{"compiled": bool}`` for a :meth:`shared_blocks` kernel.
         """
-        parallel, args = self._driver_arguments(
-            cp, T, basis, n_quad, weights, measure, eps, tables, want_g, drive
-        )
-        (self.drivers.parallel if parallel else self.drivers.serial)(*args)
-        energy, exact, peak, n_ok, cmax = args[-2]
-        g = args[-1]
-        return {
-            "energy": energy,
-            "exact": exact,
-            "peak": peak,
-            "n_ok": n_ok,
-            "cmax": cmax,
-            "g": g if want_g else None,
-        }
-
-    def _driver_arguments(
-        self,
-        cp: np.ndarray,
-        T: np.ndarray,
-        basis: Any,
-        n_quad: int,
-        weights: np.ndarray,
-        measure: str,
-        eps: float,
-        tables: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int],
-        want_g: bool,
-        drive: np.ndarray | None,
-    ) -> tuple[bool, tuple]:
-        """Whether :meth:`evaluate` takes the parallel driver, and the driver's arguments
-        (the outputs, zeroed, last but one and last)."""
         cint, cbound, cscale, goff, n_g = tables
         drive = pack_drive(None) if drive is None else np.ascontiguousarray(drive, dtype=float)
         code = int(MeasureCode.BY_NAME[str(measure)])
@@ -293,7 +268,7 @@ class CompiledKernel:
         g = np.empty((n_pop, n_g)) if want_g else np.empty((1, 1))
         threads = _nb.get_num_threads() if _nb is not None else 1
         parallel = n_pop >= PARALLEL_MIN_CANDIDATES and threads > 1
-        return parallel, (
+        args = (
             self.consts,
             np.ascontiguousarray(cp, dtype=float),
             np.ascontiguousarray(T, dtype=float),
@@ -309,40 +284,21 @@ class CompiledKernel:
             (energy, exact, peak, n_ok, cmax),
             g,
         )
+        if self.shared_only:
+            return {"compiled": not parallel and self.drivers.compile_shared(args)}
+        (self.drivers.parallel if parallel else self.drivers.serial)(*args)
+        return {
+            "energy": energy,
+            "exact": exact,
+            "peak": peak,
+            "n_ok": n_ok,
+            "cmax": cmax,
+            "g": g if want_g else None,
+        }
 
-    def compile_shared(
-        self,
-        cp: np.ndarray,
-        T: np.ndarray,
-        basis: Any,
-        n_quad: int,
-        weights: np.ndarray,
-        measure: str,
-        eps: float,
-        tables: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int],
-        want_g: bool,
-        drive: np.ndarray | None = None,
-    ) -> bool:
-        """What :meth:`evaluate` with these arguments would compile, but the robot's state
-        loop (:meth:`.driver.Drivers.compile_shared`), on a cold cache; evaluates nothing.
-        Returns whether it compiled (False: cached, or the parallel driver's case)."""
-        parallel, args = self._driver_arguments(
-            cp, T, basis, n_quad, weights, measure, eps, tables, want_g, drive
-        )
-        return not parallel and self.drivers.compile_shared(args)
-
-    def shared_blocks(self) -> SharedBlocks:
-        """This kernel with :meth:`compile_shared` in place of ``evaluate``: what
-        ``parapath.problem.compiled_eval.run_compiled`` takes to compile, not evaluate."""
-        return SharedBlocks(self)
-
-
-@dataclass(frozen=True, eq=False)
-class SharedBlocks:
-    """A :class:`CompiledKernel` whose ``evaluate`` is :meth:`CompiledKernel.compile_shared`
-    (it returns ``{"compiled": bool}``)."""
-
-    kernel: CompiledKernel
-
-    def evaluate(self, *args: Any, **kwargs: Any) -> dict[str, bool]:
-        return {"compiled": self.kernel.compile_shared(*args, **kwargs)}
+    def shared_blocks(self) -> CompiledKernel:
+        """This kernel with an ``evaluate`` that compiles, on a cold cache, the blocks the
+        serial driver calls but the robot's state loop (:meth:`.driver.Drivers.compile_shared`)
+        and evaluates nothing: it returns ``{"compiled": bool}``. What
+        ``parapath.problem.compiled_eval.run_compiled`` takes to compile ahead."""
+        return dataclasses.replace(self, shared_only=True)

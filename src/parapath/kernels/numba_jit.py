@@ -181,7 +181,7 @@ class _GuardedCache:
         """Whether the cache's index lists ``sig`` (nothing is loaded or compiled).
 
         True also when that cannot be told (the index API is numba's own), so that a caller
-        skips work worth doing only on a cold cache (:meth:`.Drivers.compile_shared`).
+        skips work worth doing only on a cold cache (:meth:`.driver.Drivers.compile_shared`).
         """
         self._follow()
         try:

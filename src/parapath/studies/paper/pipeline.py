@@ -403,7 +403,7 @@ def _solve(case: tuple[str, tuple[float, float]], st: PaperSettings) -> Result:
 def _compile_shared_blocks() -> bool:
     """On a cold numba cache, compile the kernel's robot-independent blocks for the paper
     problem while the main process compiles CaPaMan's state loop, which it calls first: it
-    then loads them from the cache (:meth:`parapath.kernels.CompiledKernel.compile_shared`;
+    then loads them from the cache (:meth:`parapath.kernels.CompiledKernel.shared_blocks`;
     about 4 s of a first run). Returns whether it compiled; nothing on a warm cache."""
     from ...problem.compiled_eval import choose_kernel, run_compiled
 
@@ -413,8 +413,7 @@ def _compile_shared_blocks() -> bool:
         return False
     x = np.atleast_2d(problem.x_guess)
     with kernel_threads(1):
-        blocks: Any = kernel.shared_blocks()  # run_compiled calls its evaluate
-        r, _ = run_compiled(problem, blocks, x, problem.n_grid, False, 0.0)
+        r, _ = run_compiled(problem, kernel.shared_blocks(), x, problem.n_grid, False, 0.0)
     return bool(r["compiled"])
 
 
