@@ -9,6 +9,7 @@ numpy, with the same results.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -170,6 +171,9 @@ class CompiledKernel:
 
     consts: np.ndarray
     drivers: Drivers
+    #: :meth:`evaluate` compiles what it would, but the robot's state loop, and evaluates
+    #: nothing (:meth:`shared_blocks`).
+    shared_only: bool = False
 
     @property
     def name(self) -> str:
@@ -239,7 +243,8 @@ class CompiledKernel:
         Returns
         -------
         dict with ``energy``, ``exact`` (P,), ``peak`` (P, n), ``n_ok`` (P,), ``cmax``
-        (P, C) (largest excess of each constraint, -inf if none counted) and ``g``.
+        (P, C) (largest excess of each constraint, -inf if none counted) and ``g``;
+        ``{"compiled": bool}`` for a :meth:`shared_blocks` kernel.
         """
         cint, cbound, cscale, goff, n_g = tables
         drive = pack_drive(None) if drive is None else np.ascontiguousarray(drive, dtype=float)
@@ -263,8 +268,7 @@ class CompiledKernel:
         g = np.empty((n_pop, n_g)) if want_g else np.empty((1, 1))
         threads = _nb.get_num_threads() if _nb is not None else 1
         parallel = n_pop >= PARALLEL_MIN_CANDIDATES and threads > 1
-        driver = self.drivers.parallel if parallel else self.drivers.serial
-        driver(
+        args = (
             self.consts,
             np.ascontiguousarray(cp, dtype=float),
             np.ascontiguousarray(T, dtype=float),
@@ -280,6 +284,9 @@ class CompiledKernel:
             (energy, exact, peak, n_ok, cmax),
             g,
         )
+        if self.shared_only:
+            return {"compiled": not parallel and self.drivers.compile_shared(args)}
+        (self.drivers.parallel if parallel else self.drivers.serial)(*args)
         return {
             "energy": energy,
             "exact": exact,
@@ -288,3 +295,10 @@ class CompiledKernel:
             "cmax": cmax,
             "g": g if want_g else None,
         }
+
+    def shared_blocks(self) -> CompiledKernel:
+        """This kernel with an ``evaluate`` that compiles, on a cold cache, the blocks the
+        serial driver calls but the robot's state loop (:meth:`.driver.Drivers.compile_shared`)
+        and evaluates nothing: it returns ``{"compiled": bool}``. What
+        ``parapath.problem.compiled_eval.run_compiled`` takes to compile ahead."""
+        return dataclasses.replace(self, shared_only=True)
