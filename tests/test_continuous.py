@@ -174,7 +174,10 @@ def test_many_control_points_report_the_true_cost():
     fine = prob.evaluate(r.x, n_samples=4 * (n - 1) + 1).f[0]
     assert abs(fine - r.f) <= 1e-5 * r.f
     assert r.dense_check.f_relative_difference <= 1e-3  # measured 1.4e-6
-    assert 0.9 < r.f < 1.0  # better than the guess, nowhere near the aliased 0.665
+    # Better than the guess (1.0) and far from the aliased 0.665: with the exact derivatives
+    # the budget reaches f ~ 0.82 (measured 0.8207; the converged n_ctrl 50 optimum is about
+    # 0.806, docs/optimizers.md section 2.1).
+    assert 0.8 < r.f < 1.0
 
 
 def test_min_time_under_torque_limits_holds_between_samples():

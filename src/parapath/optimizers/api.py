@@ -10,7 +10,14 @@ from typing import Any, Literal
 import numpy as np
 
 from ..core.errors import ParapathInputError
-from ..core.validation import LIMITS, check_budget, check_int, check_options, check_seed
+from ..core.validation import (
+    LIMITS,
+    METHOD_OPTIONS,
+    check_budget,
+    check_int,
+    check_options,
+    check_seed,
+)
 from .base import (
     BudgetExhausted,
     EvaluationCounter,
@@ -180,7 +187,7 @@ def minimize(
             if not stopped:
                 x, message, kkt = _continuous_time(counter, x, message, kkt, settings, opts)
                 stopped = counter.stop_requested
-            if not stopped:
+            if not stopped and "refine" in METHOD_OPTIONS[method]:  # hybrid and slsqp
                 problem, x, message, kkt = _refine(
                     counter, problem, x, message, kkt, settings, opts
                 )
