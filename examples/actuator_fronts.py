@@ -165,7 +165,9 @@ def run_case(
                 },
             }
         for m, p in variants.items():
-            res = pp.pareto(p, seed=seed, pop_size=pop, generations=gens, seeds_x=seeds_x)
+            res = pp.pareto(
+                p, seed=seed, method="nsga2", pop_size=pop, generations=gens, seeds_x=seeds_x
+            )
             move["fronts"][m] = front_record(p, res, seeds_x)
         move["wall_time_s"] = time.perf_counter() - t0
         case["moves"][name] = move

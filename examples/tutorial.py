@@ -78,11 +78,12 @@ fig.tight_layout()
 # %% [markdown]
 # ## 3. The Pareto front
 #
-# Instead of one weighting, `pareto` (NSGA-II) finds the whole energy-time trade-off. The
-# weighted optimum should sit on or near it.
+# Instead of one weighting, `pareto` finds the whole energy-time trade-off: the energy
+# minimised at fixed travel times, each solve warm-started from its neighbour
+# (`method="nsga2"` gives the evolutionary front). The weighted optimum should sit on it.
 
 # %%
-front = pp.pareto(problem, seed=0, pop_size=24, generations=12)
+front = pp.pareto(problem, seed=0, n_points=5)
 order = np.argsort(front.time)
 fig, ax = plt.subplots(figsize=(5, 3.2))
 ax.plot(front.time[order], front.energy[order], "o-", ms=4, label=f"front ({len(order)} points)")
