@@ -12,16 +12,23 @@ figure: the machine is shared):
   five_bar_urdf.toml in a fresh process (what a user waits, imports and the numba cache
   load included), ``PARAPATH_KERNEL=numpy`` (the reference) then the default (compiled);
   and one hybrid solve of the MJCF CaPaMan paper case (mean_absolute_power, (0.8, 0.2),
-  min_singularity = 0) in this process, both paths.
+  min_singularity = 0) in this process, both paths;
+* ``CPU us per state``: the compiled CaPaMan on one numba thread by the process's CPU time
+  (``time.process_time``, best of the repeats: less sensitive to the load than wall time),
+  without and with the singularity measure. ``--before SRC`` measures the same in a
+  subprocess with ``PYTHONPATH=SRC`` (another checkout's ``src``, e.g. the branch before a
+  kernel change) just before, so a change is compared in one run.
 
 ``--quick``: 4 trajectories, budget 300 for the in-process solve, the CLI solves of the
-five-bar only. Run: ``.venv/bin/python benchmarks/bench_mjcf_compiled.py`` (results: rich
+five-bar only. ``--cpu-only``: the CPU-per-state figures alone. Run:
+``.venv/bin/python benchmarks/bench_mjcf_compiled.py`` (results: rich
 table and ``benchmarks/results/bench_mjcf_compiled.json``).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import subprocess
 import sys
@@ -33,6 +40,7 @@ import numba
 import numpy as np
 from rich.table import Table
 
+import parapath
 from _common import console, load_average, machine, machine_line, parser, si, time_call, write_json
 from bench_mjcf import _trajectory_states
 from parapath.config import paper_problem
@@ -69,8 +77,47 @@ def _cli(config: str, kernel: str) -> dict:
     return {"wall_s": wall, "ok": run.returncode == 0, "load": load, "stderr": run.stderr[-400:]}
 
 
+def _cpu_per_state(mj: MjcfModel, q, qd, qdd, repeat: int) -> dict:
+    """Process CPU microseconds per state of the compiled path on one numba thread, best
+    of ``repeat``, without and with the singularity measure."""
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    out: dict = {"load": load_average()}
+    for sing in (False, True):
+        best = np.inf
+        for _ in range(max(repeat, 3)):
+            t0 = time.process_time()
+            mj.motion(q, qd, qdd, singularity=sing)
+            best = min(best, time.process_time() - t0)
+        out["us_singularity" if sing else "us"] = 1e6 * best / q.shape[1]
+    numba.set_num_threads(threads)
+    return out
+
+
+def _cpu_before(src: str, args) -> dict:
+    """:func:`_cpu_per_state` of another source tree (``PYTHONPATH=src``), in a subprocess."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "before.json"
+        cmd = [
+            sys.executable,
+            __file__,
+            "--cpu-only",
+            "--json",
+            str(out),
+            "--seed",
+            str(args.seed),
+        ]
+        if args.quick:
+            cmd.append("--quick")
+        env = dict(os.environ, PYTHONPATH=str(Path(src).resolve()))
+        subprocess.run(cmd, env=env, check=True, capture_output=True, text=True)
+        return json.loads(out.read_text())["cpu"]
+
+
 def main() -> None:
     ap = parser(NAME, __doc__.splitlines()[0])
+    ap.add_argument("--before", help="source tree (a src folder) to measure CPU/state before")
+    ap.add_argument("--cpu-only", action="store_true", help="the CPU-per-state figures only")
     args = ap.parse_args()
     n_traj = 4 if args.quick else 20
     repeat = 2 if args.quick else 5
@@ -84,7 +131,13 @@ def main() -> None:
     count = q.shape[1]
     closed = robot_model("capaman")
     mj = MjcfModel(shipped_file("capaman.xml"), CAPAMAN_ACTUATED)
+    before = _cpu_before(args.before, args) if args.before else None
     mj.motion(q[:, :8], qd[:, :8], qdd[:, :8])  # compile or load the kernels
+    cpu = _cpu_per_state(mj, q, qd, qdd, repeat)
+    cpu["src"] = str(Path(parapath.__file__).parents[1])
+    if args.cpu_only:
+        write_json(args.json, NAME, args, {"machine": machine(), "cpu": cpu})
+        return
     ref_tau = mj.reference_motion(q, qd, qdd).tau
     peak = float(np.max(np.abs(ref_tau)))
     rows = [
@@ -176,7 +229,18 @@ def main() -> None:
             f"{s['load'][0]:.1f}" if s["load"] else "",
         )
     con.print(tab2)
-    path = write_json(args.json, NAME, args, {"machine": mach, "states": rows, "solves": solves})
+    tab3 = Table(title="compiled CaPaMan, 1 thread, CPU us per trajectory state")
+    for col in ("source", "no singularity", "with singularity", "load (1 min)"):
+        tab3.add_column(col)
+    for label, c in (("before", before), ("this tree", cpu)):
+        if c is not None:
+            load = f"{c['load'][0]:.1f}" if c["load"] else ""
+            tab3.add_row(
+                f"{label} ({c['src']})", f"{c['us']:.2f}", f"{c['us_singularity']:.2f}", load
+            )
+    con.print(tab3)
+    payload = {"machine": mach, "states": rows, "solves": solves, "cpu": cpu, "before": before}
+    path = write_json(args.json, NAME, args, payload)
     con.print(f"wrote {path}")
 
 

@@ -66,6 +66,9 @@ class Work(NamedTuple):
     gamma: np.ndarray  # (rows,) Jdot qd
     col: np.ndarray  # (n_p + rows, n + 1) right-hand sides
     v6: np.ndarray  # (3, 6)
+    pred: np.ndarray  # (nv,) predictor step
+    gram: np.ndarray  # (k, k) Gram matrix of the singularity measure
+    eig: np.ndarray  # (2, k) its eigenvalues and the tridiagonal's off-diagonal
 
 
 @jit()
@@ -102,6 +105,9 @@ def work(t):  # pragma: no cover - compiled
         np.zeros(rows),
         np.zeros((npd + rows, n + 1)),
         np.zeros((3, 6)),
+        np.zeros(nv),
+        np.zeros((k, k)),
+        np.zeros((2, k)),
     )
 
 
@@ -122,9 +128,10 @@ def _normalize4(q):  # pragma: no cover - compiled
     s = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
     if s < 1e-15:
         q[0], q[1], q[2], q[3] = 1.0, 0.0, 0.0, 0.0
-    else:
+    elif abs(s - 1.0) > 1e-15:  # mju_normalize4: unit quaternions are left as they are
+        inv = 1.0 / s
         for k in range(4):
-            q[k] /= s
+            q[k] *= inv
 
 
 @jit(inline=True)
@@ -349,6 +356,11 @@ def differentiate_pos(t, q1, q2, vel, tmp):  # pragma: no cover - compiled
             vel[d] = q2[a] - q1[a]
 
 
+# The loops below keep every sum in the order of the textbook loops (so the results are
+# the same to the last bit, fastmath off) but run the innermost loop over independent
+# outputs: the additions of different entries overlap instead of waiting on one chain.
+
+
 @jit()
 def chol_factor(a, floor):  # pragma: no cover - compiled
     """In-place lower Cholesky factor of a (k, k), pivots below floor set to it
@@ -362,27 +374,28 @@ def chol_factor(a, floor):  # pragma: no cover - compiled
             s = floor
         a[j, j] = math.sqrt(s)
         inv = 1.0 / a[j, j]
+        for k in range(j):
+            ajk = a[j, k]
+            for i in range(j + 1, n):
+                a[i, j] -= a[i, k] * ajk
         for i in range(j + 1, n):
-            s = a[i, j]
-            for k in range(j):
-                s -= a[i, k] * a[j, k]
-            a[i, j] = s * inv
+            a[i, j] *= inv
 
 
 @jit()
 def chol_solve(a, b, col):  # pragma: no cover - compiled
     """Solve L L^T x = b[:, col] in place, L (k, k) from :func:`chol_factor`."""
     n = a.shape[0]
-    for i in range(n):
-        s = b[i, col]
-        for k in range(i):
-            s -= a[i, k] * b[k, col]
-        b[i, col] = s / a[i, i]
-    for i in range(n - 1, -1, -1):
-        s = b[i, col]
-        for k in range(i + 1, n):
-            s -= a[k, i] * b[k, col]
-        b[i, col] = s / a[i, i]
+    for k in range(n):  # L y = b, by columns of L
+        b[k, col] /= a[k, k]
+        x = b[k, col]
+        for i in range(k + 1, n):
+            b[i, col] -= a[i, k] * x
+    for k in range(n - 1, -1, -1):  # L^T x = y, by rows of L
+        b[k, col] /= a[k, k]
+        x = b[k, col]
+        for i in range(k):
+            b[i, col] -= a[k, i] * x
 
 
 @jit()
@@ -390,22 +403,38 @@ def _normal_matrix(t, jac, out, tall):  # pragma: no cover - compiled
     """out = J_p^T J_p (tall) or J_p J_p^T, of the passive columns of jac."""
     pdof = t.pdof
     rows, npd = jac.shape[0], pdof.shape[0]
+    out[:, :] = 0.0
     if tall:
-        for i in range(npd):
-            for j in range(i + 1):
-                s = 0.0
-                for r in range(rows):
-                    s += jac[r, pdof[i]] * jac[r, pdof[j]]
-                out[i, j] = s
-                out[j, i] = s
+        for r in range(rows):
+            for i in range(npd):
+                a = jac[r, pdof[i]]
+                for j in range(i + 1):
+                    out[i, j] += a * jac[r, pdof[j]]
+        size = npd
     else:
-        for i in range(rows):
-            for j in range(i + 1):
-                s = 0.0
-                for c in range(npd):
-                    s += jac[i, pdof[c]] * jac[j, pdof[c]]
-                out[i, j] = s
-                out[j, i] = s
+        for c in range(npd):
+            for i in range(rows):
+                a = jac[i, pdof[c]]
+                for j in range(i + 1):
+                    out[i, j] += a * jac[j, pdof[c]]
+        size = rows
+    for i in range(size):
+        for j in range(i):
+            out[j, i] = out[i, j]
+
+
+@jit()
+def passive_transpose_times(t, jac, src, k, dst):  # pragma: no cover - compiled
+    """dst[:n_p] = J_p^T src[:rows, k]: the passive columns of jac (rows, nv) times a
+    column of src."""
+    pdof = t.pdof
+    npd = pdof.shape[0]
+    for i in range(npd):
+        dst[i] = 0.0
+    for r in range(jac.shape[0]):
+        x = src[r, k]
+        for i in range(npd):
+            dst[i] += jac[r, pdof[i]] * x
 
 
 @jit()
@@ -439,11 +468,11 @@ def newton(t, qpos, qa, w):  # pragma: no cover - compiled
         _normal_matrix(t, jac, w.normal, tall)
         chol_factor(w.normal, t.chol_floor)
         if tall:
+            for r in range(rows):
+                rhs[r, 1] = res[r]
+            passive_transpose_times(t, jac, rhs, 1, w.pred)
             for i in range(npd):
-                s = 0.0
-                for r in range(rows):
-                    s += jac[r, pdof[i]] * res[r]
-                rhs[i, 0] = s
+                rhs[i, 0] = w.pred[i]
             chol_solve(w.normal, rhs, 0)
             for i in range(npd):
                 v[pdof[i]] = -rhs[i, 0]
@@ -451,11 +480,9 @@ def newton(t, qpos, qa, w):  # pragma: no cover - compiled
             for r in range(rows):
                 rhs[r, 0] = res[r]
             chol_solve(w.normal, rhs, 0)
+            passive_transpose_times(t, jac, rhs, 0, w.pred)
             for c in range(npd):
-                s = 0.0
-                for r in range(rows):
-                    s += jac[r, pdof[c]] * rhs[r, 0]
-                v[pdof[c]] = -s
+                v[pdof[c]] = -w.pred[c]
         big = 0.0
         for c in range(npd):
             big = max(big, abs(v[pdof[c]]))
@@ -467,9 +494,30 @@ def newton(t, qpos, qa, w):  # pragma: no cover - compiled
 
 
 @jit()
+def _second_order_predictor(t, prev, before, qa, ratio, w):  # pragma: no cover - compiled
+    """w.pred (nv,) = the passive step from prev to the actuated qa (n,) to second order:
+    the tangent G_p dqa (w.gp: G_p of prev) and the curvature term seen from the state
+    before, ``ratio^2 (before - prev + G_p (prev_a - before_a))`` (ratio: dqa over the last
+    actuated step). Its error is third order in the step where the secant's is second: the
+    first residual drops from ~3e-5 to ~1e-7 of the length scale on CaPaMan's trajectories."""
+    pdof, aqpos, gp, n = t.pdof, t.aqpos, w.gp, qa.shape[0]
+    w.pred[:] = 0.0
+    r2 = ratio * ratio
+    for i in range(pdof.shape[0]):
+        curv = -w.step[pdof[i]]
+        tangent = 0.0
+        for a in range(n):
+            curv += gp[i, a] * (prev[aqpos[a]] - before[aqpos[a]])
+            tangent += gp[i, a] * (qa[a] - prev[aqpos[a]])
+        w.pred[pdof[i]] = tangent + r2 * curv
+
+
+@jit()
 def assemble(t, prev, before, has_before, qa, qpos, w):  # pragma: no cover - compiled
-    """Newton by continuation from the warm start prev (nq,) to qa (n,), with the secant
-    predictor from ``before`` along a trajectory; qpos (nq,) gets the result."""
+    """Newton by continuation from the warm start prev (nq,) to qa (n,), with a predictor
+    from ``before`` along a trajectory (has_before: before and prev are consecutive solved
+    states and w.gp holds G_p of prev, as :func:`._compiled_dynamics.motion_batch` leaves
+    them); qpos (nq,) gets the result."""
     n = qa.shape[0]
     for k in range(n):
         if not np.isfinite(qa[k]):
@@ -480,7 +528,6 @@ def assemble(t, prev, before, has_before, qa, qpos, w):  # pragma: no cover - co
     n_sub = max(1, math.ceil(big / MAX_STEP))
     qpos[:] = prev
     if n_sub == 1 and has_before:
-        # Secant predictor: the passive coordinates move on as from the state before.
         norm = 0.0
         dot = 0.0
         for k in range(n):
@@ -491,7 +538,14 @@ def assemble(t, prev, before, has_before, qa, qpos, w):  # pragma: no cover - co
             ratio = dot / norm
             if 0.0 < ratio < 2.0:
                 differentiate_pos(t, before, prev, w.step, w.small)
-                integrate_pos(t, qpos, w.step, ratio, w.small)
+                if t.n_internal > 0:
+                    # Secant predictor: the passive coordinates move on as from the state
+                    # before (free internal motions: the reference's path among the
+                    # solutions).
+                    integrate_pos(t, qpos, w.step, ratio, w.small)
+                else:
+                    _second_order_predictor(t, prev, before, qa, ratio, w)
+                    integrate_pos(t, qpos, w.pred, 1.0, w.small)
     for s in range(1, n_sub + 1):
         for k in range(n):
             q0 = prev[t.aqpos[k]]

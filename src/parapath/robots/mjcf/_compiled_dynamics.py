@@ -17,13 +17,16 @@ from ...kernels.numba_jit import jit, prange
 from ._compiled import (
     BALL,
     FREE,
+    MAX_STEP,
     _normal_matrix,
     _point,
     assemble,
     chol_factor,
     chol_solve,
+    passive_transpose_times,
     work,
 )
+from ._compiled_eig import symmetric_eigenvalues
 
 # ------------------------------------------------------------------ velocity level
 
@@ -273,26 +276,18 @@ def _kkt_solve(t, jac, mass, rhs, k):  # pragma: no cover - compiled
 def _lsq_solve(t, w, k):  # pragma: no cover - compiled
     """Columns 0..k-1 of w.col: on entry c (rows), on return the least-squares passive
     solution x (n_p) of J_p x = c, by the factor w.chol of J_p^T J_p (regularised)."""
-    pdof, jac, col = t.pdof, w.jac, w.col
-    npd, rows = pdof.shape[0], jac.shape[0]
+    jac, col = w.jac, w.col
+    npd = t.pdof.shape[0]
     for j in range(k):
-        for i in range(npd):
-            s = 0.0
-            for r in range(rows):
-                s += jac[r, pdof[i]] * col[r, j]
-            w.step[i] = s
+        passive_transpose_times(t, jac, col, j, w.step)
         for i in range(npd):
             col[i, j] = w.step[i]
         chol_solve(w.chol, col, j)
 
 
 @jit()
-def singularity(t, jac):  # pragma: no cover - compiled
-    """sigma_r / sigma_1 of the scaled passive block J_p diag(1/L or 1) (r: t.rank), from
-    the eigenvalues of its smaller Gram matrix (LAPACK's symmetric solver is four times
-    faster than its SVD here; the ratio s is then exact to about eps / (2 s))."""
-    if t.rank == 0:
-        return 1.0
+def _singularity_lapack(t, jac):  # pragma: no cover - compiled
+    """:func:`singularity` by LAPACK's symmetric eigenvalue solver (the fallback)."""
     pdof = t.pdof
     rows, npd = jac.shape[0], pdof.shape[0]
     jp = np.empty((rows, npd))
@@ -300,11 +295,45 @@ def singularity(t, jac):  # pragma: no cover - compiled
         for i in range(npd):
             jp[r, i] = jac[r, pdof[i]] * t.col_scale[pdof[i]]
     gram = jp.T @ jp if rows >= npd else jp @ jp.T
-    lam = np.linalg.eigvalsh(gram)
+    return _ratio(t, np.linalg.eigvalsh(gram))
+
+
+@jit(inline=True)
+def _ratio(t, lam):  # pragma: no cover - compiled
+    """sqrt(lam_r / lam_1) of the ascending eigenvalues lam, clipped to [0, 1]."""
     size = lam.shape[0]
     top = lam[size - 1]
     out = math.sqrt(max(lam[size - t.rank], 0.0) / top) if top > 0.0 else 0.0
     return min(max(out, 0.0), 1.0)
+
+
+@jit()
+def singularity(t, jac, w):  # pragma: no cover - compiled
+    """sigma_r / sigma_1 of the scaled passive block J_p diag(1/L or 1) (r: t.rank), from
+    the eigenvalues of its smaller Gram matrix (w.gram) by :mod:`._compiled_eig` (the
+    ratio s is exact to about eps / (2 s)); LAPACK if the QL iteration fails."""
+    if t.rank == 0:
+        return 1.0
+    pdof, scale, gram = t.pdof, t.col_scale, w.gram
+    rows, npd = jac.shape[0], pdof.shape[0]
+    gram[:, :] = 0.0  # the lower triangle, sums in the textbook order (see chol_factor)
+    if rows >= npd:
+        for r in range(rows):
+            for i in range(npd):
+                a = jac[r, pdof[i]] * scale[pdof[i]]
+                for j in range(i + 1):
+                    gram[i, j] += a * (jac[r, pdof[j]] * scale[pdof[j]])
+    else:
+        for c in range(npd):
+            sc = scale[pdof[c]]
+            for i in range(rows):
+                a = jac[i, pdof[c]] * sc
+                for j in range(i + 1):
+                    gram[i, j] += a * (jac[j, pdof[c]] * sc)
+    lam = w.eig[0]
+    if not symmetric_eigenvalues(gram, lam, w.eig[1]):  # pragma: no cover - never seen
+        return _singularity_lapack(t, jac)
+    return _ratio(t, lam)
 
 
 @jit()
@@ -379,29 +408,54 @@ def state_dynamics(t, qpos, qd, qdd, w, tau):  # pragma: no cover - compiled
         tau[a] = s
 
 
+@jit(inline=True)
+def _act_distance(t, qpos, qa):  # pragma: no cover - compiled
+    """Largest scaled actuated distance from qpos (nq,) to qa (n,) (as assemble's)."""
+    big = 0.0
+    for k in range(qa.shape[0]):
+        big = max(big, abs(qa[k] - qpos[t.aqpos[k]]) * t.act_scale[k])
+    return big
+
+
 @jit(parallel=True, nogil=True)
 def motion_batch(
     t, home, qa, qd, qdd, bounds, want_sing, tau, ok, qpos_out, sing
 ):  # pragma: no cover
     """Closure and efforts of states qa, qd, qdd (M, n) in chunks bounds (c + 1,), each
-    chunk in order from the home assembly (nq,): tau (M, n), ok (M,), the assembled
+    chunk in order from the home assembly (nq,) (a long jump from the chunk's first solved
+    state when that is within one continuation step): tau (M, n), ok (M,), the assembled
     qpos_out (M, nq) and, with want_sing, the singularity measure sing (M,)."""
     for ch in prange(bounds.shape[0] - 1):
         w = work(t)
         prev = home.copy()
         before = home.copy()
         qpos = home.copy()
+        anchor = home.copy()
         has_before = False
+        has_anchor = False
         for i in range(bounds[ch], bounds[ch + 1]):
-            if assemble(t, prev, before, has_before, qa[i], qpos, w):
-                before[:] = prev
+            # More than one continuation step from the last state but within one of the
+            # chunk's first solved state (the next trajectory of a P x N batch: the
+            # trajectories' common start): start from that one, as from prev otherwise.
+            start, predict = prev, has_before
+            if (
+                has_anchor
+                and _act_distance(t, prev, qa[i]) > MAX_STEP
+                and _act_distance(t, anchor, qa[i]) <= MAX_STEP
+            ):
+                start, predict = anchor, False
+            if assemble(t, start, before, predict, qa[i], qpos, w):
+                before[:] = start
                 has_before = True
                 prev[:] = qpos
+                if not has_anchor:
+                    anchor[:] = qpos
+                    has_anchor = True
                 ok[i] = True
                 qpos_out[i] = qpos
                 state_dynamics(t, qpos, qd[i], qdd[i], w, tau[i])
                 if want_sing:
-                    sing[i] = singularity(t, w.jac)
+                    sing[i] = singularity(t, w.jac, w)
             else:
                 has_before = False
                 ok[i] = False
