@@ -114,6 +114,19 @@ def _cpu_before(src: str, args) -> dict:
         return json.loads(out.read_text())["cpu"]
 
 
+def _cpu_table(before: dict | None, cpu: dict) -> Table:
+    tab = Table(title="compiled CaPaMan, 1 thread, CPU us per trajectory state")
+    for col in ("source", "no singularity", "with singularity", "load (1 min)"):
+        tab.add_column(col)
+    for label, c in (("before", before), ("this tree", cpu)):
+        if c is not None:
+            load = f"{c['load'][0]:.1f}" if c["load"] else ""
+            tab.add_row(
+                f"{label} ({c['src']})", f"{c['us']:.2f}", f"{c['us_singularity']:.2f}", load
+            )
+    return tab
+
+
 def main() -> None:
     ap = parser(NAME, __doc__.splitlines()[0])
     ap.add_argument("--before", help="source tree (a src folder) to measure CPU/state before")
@@ -136,7 +149,8 @@ def main() -> None:
     cpu = _cpu_per_state(mj, q, qd, qdd, repeat)
     cpu["src"] = str(Path(parapath.__file__).parents[1])
     if args.cpu_only:
-        write_json(args.json, NAME, args, {"machine": machine(), "cpu": cpu})
+        console().print(_cpu_table(before, cpu))
+        write_json(args.json, NAME, args, {"machine": machine(), "cpu": cpu, "before": before})
         return
     ref_tau = mj.reference_motion(q, qd, qdd).tau
     peak = float(np.max(np.abs(ref_tau)))
@@ -229,16 +243,7 @@ def main() -> None:
             f"{s['load'][0]:.1f}" if s["load"] else "",
         )
     con.print(tab2)
-    tab3 = Table(title="compiled CaPaMan, 1 thread, CPU us per trajectory state")
-    for col in ("source", "no singularity", "with singularity", "load (1 min)"):
-        tab3.add_column(col)
-    for label, c in (("before", before), ("this tree", cpu)):
-        if c is not None:
-            load = f"{c['load'][0]:.1f}" if c["load"] else ""
-            tab3.add_row(
-                f"{label} ({c['src']})", f"{c['us']:.2f}", f"{c['us_singularity']:.2f}", load
-            )
-    con.print(tab3)
+    con.print(_cpu_table(before, cpu))
     payload = {"machine": mach, "states": rows, "solves": solves, "cpu": cpu, "before": before}
     path = write_json(args.json, NAME, args, payload)
     con.print(f"wrote {path}")
