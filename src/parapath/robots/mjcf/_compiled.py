@@ -69,6 +69,7 @@ class Work(NamedTuple):
     pred: np.ndarray  # (nv,) predictor step
     gram: np.ndarray  # (k, k) Gram matrix of the singularity measure
     eig: np.ndarray  # (2, k) its eigenvalues and the tridiagonal's off-diagonal
+    kkt: np.ndarray  # (n_p + rows, n_p + rows) KKT matrix (free internal motions)
 
 
 @jit()
@@ -108,6 +109,7 @@ def work(t):  # pragma: no cover - compiled
         np.zeros(nv),
         np.zeros((k, k)),
         np.zeros((2, k)),
+        np.zeros((npd + rows, npd + rows)),
     )
 
 

@@ -247,14 +247,46 @@ def mass_matrix(t, w):  # pragma: no cover - compiled
 
 
 @jit()
-def _kkt_solve(t, jac, mass, rhs, k):  # pragma: no cover - compiled
-    """Columns 0..k-1 of rhs (n_p + ..., ...): on entry -lin (n_p rows) then c (rows),
+def lu_solve(a, b, k):  # pragma: no cover - compiled
+    """Solve a x = b[:, :k] in place (x into b), a (size, size) destroyed: Gaussian
+    elimination with partial pivoting (the rows of a and b swapped), as LAPACK's ``dgesv``."""
+    n = a.shape[0]
+    for j in range(n):
+        p = j
+        big = abs(a[j, j])
+        for i in range(j + 1, n):
+            if abs(a[i, j]) > big:
+                big = abs(a[i, j])
+                p = i
+        if p != j:
+            for c in range(n):
+                a[j, c], a[p, c] = a[p, c], a[j, c]
+            for c in range(k):
+                b[j, c], b[p, c] = b[p, c], b[j, c]
+        inv = 1.0 / a[j, j]
+        for i in range(j + 1, n):
+            f = a[i, j] * inv
+            for c in range(j + 1, n):
+                a[i, c] -= f * a[j, c]
+            for c in range(k):
+                b[i, c] -= f * b[j, c]
+    for i in range(n - 1, -1, -1):
+        inv = 1.0 / a[i, i]
+        for c in range(k):
+            s = b[i, c]
+            for m in range(i + 1, n):
+                s -= a[i, m] * b[m, c]
+            b[i, c] = s * inv
+
+
+@jit()
+def _kkt_solve(t, jac, mass, kkt, rhs, k):  # pragma: no cover - compiled
+    """Columns 0..k-1 of rhs (n_p + rows, ...): on entry -lin (n_p rows) then c (rows),
     on return x (n_p rows) minimising x^T M_pp x / 2 + lin^T x on J_p x = c (Gauss, the
-    reference's KKT system with its regularisation)."""
+    reference's KKT system with its regularisation); kkt (n_p + rows, n_p + rows) is
+    scratch."""
     pdof = t.pdof
     npd, rows = pdof.shape[0], jac.shape[0]
-    size = npd + rows
-    kkt = np.zeros((size, size))
     trm = 0.0
     scale = 0.0
     for i in range(npd):
@@ -267,9 +299,10 @@ def _kkt_solve(t, jac, mass, rhs, k):  # pragma: no cover - compiled
             scale += jac[r, pdof[i]] * jac[r, pdof[i]]
     scale /= max(trm, 1e-300)
     for r in range(rows):
+        for c in range(rows):
+            kkt[npd + r, npd + c] = 0.0
         kkt[npd + r, npd + r] = -1e-16 * scale
-    sol = np.linalg.solve(kkt, np.ascontiguousarray(rhs[:size, :k]))
-    rhs[:npd, :k] = sol[:npd]
+    lu_solve(kkt, rhs, k)
 
 
 @jit()
@@ -353,7 +386,7 @@ def state_dynamics(t, qpos, qd, qdd, w, tau):  # pragma: no cover - compiled
                 col[i, a] = -w.mass[pdof[i], adof[a]]
             for r in range(rows):
                 col[npd + r, a] = -jac[r, adof[a]]
-        _kkt_solve(t, jac, w.mass, col, n)
+        _kkt_solve(t, jac, w.mass, w.kkt, col, n)
     else:
         _normal_matrix(t, jac, w.chol, True)
         tr = 0.0
@@ -395,7 +428,7 @@ def state_dynamics(t, qpos, qd, qdd, w, tau):  # pragma: no cover - compiled
             s += jac[r, adof[a]] * qdd[a]
         col[(npd if internal else 0) + r, 0] = -s
     if internal:
-        _kkt_solve(t, jac, w.mass, col, 1)
+        _kkt_solve(t, jac, w.mass, w.kkt, col, 1)
     else:
         _lsq_solve(t, w, 1)
     for i in range(npd):
