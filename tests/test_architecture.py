@@ -27,7 +27,6 @@ STILL_OVER: set[str] = {
     "parapath/cli/robot_commands.py:_cmd_torques",
     "parapath/cli/parser.py:build_parser",
     "parapath/config/loader.py:problem_from_config",
-    "parapath/optimizers/global_search.py:run_gaot",
     "parapath/reporting/animation.py",
     "parapath/reporting/folders.py",
     "parapath/reporting/outputs.py:problem_to_dict",

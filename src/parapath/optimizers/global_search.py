@@ -380,25 +380,31 @@ def run_gaot(
         generations,
         message,
         stopped,
-        {
-            "variant": "exact (GAOT as published)" if exact else "plus (parapath's GAOT)",
-            "pop_size": st.pop_size,
-            "generations": st.generations,
-            "reproduction_cycles": st.n_cycles,
-            "q": st.q,
-            "nonuniform_b": st.nonuniform_b,
-            "index_draws": (
-                "GAOT's round(rand*(n-1))+1, first and last index at half weight"
-                if exact
-                else "uniform"
-            ),
-            "evaluated": (
-                "every new child, as GAOT" if exact else "the new individuals of a generation"
-            ),
-            "initial_population": (
-                "uniform random (GAOT)"
-                if exact
-                else "problem starts (guess at T0, T_min, T_max) + uniform random"
-            ),
-        },
+        _gaot_record(st),
     )
+
+
+def _gaot_record(st: GaotSettings) -> dict[str, Any]:
+    """The GAOT settings as a run records them (the variant said in words)."""
+    exact = st.variant == "exact"
+    return {
+        "variant": "exact (GAOT as published)" if exact else "plus (parapath's GAOT)",
+        "pop_size": st.pop_size,
+        "generations": st.generations,
+        "reproduction_cycles": st.n_cycles,
+        "q": st.q,
+        "nonuniform_b": st.nonuniform_b,
+        "index_draws": (
+            "GAOT's round(rand*(n-1))+1, first and last index at half weight"
+            if exact
+            else "uniform"
+        ),
+        "evaluated": (
+            "every new child, as GAOT" if exact else "the new individuals of a generation"
+        ),
+        "initial_population": (
+            "uniform random (GAOT)"
+            if exact
+            else "problem starts (guess at T0, T_min, T_max) + uniform random"
+        ),
+    }
