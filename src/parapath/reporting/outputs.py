@@ -9,6 +9,7 @@ from __future__ import annotations
 import io
 import json
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +17,7 @@ import numpy as np
 
 from ..optimizers.base import Result, package_versions
 from ..problem import TrajectoryProblem
-from ..robots.base import JointKind, RobotModel
+from ..robots.base import Joint, JointKind, RobotModel
 from .files import atomic_write_text
 
 __all__ = [
@@ -156,6 +157,27 @@ def _jsonable(value: Any) -> Any:
     return str(value)
 
 
+def _task_record(problem: TrajectoryProblem, kind: JointKind | None, si: str) -> dict[str, Any]:
+    """The move's end points in SI (``si``) and, for one kind of actuator, display units."""
+    grp = problem.robot.joint_group
+    task: dict[str, Any] = {
+        f"{grp}_start_{si}": problem.task.start,
+        f"{grp}_end_{si}": problem.task.end,
+    }
+    if kind is not None:
+        f, unit = kind.display_factor, kind.display_unit
+        task[f"{grp}_start_{unit}"] = problem.task.start * f
+        task[f"{grp}_end_{unit}"] = problem.task.end * f
+    return task
+
+
+def _joint_bounds(joints: Sequence[Joint]) -> list[Any]:
+    """[lower, upper] shared by every joint, else one pair per joint."""
+    if len({(j.lower, j.upper) for j in joints}) > 1:
+        return [[j.lower, j.upper] for j in joints]
+    return [joints[0].lower, joints[0].upper]
+
+
 def problem_to_dict(problem: TrajectoryProblem) -> dict[str, Any]:
     """Everything that defines the problem: task, objective, bounds, spline, robot."""
     lim = problem.limits
@@ -167,27 +189,14 @@ def problem_to_dict(problem: TrajectoryProblem) -> dict[str, Any]:
     # a robot with both kinds: SI per joint ("si"), units in bounds.joint_units.
     kind = next(iter(kinds)) if len(kinds) == 1 else None
     si = kind.unit if kind is not None else "si"
-    task: dict[str, Any] = {
-        f"{grp}_start_{si}": problem.task.start,
-        f"{grp}_end_{si}": problem.task.end,
-    }
-    if kind is not None:
-        f, unit = kind.display_factor, kind.display_unit
-        task[f"{grp}_start_{unit}"] = problem.task.start * f
-        task[f"{grp}_end_{unit}"] = problem.task.end * f
+    task = _task_record(problem, kind, si)
     bounds: dict[str, Any] = {
         "time_s": [lim.time_min, lim.time_max],
-        f"{grp}_{si}": [[j.lower, j.upper] for j in act]
-        if len({(j.lower, j.upper) for j in act}) > 1
-        else [act[0].lower, act[0].upper],
+        f"{grp}_{si}": _joint_bounds(act),
     }
     if robot.passive:
         pas = robot.passive
-        bounds[f"{robot.passive_group}_{pas[0].unit}"] = (
-            [[j.lower, j.upper] for j in pas]
-            if len({(j.lower, j.upper) for j in pas}) > 1
-            else [pas[0].lower, pas[0].upper]
-        )
+        bounds[f"{robot.passive_group}_{pas[0].unit}"] = _joint_bounds(pas)
     # Effort and rate keys name their units: N m and rad/s^j for revolute actuators (the
     # keys of every record so far), N and m/s^j for prismatic ones, "si" for a mix.
     effort = {
