@@ -105,6 +105,60 @@ class IKSolutions:
 _ALL_MODES = np.array([[(m >> k) & 1 for k in range(3)] for m in range(8)], dtype=bool)
 
 
+def _check_target_height(geometry: Geometry, tgt: np.ndarray) -> None:
+    """Raise if the target height (m) is out of the cranks' reach or on the top singularity."""
+    b, h = geometry.crank, geometry.bar
+    s_lo, s_hi = np.sin(geometry.alpha_min), np.sin(geometry.alpha_max)
+    through_90 = geometry.alpha_min <= np.pi / 2 <= geometry.alpha_max
+    zmin = h + b * min(s_lo, s_hi)
+    zmax = h + b * (1.0 if through_90 else max(s_lo, s_hi))
+    if not (zmin - 1e-12 <= tgt[2] <= zmax + 1e-12):
+        raise ParapathInputError(
+            f"target height z = {tgt[2] * 1e3:.3f} mm is out of reach: the platform centre "
+            f"can be between {zmin * 1e3:.3f} and {zmax * 1e3:.3f} mm within the crank limits"
+        )
+    if through_90 and np.isclose(tgt[2], zmax, rtol=0.0, atol=1e-9):
+        raise ParapathInputError(
+            f"target height z = {tgt[2] * 1e3:.3f} mm is the maximum height (all cranks at "
+            "90 deg), a singular surface of the map alpha -> H (dz/dalpha = 0); choose a lower z"
+        )
+
+
+def _newton_all_modes(
+    geometry: Geometry, tgt: np.ndarray, tol: float, max_iter: int
+) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray, np.ndarray]:
+    """Newton on H(alpha) = tgt from the eight leg-mode starts at the target height.
+
+    Returns the angles (8, 3) rad, the kinematics there (:func:`._motion_core`), the
+    residuals |H - tgt| (8,) m and the condition numbers of dH/dalpha (8,).
+    """
+    alpha, _ = inverse_kinematics_plane(geometry, np.full(8, tgt[2]), 0.0, 0.0, _ALL_MODES)
+    zeros = np.zeros_like(alpha)
+
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        # Newton until the step itself is negligible (not merely the residual), so the
+        # angles are accurate even where dH/dalpha is ill-conditioned.
+        done = np.zeros(8, dtype=bool)
+        for _ in range(max_iter):
+            k = _motion_core(geometry, alpha, zeros, zeros)
+            res = k["centre"] - tgt
+            err = np.linalg.norm(res, axis=-1)
+            jac = k["position_jacobian"]
+            ok = np.isfinite(jac).all(axis=(-2, -1)) & np.isfinite(err)
+            ok &= np.linalg.cond(np.where(ok[..., None, None], jac, np.eye(3))) < 1e14
+            step = np.zeros_like(alpha)
+            step[ok] = np.linalg.solve(jac[ok], res[ok][..., None])[..., 0]
+            step = np.clip(step, -0.2, 0.2)
+            alpha = np.where((done | ~ok)[..., None], alpha, alpha - step)
+            done |= ~ok | ((err < tol) & (np.abs(step).max(axis=-1) < 1e-13))
+            if np.all(done):
+                break
+        k = _motion_core(geometry, alpha, zeros, zeros)
+        err = np.linalg.norm(k["centre"] - tgt, axis=-1)
+        cond = np.linalg.cond(np.nan_to_num(k["position_jacobian"]))
+    return alpha, k, err, cond
+
+
 def inverse_kinematics_position(
     geometry: Geometry,
     target: np.ndarray | Sequence[float],
@@ -141,45 +195,8 @@ def inverse_kinematics_position(
     tgt = np.asarray(target, dtype=float)
     if tgt.shape != (3,) or not np.all(np.isfinite(tgt)):
         raise ParapathInputError(f"target = {target!r} must be 3 finite numbers (x, y, z in m)")
-    b, h = geometry.crank, geometry.bar
-    s_lo, s_hi = np.sin(geometry.alpha_min), np.sin(geometry.alpha_max)
-    through_90 = geometry.alpha_min <= np.pi / 2 <= geometry.alpha_max
-    zmin = h + b * min(s_lo, s_hi)
-    zmax = h + b * (1.0 if through_90 else max(s_lo, s_hi))
-    if not (zmin - 1e-12 <= tgt[2] <= zmax + 1e-12):
-        raise ParapathInputError(
-            f"target height z = {tgt[2] * 1e3:.3f} mm is out of reach: the platform centre "
-            f"can be between {zmin * 1e3:.3f} and {zmax * 1e3:.3f} mm within the crank limits"
-        )
-    if through_90 and np.isclose(tgt[2], zmax, rtol=0.0, atol=1e-9):
-        raise ParapathInputError(
-            f"target height z = {tgt[2] * 1e3:.3f} mm is the maximum height (all cranks at "
-            "90 deg), a singular surface of the map alpha -> H (dz/dalpha = 0); choose a lower z"
-        )
-    alpha, _ = inverse_kinematics_plane(geometry, np.full(8, tgt[2]), 0.0, 0.0, _ALL_MODES)
-    zeros = np.zeros_like(alpha)
-
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        # Newton until the step itself is negligible (not merely the residual), so the
-        # angles are accurate even where dH/dalpha is ill-conditioned.
-        done = np.zeros(8, dtype=bool)
-        for _ in range(max_iter):
-            k = _motion_core(geometry, alpha, zeros, zeros)
-            res = k["centre"] - tgt
-            err = np.linalg.norm(res, axis=-1)
-            jac = k["position_jacobian"]
-            ok = np.isfinite(jac).all(axis=(-2, -1)) & np.isfinite(err)
-            ok &= np.linalg.cond(np.where(ok[..., None, None], jac, np.eye(3))) < 1e14
-            step = np.zeros_like(alpha)
-            step[ok] = np.linalg.solve(jac[ok], res[ok][..., None])[..., 0]
-            step = np.clip(step, -0.2, 0.2)
-            alpha = np.where((done | ~ok)[..., None], alpha, alpha - step)
-            done |= ~ok | ((err < tol) & (np.abs(step).max(axis=-1) < 1e-13))
-            if np.all(done):
-                break
-        k = _motion_core(geometry, alpha, zeros, zeros)
-        err = np.linalg.norm(k["centre"] - tgt, axis=-1)
-        cond = np.linalg.cond(np.nan_to_num(k["position_jacobian"]))
+    _check_target_height(geometry, tgt)
+    alpha, k, err, cond = _newton_all_modes(geometry, tgt, tol, max_iter)
     found = np.isfinite(err) & (err < max(tol * 100, 1e-10))
     if not found.any():
         raise ParapathInputError(
