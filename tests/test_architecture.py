@@ -35,7 +35,6 @@ STILL_OVER: set[str] = {
     "parapath/studies/paper/pipeline.py:reproduce_paper",
     "parapath/studies/paper/report.py:write_figures_and_report",
     "parapath/studies/sweeps/runner.py:sweep",
-    "parapath/studies/sweeps/spec.py:parse_sweep",
 }
 
 

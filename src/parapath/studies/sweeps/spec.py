@@ -441,35 +441,10 @@ def _parse_figure(i: int, raw: Any) -> FigureSpec:
     )
 
 
-def parse_sweep(data: Mapping[str, Any], base_dir: str | Path = ".") -> SweepSpec:
-    """Check a sweep given as a mapping (the sweep-file layout); see the module docstring.
-
-    Parameters
-    ----------
-    data : mapping
-        The sweep's TOML tables.
-    base_dir : path
-        The folder relative to which ``base`` and ``csv`` files are read.
-
-    Raises
-    ------
-    ParapathInputError
-        One line naming the key or axis and what is wrong with it.
-    """
+def _parse_base(data: Mapping[str, Any], base_dir: Path) -> tuple[dict[str, Any], Path | None]:
+    """The base config of a sweep (its file, if any, and the ``[set]`` keys applied)."""
     from ...config import CONFIG_SCHEMA
-    from ...core.validation import check_nesting
 
-    check_nesting(data, "sweep")
-    base_dir = Path(base_dir)
-    unknown = [k for k in data if k not in _TOP_KEYS]
-    if unknown:
-        raise _err(f"key {unknown[0]!r}", f"is not known; allowed: {', '.join(_TOP_KEYS)}")
-    desc = data.get("description", "")
-    if not isinstance(desc, str):
-        raise _err("description", "must be a string")
-    mode = data.get("mode", "product")
-    if mode not in ("product", "zip"):
-        raise _err("mode", f"{mode!r} must be 'product' or 'zip'")
     base: dict[str, Any] = {}
     base_file = None
     if "base" in data:
@@ -491,6 +466,38 @@ def parse_sweep(data: Mapping[str, Any], base_dir: str | Path = ".") -> SweepSpe
     for section in base:
         if section not in ("preset", "robot", *CONFIG_SCHEMA):
             raise _err("base", f"unknown config section {section!r}")
+    return base, base_file
+
+
+def parse_sweep(data: Mapping[str, Any], base_dir: str | Path = ".") -> SweepSpec:
+    """Check a sweep given as a mapping (the sweep-file layout); see the module docstring.
+
+    Parameters
+    ----------
+    data : mapping
+        The sweep's TOML tables.
+    base_dir : path
+        The folder relative to which ``base`` and ``csv`` files are read.
+
+    Raises
+    ------
+    ParapathInputError
+        One line naming the key or axis and what is wrong with it.
+    """
+    from ...core.validation import check_nesting
+
+    check_nesting(data, "sweep")
+    base_dir = Path(base_dir)
+    unknown = [k for k in data if k not in _TOP_KEYS]
+    if unknown:
+        raise _err(f"key {unknown[0]!r}", f"is not known; allowed: {', '.join(_TOP_KEYS)}")
+    desc = data.get("description", "")
+    if not isinstance(desc, str):
+        raise _err("description", "must be a string")
+    mode = data.get("mode", "product")
+    if mode not in ("product", "zip"):
+        raise _err("mode", f"{mode!r} must be 'product' or 'zip'")
+    base, base_file = _parse_base(data, base_dir)
     axes_in = data.get("axis", [])
     if not isinstance(axes_in, list):
         raise _err("axis", "must be an array of tables ([[axis]])")
