@@ -29,7 +29,6 @@ STILL_OVER: set[str] = {
     "parapath/config/loader.py:problem_from_config",
     "parapath/reporting/animation.py",
     "parapath/reporting/folders.py",
-    "parapath/robots/capaman/mjcf_builder.py:build_mjcf",
     "parapath/robots/capaman/mujoco_model.py",
     "parapath/studies/delta/report.py:write_figures_and_report",
     "parapath/studies/paper/pipeline.py:reproduce_paper",

@@ -32,6 +32,95 @@ def _inertial(body: RigidBody) -> str:
     return inertial(body.com, body.mass, body.inertia)
 
 
+def _header(robot: Robot, timestep: float) -> list[str]:
+    """The MJCF lines up to the opening ``<worldbody>``: compiler, options, defaults."""
+    return [
+        '<mujoco model="capaman">',
+        '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>',
+        f'  <option timestep="{num(timestep)}" gravity="{vec(robot.gravity)}" '
+        'jacobian="dense" integrator="Euler">',
+        '    <flag contact="disable"/>',
+        "  </option>",
+        "  <default>",
+        '    <geom contype="0" conaffinity="0" group="1"/>',
+        # Stiff closures for forward simulation (inverse dynamics does not use them);
+        # MuJoCo raises the time constant to 2 timesteps if it is smaller.
+        f'    <equality solref="{num(_EQ_TIMECONST)} 1" solimp="{vec(_EQ_SOLIMP)}"/>',
+        "  </default>",
+        "  <worldbody>",
+    ]
+
+
+def _leg_bodies(robot: Robot, k: int) -> list[str]:
+    """The bodies of leg k: crank -> coupler -> bar (-> platform on the tree leg), follower."""
+    geo = robot.geometry
+    ms = robot.masses
+    a, b, h = geo.frame_link, geo.crank, geo.bar
+    rad, tan = geo.radial, geo.tangential
+    ez = np.array([0.0, 0.0, 1.0])
+    base = geo.base_radius * rad[k]
+    crank_pivot = base - 0.5 * a * tan[k]
+    follower_pivot = base + 0.5 * a * tan[k]
+    # Crank and follower frames at alpha = 0: x = u = t_k, y = w = z, z = r_k.
+    link_axes = f"{vec(tan[k])} {vec(ez)}"
+    lines = [
+        f'    <body name="crank{k}" pos="{vec(crank_pivot)}" xyaxes="{link_axes}">',
+        f'      <joint name="crank{k}" type="hinge" axis="0 0 1"/>',
+        f"      {_inertial(ms.crank)}",
+        f'      <geom type="capsule" size="0.005" fromto="0 0 0 {num(b)} 0 0"/>',
+        # Coupler frame (r_k, t_k, z) = crank (z, x, y) at alpha = 0; origin at the
+        # coupler midpoint, hinge at the crank tip (coupler frame y = -a/2).
+        f'      <body name="coupler{k}" pos="{num(b + 0.5 * a)} 0 0" xyaxes="0 0 1 1 0 0">',
+        f'        <joint name="coupler{k}" type="hinge" axis="1 0 0" pos="0 {num(-0.5 * a)} 0"/>',
+        f"        {_inertial(ms.coupler)}",
+        f'        <geom type="capsule" size="0.005" '
+        f'fromto="0 {num(-0.5 * a)} 0 0 {num(0.5 * a)} 0"/>',
+        f'        <site name="coupler{k}_end" pos="0 {num(0.5 * a)} 0"/>',
+        f'        <body name="bar{k}">',
+        f'          <joint name="bar{k}" type="slide" axis="1 0 0"/>',
+        f"          {_inertial(ms.bar)}",
+        f'          <geom type="capsule" size="0.004" fromto="0 0 0 0 0 {num(h)}"/>',
+        f'          <site name="bar{k}_top" pos="0 0 {num(h)}"/>',
+    ]
+    if k == _TREE_LEG:
+        lines += _platform_body(robot, k)
+    lines += [
+        "        </body>",
+        "      </body>",
+        "    </body>",
+        f'    <body name="follower{k}" pos="{vec(follower_pivot)}" xyaxes="{link_axes}">',
+        f'      <joint name="follower{k}" type="hinge" axis="0 0 1"/>',
+        f"      {_inertial(ms.follower)}",
+        f'      <geom type="capsule" size="0.005" fromto="0 0 0 {num(b)} 0 0"/>',
+        f'      <site name="follower{k}_tip" pos="{num(b)} 0 0"/>',
+        "    </body>",
+    ]
+    return lines
+
+
+def _platform_body(robot: Robot, k: int) -> list[str]:
+    """The platform body, child of leg k's bar by the ball joint ``platform``."""
+    geo = robot.geometry
+    rad, tan = geo.radial, geo.tangential
+    h = geo.bar
+    pts = geo.platform_points
+    platform = robot.masses.moving_platform
+    # Platform frame = world axes at the identity ball quaternion: its orientation
+    # relative to the bar frame (r_k, t_k, z) is the transpose of that frame.
+    px = np.array([rad[k, 0], tan[k, 0], 0.0])
+    py = np.array([rad[k, 1], tan[k, 1], 0.0])
+    origin = np.array([0.0, 0.0, h]) - np.array([geo.platform_radius, 0.0, 0.0])
+    lines = [
+        f'          <body name="platform" pos="{vec(origin)}" xyaxes="{vec(px)} {vec(py)}">',
+        f'            <joint name="platform" type="ball" pos="{vec(pts[k])}"/>',
+        f"            {_inertial(platform)}",
+        '            <geom type="cylinder" size="0.1 0.005"/>',
+    ]
+    lines += [f'            <site name="platform_ball{j}" pos="{vec(pts[j])}"/>' for j in range(3)]
+    lines.append("          </body>")
+    return lines
+
+
 def build_mjcf(robot: Robot, *, timestep: float = 1e-4) -> str:
     """MJCF model of CaPaMan generated from a parapath robot.
 
@@ -64,84 +153,9 @@ def build_mjcf(robot: Robot, *, timestep: float = 1e-4) -> str:
     """
     if not (np.isfinite(timestep) and timestep > 0.0):
         raise ParapathInputError(f"timestep = {timestep!r} s must be finite and > 0")
-    geo = robot.geometry
-    ms = robot.masses
-    a, b, h = geo.frame_link, geo.crank, geo.bar
-    rad, tan = geo.radial, geo.tangential
-    ez = np.array([0.0, 0.0, 1.0])
-    platform = ms.moving_platform
-    pts = geo.platform_points
-
-    lines = [
-        '<mujoco model="capaman">',
-        '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>',
-        f'  <option timestep="{num(timestep)}" gravity="{vec(robot.gravity)}" '
-        'jacobian="dense" integrator="Euler">',
-        '    <flag contact="disable"/>',
-        "  </option>",
-        "  <default>",
-        '    <geom contype="0" conaffinity="0" group="1"/>',
-        # Stiff closures for forward simulation (inverse dynamics does not use them);
-        # MuJoCo raises the time constant to 2 timesteps if it is smaller.
-        f'    <equality solref="{num(_EQ_TIMECONST)} 1" solimp="{vec(_EQ_SOLIMP)}"/>',
-        "  </default>",
-        "  <worldbody>",
-    ]
+    lines = _header(robot, timestep)
     for k in range(3):
-        base = geo.base_radius * rad[k]
-        crank_pivot = base - 0.5 * a * tan[k]
-        follower_pivot = base + 0.5 * a * tan[k]
-        # Crank and follower frames at alpha = 0: x = u = t_k, y = w = z, z = r_k.
-        link_axes = f"{vec(tan[k])} {vec(ez)}"
-        lines += [
-            f'    <body name="crank{k}" pos="{vec(crank_pivot)}" xyaxes="{link_axes}">',
-            f'      <joint name="crank{k}" type="hinge" axis="0 0 1"/>',
-            f"      {_inertial(ms.crank)}",
-            f'      <geom type="capsule" size="0.005" fromto="0 0 0 {num(b)} 0 0"/>',
-            # Coupler frame (r_k, t_k, z) = crank (z, x, y) at alpha = 0; origin at the
-            # coupler midpoint, hinge at the crank tip (coupler frame y = -a/2).
-            f'      <body name="coupler{k}" pos="{num(b + 0.5 * a)} 0 0" xyaxes="0 0 1 1 0 0">',
-            f'        <joint name="coupler{k}" type="hinge" axis="1 0 0" '
-            f'pos="0 {num(-0.5 * a)} 0"/>',
-            f"        {_inertial(ms.coupler)}",
-            f'        <geom type="capsule" size="0.005" '
-            f'fromto="0 {num(-0.5 * a)} 0 0 {num(0.5 * a)} 0"/>',
-            f'        <site name="coupler{k}_end" pos="0 {num(0.5 * a)} 0"/>',
-            f'        <body name="bar{k}">',
-            f'          <joint name="bar{k}" type="slide" axis="1 0 0"/>',
-            f"          {_inertial(ms.bar)}",
-            f'          <geom type="capsule" size="0.004" fromto="0 0 0 0 0 {num(h)}"/>',
-            f'          <site name="bar{k}_top" pos="0 0 {num(h)}"/>',
-        ]
-        if k == _TREE_LEG:
-            # Platform frame = world axes at the identity ball quaternion: its orientation
-            # relative to the bar frame (r_k, t_k, z) is the transpose of that frame.
-            px = np.array([rad[k, 0], tan[k, 0], 0.0])
-            py = np.array([rad[k, 1], tan[k, 1], 0.0])
-            origin = np.array([0.0, 0.0, h]) - np.array([geo.platform_radius, 0.0, 0.0])
-            lines += [
-                f'          <body name="platform" pos="{vec(origin)}" '
-                f'xyaxes="{vec(px)} {vec(py)}">',
-                f'            <joint name="platform" type="ball" pos="{vec(pts[k])}"/>',
-                f"            {_inertial(platform)}",
-                '            <geom type="cylinder" size="0.1 0.005"/>',
-            ]
-            lines += [
-                f'            <site name="platform_ball{j}" pos="{vec(pts[j])}"/>'
-                for j in range(3)
-            ]
-            lines.append("          </body>")
-        lines += [
-            "        </body>",
-            "      </body>",
-            "    </body>",
-            f'    <body name="follower{k}" pos="{vec(follower_pivot)}" xyaxes="{link_axes}">',
-            f'      <joint name="follower{k}" type="hinge" axis="0 0 1"/>',
-            f"      {_inertial(ms.follower)}",
-            f'      <geom type="capsule" size="0.005" fromto="0 0 0 {num(b)} 0 0"/>',
-            f'      <site name="follower{k}_tip" pos="{num(b)} 0 0"/>',
-            "    </body>",
-        ]
+        lines += _leg_bodies(robot, k)
     lines += ["  </worldbody>", "  <equality>"]
     lines += [
         f'    <connect name="parallelogram{k}" site1="follower{k}_tip" site2="coupler{k}_end"/>'
