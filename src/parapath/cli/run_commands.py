@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..core.errors import ParapathInputError
 from .common import (
@@ -27,11 +27,14 @@ from .common import (
     _table,
 )
 
+if TYPE_CHECKING:
+    from ..optimizers.base import Result
+    from ..problem import TrajectoryProblem
+
 
 @_one_blas_thread
 def _cmd_optimize(args: argparse.Namespace) -> int:
     from ..config import load_config
-    from ..core.validation import METHOD_OPTIONS, check_options
     from ..optimizers import METHODS, minimize
     from ..reporting.folders import check_not_interrupted, check_output_dir, staged_output_dir
     from ..reporting.outputs import result_to_dict, write_json, write_trajectory_csv
@@ -52,17 +55,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
         )
     seed = cfg.seed if args.seed is None else args.seed
     options = cfg.options
-    for key in options:
-        try:
-            check_options(method, {key: options[key]})
-        except ParapathInputError as exc:
-            if key in METHOD_OPTIONS[method]:
-                raise ParapathInputError(f"config 'optimizer.{key}': {exc}") from None
-            users = ", ".join(m for m, keys in METHOD_OPTIONS.items() if key in keys)
-            raise ParapathInputError(
-                f"config 'optimizer.{key}' is not used by method {method!r}: remove it, or "
-                f"choose a method that uses it ({users})"
-            ) from None
+    _check_method_options(method, options)
     res = minimize(
         problem,
         method,  # type: ignore[arg-type]
@@ -82,6 +75,46 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
 
             write_result_report(tmp, problem, res, title=f"{method} on {args.config}")
     con = _console()
+    dense = res.dense_check
+    rows = _optimize_rows(problem, res)
+    if not args.quiet:  # --quiet: nothing on stdout (errors and infeasibility on stderr)
+        con.print(_table(f"{method} on {args.config}", ("quantity", "value"), rows))
+        if res.stopped_early:
+            con.print(f"stopped early ({res.message}): saved the best design found so far")
+        con.print(
+            f"wrote {out}/trajectory.csv and {out}/result.json"
+            + (f" and {out}/report.html" if args.report else "")
+        )
+    if not res.feasible:
+        bad = ", ".join(f"{k} {v:.3g}" for k, v in res.violations.items() if v > 0)
+        if dense is not None and not bad:
+            bad = "between the samples: " + ", ".join(dense.failures())
+        raise _Infeasible(
+            f"the best design found violates the constraints ({bad or f'cv {res.cv:.3g}'}); "
+            f"it was written to {out} for inspection: relax the limits or raise --budget"
+        )
+    return 0
+
+
+def _check_method_options(method: str, options: dict[str, Any]) -> None:
+    """Raise naming the config key if an ``[optimizer]`` option is bad or unused by ``method``."""
+    from ..core.validation import METHOD_OPTIONS, check_options
+
+    for key in options:
+        try:
+            check_options(method, {key: options[key]})
+        except ParapathInputError as exc:
+            if key in METHOD_OPTIONS[method]:
+                raise ParapathInputError(f"config 'optimizer.{key}': {exc}") from None
+            users = ", ".join(m for m, keys in METHOD_OPTIONS.items() if key in keys)
+            raise ParapathInputError(
+                f"config 'optimizer.{key}' is not used by method {method!r}: remove it, or "
+                f"choose a method that uses it ({users})"
+            ) from None
+
+
+def _optimize_rows(problem: TrajectoryProblem, res: Result) -> list[tuple[str, str]]:
+    """The (quantity, value) rows of the ``optimize`` summary table."""
     dense = res.dense_check
     if res.feasible:
         status = "feasible"
@@ -113,23 +146,7 @@ def _cmd_optimize(args: argparse.Namespace) -> int:
                 f"f on the optimiser's grid {dense.f_grid:.6f}",
             )
         )
-    if not args.quiet:  # --quiet: nothing on stdout (errors and infeasibility on stderr)
-        con.print(_table(f"{method} on {args.config}", ("quantity", "value"), rows))
-        if res.stopped_early:
-            con.print(f"stopped early ({res.message}): saved the best design found so far")
-        con.print(
-            f"wrote {out}/trajectory.csv and {out}/result.json"
-            + (f" and {out}/report.html" if args.report else "")
-        )
-    if not res.feasible:
-        bad = ", ".join(f"{k} {v:.3g}" for k, v in res.violations.items() if v > 0)
-        if dense is not None and not bad:
-            bad = "between the samples: " + ", ".join(dense.failures())
-        raise _Infeasible(
-            f"the best design found violates the constraints ({bad or f'cv {res.cv:.3g}'}); "
-            f"it was written to {out} for inspection: relax the limits or raise --budget"
-        )
-    return 0
+    return rows
 
 
 @_one_blas_thread
