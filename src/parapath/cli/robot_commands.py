@@ -6,6 +6,7 @@ import argparse
 import dataclasses
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ..core.errors import ParapathInputError
 from .common import (
@@ -17,6 +18,13 @@ from .common import (
     _table,
     _three,
 )
+
+if TYPE_CHECKING:
+    import numpy as np
+    from rich.console import Console
+
+    from ..actuators import ActuatorSet
+    from ..robots.base import RobotModel
 
 
 def _cmd_fk(args: argparse.Namespace) -> int:
@@ -95,18 +103,56 @@ def _cmd_ik(args: argparse.Namespace) -> int:
 def _cmd_torques(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from ..actuators import BREAKDOWN_TERMS, Regeneration
-    from ..problem import (
-        EnergyMeasure,
-        Limits,
-        Task,
-        TrajectoryProblem,
-        energy_from_power,
-        energy_unit,
-    )
+    from ..problem import EnergyMeasure, Limits, Task, TrajectoryProblem
     from ..robots import load_robot_model
 
     robot = load_robot_model(args.robot)
+    act = robot.actuated
+    factors = _check_torques_move(robot, args)
+    # One problem (absolute energy, defined for every real move) for the samples and the
+    # constraint check; every measure is then integrated from the same samples.
+    p = TrajectoryProblem(
+        robot=robot,
+        task=Task(np.asarray(args.start) / factors, np.asarray(args.end) / factors),
+        energy_measure=EnergyMeasure.ABSOLUTE,
+        limits=Limits(
+            time_min=args.time, time_max=args.time, min_singularity=args.min_singularity
+        ),
+        time_guess=args.time,
+        n_samples=1001,
+    )
+    ev = p.evaluate(p.x_guess)
+    if ev.cv[0] > 0:
+        bad = {k: f"{v:.3g}" for k, v in ev.violations(0).items() if v > 0}
+        raise ParapathInputError(f"the move violates constraints: {bad}")
+    st = p.states(p.x_guess, p.n_grid)
+    drives = _cli_actuators(robot, args)
+    rows = _energy_rows(robot, st, args.time, drives)
+    peak = ev.peak_torque[0]
+    con = _console()
+    con.print(
+        _table(
+            f"rest-to-rest move in {args.time:g} s (guess polynomial 3u^2 - 2u^3)",
+            *_peak_table(act, peak),
+        )
+    )
+    con.print(_table("energies", ("measure", "value", "unit"), rows))
+    if drives is None:
+        con.print(
+            f"{robot.name} has no drive data ([actuators], docs/actuators.md): no electrical "
+            "energies",
+            markup=False,
+        )
+        return 0
+    _print_drive_tables(con, drives, st, args.time, [j.label for j in robot.actuated])
+    return 0
+
+
+def _check_torques_move(robot: RobotModel, args: argparse.Namespace) -> np.ndarray:
+    """Fill ``--start`` / ``--end`` with the robot's check move if not given and check them
+    and ``--time``; returns the display factors of the actuated joints (n,)."""
+    import numpy as np
+
     act = robot.actuated
     factors = np.array([j.kind.display_factor for j in act])
     move = [q * factors for q in robot.check_move]
@@ -134,26 +180,19 @@ def _cmd_torques(args: argparse.Namespace) -> int:
     check_travel_time(args.time, "--time")
     if np.allclose(args.start, args.end, rtol=0.0, atol=1e-12):
         raise ParapathInputError("--start and --end are the same configuration: no move")
-    # One problem (absolute energy, defined for every real move) for the samples and the
-    # constraint check; every measure is then integrated from the same samples.
-    p = TrajectoryProblem(
-        robot=robot,
-        task=Task(np.asarray(args.start) / factors, np.asarray(args.end) / factors),
-        energy_measure=EnergyMeasure.ABSOLUTE,
-        limits=Limits(
-            time_min=args.time, time_max=args.time, min_singularity=args.min_singularity
-        ),
-        time_guess=args.time,
-        n_samples=1001,
-    )
-    ev = p.evaluate(p.x_guess)
-    if ev.cv[0] > 0:
-        bad = {k: f"{v:.3g}" for k, v in ev.violations(0).items() if v > 0}
-        raise ParapathInputError(f"the move violates constraints: {bad}")
-    st = p.states(p.x_guess, p.n_grid)
+    return factors
+
+
+def _energy_rows(
+    robot: RobotModel, st: dict[str, np.ndarray], time: float, drives: ActuatorSet | None
+) -> list[tuple[str, str, str]]:
+    """One (measure, value, unit) row per energy measure of the sampled move ``st``
+    (the electrical ones only with drives)."""
+    import numpy as np
+
+    from ..problem import EnergyMeasure, energy_from_power, energy_unit
+
     power = (st["tau"] * st["q_dot"])[None]
-    labels = [j.label for j in robot.actuated]
-    drives = _cli_actuators(robot, args)
     rows = []
     for m in EnergyMeasure:
         if m.electrical and drives is None:
@@ -161,34 +200,33 @@ def _cmd_torques(args: argparse.Namespace) -> int:
         e = energy_from_power(
             power,
             st["tau"][None],
-            np.array([args.time]),
+            np.array([time]),
             m,
             q_dot=st["q_dot"][None],
             q_ddot=st["q_ddot"][None],
             actuators=drives,
         )[0]
         rows.append((m.value, f"{e:.6g}", energy_unit(m, robot)))
-    peak = ev.peak_torque[0]
-    con = _console()
-    con.print(
-        _table(
-            f"rest-to-rest move in {args.time:g} s (guess polynomial 3u^2 - 2u^3)",
-            *_peak_table(act, peak),
-        )
-    )
-    con.print(_table("energies", ("measure", "value", "unit"), rows))
-    if drives is None:
-        con.print(
-            f"{robot.name} has no drive data ([actuators], docs/actuators.md): no electrical "
-            "energies",
-            markup=False,
-        )
-        return 0
-    joint_first = [st[k].T[:, None, :] for k in ("tau", "q_dot", "q_ddot")]
+    return rows
+
+
+def _print_drive_tables(
+    con: Console,
+    drives: ActuatorSet,
+    st: dict[str, np.ndarray],
+    time: float,
+    labels: list[str],
+) -> None:
+    """The electrical energy breakdown per regeneration mode and the motor peaks."""
+    import numpy as np
+
+    from ..actuators import BREAKDOWN_TERMS, Regeneration
+
+    tau, q_dot, q_ddot = (st[k].T[:, None, :] for k in ("tau", "q_dot", "q_ddot"))
     modes = list(Regeneration)
     parts = [
         dataclasses.replace(drives, regeneration=mode).breakdown(
-            *joint_first, np.array([args.time])
+            tau, q_dot, q_ddot, np.array([time])
         )
         for mode in modes
     ]
@@ -207,7 +245,7 @@ def _cmd_torques(args: argparse.Namespace) -> int:
             ],
         )
     )
-    ms = drives.motor_states(*joint_first)
+    ms = drives.motor_states(tau, q_dot, q_ddot)
     con.print(
         _table(
             "motor peaks",
@@ -223,7 +261,6 @@ def _cmd_torques(args: argparse.Namespace) -> int:
             ],
         )
     )
-    return 0
 
 
 def _cli_actuators(robot, args: argparse.Namespace):
