@@ -22,7 +22,6 @@ MAX_FUNCTION_LINES = 80
 EXEMPT = "One concept"
 #: Modules and functions over the limits that are still to be split (issue 21, item 6).
 STILL_OVER: set[str] = {
-    "parapath/config/loader.py:problem_from_config",
     "parapath/reporting/animation.py",
     "parapath/reporting/folders.py",
     "parapath/robots/capaman/mujoco_model.py",

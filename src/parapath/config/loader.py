@@ -7,7 +7,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from ..actuators import robot_actuators
+from ..actuators import ActuatorSet, robot_actuators
 from ..core.errors import ParapathInputError
 from ..core.validation import (
     LIMITS,
@@ -20,6 +20,7 @@ from ..core.validation import (
 )
 from ..problem import EnergyMeasure, TrajectoryProblem
 from ..robots import _mjcf_model, load_robot_model, robot_model
+from ..robots.base import RobotModel
 from .presets import DEFAULT_PRESET, PRESETS, OptimizerConfig, check_config_types, merge_config
 from .sections import _limits_from_config, _numbers, _path_from_config, _task_from_config
 
@@ -35,6 +36,44 @@ def problem_from_config(
         Unknown keys, wrong types, inverted bounds, bad weights, too few control points,
         endpoints outside the limits: a one-line message naming key, value and range.
     """
+    config, data = _merged_config(config)
+    task_in, user_task = data["task"], config.get("task", {})
+    robot, act_file, act_over = _robot_from_config(data, base_dir)
+    task = _task_from_config(robot, task_in, user_task)
+
+    obj = data["objective"]
+    weights = _numbers("objective.weights", obj["weights"], n=2)
+    measure = EnergyMeasure.parse(obj["energy_measure"])
+    actuators = _drives_from_config(robot, obj, measure, act_file, act_over)
+    t_min, t_max, t_guess = _time_from_config(data["time"])
+    limits = _limits_from_config(robot, data["limits"], t_min, t_max)
+    tr = data["trajectory"]
+    # Not given in the config: TrajectoryProblem's default (DEFAULT_N_CTRL, and with a
+    # time-dominant weighting the optimiser refines it: docs/optimizers.md).
+    n_ctrl_given: dict[str, Any] = (
+        {"n_ctrl": int(tr["n_ctrl"])} if "n_ctrl" in dict(config.get("trajectory", {})) else {}
+    )
+    path_limits = _path_from_config(data.get("path", {}))
+    problem = TrajectoryProblem(
+        robot=robot,
+        task=task,
+        weights=(float(weights[0]), float(weights[1])),
+        energy_measure=measure,
+        limits=limits,
+        time_guess=t_guess,
+        **n_ctrl_given,
+        n_samples=None if tr.get("n_samples") is None else int(tr["n_samples"]),
+        samples_per_span=int(tr["samples_per_span"]),
+        zero_acceleration=bool(tr["zero_acceleration"]),
+        guess_shape=check_real("config 'trajectory.guess_shape'", tr["guess_shape"]),
+        path=path_limits,
+        actuators=actuators,
+    )
+    return problem, _optimizer_from_config(data["optimizer"])
+
+
+def _merged_config(config: Mapping[str, Any] | None) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The user's config (checked types) and its merge onto its preset."""
     from ..core.validation import check_nesting
 
     check_nesting(config, "config")
@@ -48,13 +87,19 @@ def problem_from_config(
         )
     check_config_types(config)
     data = merge_config(PRESETS[preset], config)
-    task_in = data["task"]
     user_task = config.get("task", {})
     if ("position_start_mm" in user_task) != ("position_end_mm" in user_task):
         raise ParapathInputError(
             "config 'task' needs both position_start_mm and position_end_mm, or neither"
         )
+    return config, data
 
+
+def _robot_from_config(
+    data: Mapping[str, Any], base_dir: Path | None
+) -> tuple[RobotModel, Mapping[str, Any], Mapping[str, Any] | None]:
+    """The robot of ``[robot]`` (a kind with overrides, a robot file or an MJCF/URDF file),
+    a robot file's ``[actuators]`` table and the config's ``robot.actuators`` overrides."""
     if not isinstance(data.get("robot", {}), Mapping):
         raise ParapathInputError(
             f"config 'robot' must be a table of robot overrides, got {data['robot']!r}"
@@ -89,12 +134,18 @@ def problem_from_config(
             )
     else:
         robot = robot_model(rob.pop("kind", "capaman"), rob)
+    return robot, act_file, act_over
 
-    task = _task_from_config(robot, task_in, user_task)
 
-    obj = data["objective"]
-    weights = _numbers("objective.weights", obj["weights"], n=2)
-    measure = EnergyMeasure.parse(obj["energy_measure"])
+def _drives_from_config(
+    robot: RobotModel,
+    obj: Mapping[str, Any],
+    measure: EnergyMeasure,
+    act_file: Mapping[str, Any],
+    act_over: Mapping[str, Any] | None,
+) -> ActuatorSet | None:
+    """The drive model if the objective asks for it (an electrical measure or
+    ``objective.actuators``), else None; overrides without a drive model are an error."""
     actuators = None
     if obj.get("actuators", measure.electrical):
         try:
@@ -106,8 +157,11 @@ def problem_from_config(
             "config 'robot.actuators' is given but the drive model is off: set "
             "objective.actuators = true or use an electrical energy measure"
         )
+    return actuators
 
-    tm = data["time"]
+
+def _time_from_config(tm: Mapping[str, Any]) -> tuple[float, float, float]:
+    """``[time]``: min_s, max_s and guess_s (s), with 0 < min_s <= max_s."""
     t_min, t_max, t_guess = (
         check_real(f"config 'time.{k}'", tm[k]) for k in ("min_s", "max_s", "guess_s")
     )
@@ -116,30 +170,11 @@ def problem_from_config(
             f"config time bounds min_s = {t_min:g}, max_s = {t_max:g} are not allowed: need "
             "0 < min_s <= max_s"
         )
-    limits = _limits_from_config(robot, data["limits"], t_min, t_max)
-    tr = data["trajectory"]
-    # Not given in the config: TrajectoryProblem's default (DEFAULT_N_CTRL, and with a
-    # time-dominant weighting the optimiser refines it: docs/optimizers.md).
-    n_ctrl_given: dict[str, Any] = (
-        {"n_ctrl": int(tr["n_ctrl"])} if "n_ctrl" in dict(config.get("trajectory", {})) else {}
-    )
-    path_limits = _path_from_config(data.get("path", {}))
-    problem = TrajectoryProblem(
-        robot=robot,
-        task=task,
-        weights=(float(weights[0]), float(weights[1])),
-        energy_measure=measure,
-        limits=limits,
-        time_guess=t_guess,
-        **n_ctrl_given,
-        n_samples=None if tr.get("n_samples") is None else int(tr["n_samples"]),
-        samples_per_span=int(tr["samples_per_span"]),
-        zero_acceleration=bool(tr["zero_acceleration"]),
-        guess_shape=check_real("config 'trajectory.guess_shape'", tr["guess_shape"]),
-        path=path_limits,
-        actuators=actuators,
-    )
-    o = data["optimizer"]
+    return t_min, t_max, t_guess
+
+
+def _optimizer_from_config(o: Mapping[str, Any]) -> OptimizerConfig:
+    """``[optimizer]``: method, budget, pop_size, generations and seed, checked."""
     from ..optimizers.api import METHODS
 
     if o.get("method", "hybrid") not in METHODS:
@@ -154,14 +189,13 @@ def problem_from_config(
             lo, hi, why = LIMITS[key]
             check_int(f"config 'optimizer.{key}'", o[key], int(lo), int(hi), why)
     check_seed(o.get("seed", 0), "config 'optimizer.seed'")
-    opt_cfg = OptimizerConfig(
+    return OptimizerConfig(
         method=str(o.get("method", "hybrid")),
         seed=int(o.get("seed", 0)),
         budget=o.get("budget"),
         pop_size=o.get("pop_size"),
         generations=o.get("generations"),
     )
-    return problem, opt_cfg
 
 
 def load_config(path: str | Path) -> tuple[TrajectoryProblem, OptimizerConfig]:
