@@ -23,7 +23,6 @@ EXEMPT = "One concept"
 #: Modules and functions over the limits that are still to be split (issue 21, item 6).
 STILL_OVER: set[str] = {
     "parapath/reporting/animation.py",
-    "parapath/reporting/folders.py",
     "parapath/robots/capaman/mujoco_model.py",
     "parapath/studies/delta/report.py:write_figures_and_report",
     "parapath/studies/paper/pipeline.py:reproduce_paper",
