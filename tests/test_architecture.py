@@ -22,7 +22,6 @@ MAX_FUNCTION_LINES = 80
 EXEMPT = "One concept"
 #: Modules and functions over the limits that are still to be split (issue 21, item 6).
 STILL_OVER: set[str] = {
-    "parapath/robots/capaman/mujoco_model.py",
     "parapath/studies/delta/report.py:write_figures_and_report",
     "parapath/studies/paper/pipeline.py:reproduce_paper",
     "parapath/studies/paper/report.py:write_figures_and_report",
