@@ -25,7 +25,6 @@ STILL_OVER: set[str] = {
     "parapath/studies/delta/report.py:write_figures_and_report",
     "parapath/studies/paper/pipeline.py:reproduce_paper",
     "parapath/studies/paper/report.py:write_figures_and_report",
-    "parapath/studies/sweeps/runner.py:sweep",
 }
 
 

@@ -371,6 +371,53 @@ def sweep(
     """
     t0 = time.perf_counter()
     say = log or (lambda msg: None)
+    sp, scheduler, timeout = _checked_request(spec, scheduler, workers, scheduler_timeout)
+    stem = sp.path.stem if sp.path is not None else "sweep"
+    out_dir = Path(out) if out is not None else Path("results") / stem
+    out_dir = out_dir.resolve()
+    _check_out(out_dir, force)
+    runs = resolve_runs(sp)
+    columns = table_columns(sp.swept_columns)
+    tally = _Tally(runs, out_dir, columns, force)
+    todo, n_skipped = tally.plan()
+    n_refused = sum(1 for r in runs if r.error is not None)
+    say(_plan_summary(runs, todo, tally.by_key, n_skipped, n_refused, out_dir / "runs"))
+    dashboard = _execute(todo, tally, scheduler, workers, timeout, progress, stem, say)
+    table = [tally.rows[i] for i in sorted(tally.rows)]
+    n_failed = sum(1 for r in table if r["status"] != "done")
+    figs: list[Path] = []
+    if figures and sp.figures:
+        from .studies import write_figures
+
+        figs = write_figures(sp, table, out_dir / "figures", force=force)
+    res = SweepResult(
+        out=out_dir,
+        rows=table,
+        columns=columns,
+        n_run=len(todo),
+        n_skipped=n_skipped,
+        n_failed=n_failed,
+        figures=figs,
+        dashboard=dashboard,
+        wall_time=time.perf_counter() - t0,
+        n_refused=n_refused,
+        n_os_errors=len(tally.os_errors),
+        os_error=tally.os_errors[0] if tally.os_errors else "",
+    )
+    say(
+        f"sweep: {len(table) - n_failed} done ({n_skipped} from before), {n_failed} failed, "
+        f"in {res.wall_time:.1f} s; table: {res.table}"
+    )
+    return res
+
+
+def _checked_request(
+    spec: str | os.PathLike[str] | SweepSpec | Mapping[str, Any],
+    scheduler: str | None,
+    workers: int | None,
+    scheduler_timeout: float | None,
+) -> tuple[SweepSpec, str | None, float]:
+    """The parsed sweep, the checked scheduler address and its timeout (s; 0 without one)."""
     timeout = 0.0
     if scheduler is not None and scheduler != "sequential":
         # Before anything is read: an address that cannot be valid is refused at once.
@@ -389,21 +436,34 @@ def sweep(
             "--workers sets the size of the local cluster: leave it out with --scheduler "
             "(the scheduler's workers run the sweep)"
         )
-    stem = sp.path.stem if sp.path is not None else "sweep"
-    out_dir = Path(out) if out is not None else Path("results") / stem
-    out_dir = out_dir.resolve()
-    _check_out(out_dir, force)
-    runs = resolve_runs(sp)
-    columns = table_columns(sp.swept_columns)
+    return sp, scheduler, timeout
 
-    rows: dict[int, dict[str, Any]] = {}
-    by_key: dict[str, list[RunSpec]] = {}
-    for r in runs:
-        by_key.setdefault(r.key, []).append(r)
 
-    def record(run_key: str, metrics: Mapping[str, Any]) -> None:
-        for r in by_key[run_key]:
-            rows[r.index] = {
+class _Tally:
+    """The table of a sweep while it runs: one row per run, rewritten as runs finish.
+
+    Runs of one key (the same resolved input) share one optimisation and one folder; each
+    keeps its own row. ``n_failed_run`` (a one-item list, shared with the progress bar)
+    counts the runs that failed here, ``os_errors`` the messages of those that failed for an
+    operating-system reason.
+    """
+
+    def __init__(
+        self, runs: list[RunSpec], out_dir: Path, columns: tuple[str, ...], force: bool
+    ) -> None:
+        self.out_dir, self.columns, self.force = out_dir, columns, force
+        self.rows: dict[int, dict[str, Any]] = {}
+        self.by_key: dict[str, list[RunSpec]] = {}
+        for r in runs:
+            self.by_key.setdefault(r.key, []).append(r)
+        self.last_write = 0.0
+        self.n_failed_run = [0]
+        self.os_errors: list[str] = []
+
+    def record(self, run_key: str, metrics: Mapping[str, Any]) -> None:
+        """The rows of every run of ``run_key`` from its metrics."""
+        for r in self.by_key[run_key]:
+            self.rows[r.index] = {
                 "run": r.index,
                 "key": r.folder_name,
                 **r.swept,
@@ -411,28 +471,69 @@ def sweep(
                 "run_dir": f"runs/{r.folder_name}" if metrics.get("status") == "done" else None,
             }
 
-    todo: list[RunSpec] = []
-    n_skipped = 0
-    for key, group in by_key.items():
-        first = group[0]
-        if first.error is not None:
-            record(key, {"status": "failed", "error": first.error})
-            continue
-        done = _finished(out_dir / "runs" / first.folder_name, key, force)
-        if done is not None:
-            record(key, done)
-            n_skipped += len(group)
-        else:
-            todo.append(first)
-    n_refused = sum(1 for r in runs if r.error is not None)
+    def plan(self) -> tuple[list[RunSpec], int]:
+        """Record the refused runs and those done before; the runs to do (one per key) and
+        the number of runs reused."""
+        todo: list[RunSpec] = []
+        n_skipped = 0
+        for key, group in self.by_key.items():
+            first = group[0]
+            if first.error is not None:
+                self.record(key, {"status": "failed", "error": first.error})
+                continue
+            done = _finished(self.out_dir / "runs" / first.folder_name, key, self.force)
+            if done is not None:
+                self.record(key, done)
+                n_skipped += len(group)
+            else:
+                todo.append(first)
+        return todo, n_skipped
+
+    def flush(self, now: bool = False) -> None:
+        """Rewrite the table, at most every :data:`_TABLE_INTERVAL_S` unless ``now``."""
+        if not now and time.monotonic() - self.last_write < _TABLE_INTERVAL_S:
+            return
+        write_table(
+            self.out_dir / "table", list(self.rows.values()), self.columns, force=self.force
+        )
+        self.last_write = time.monotonic()
+
+    def finish(self, run: RunSpec, result: Mapping[str, Any]) -> None:
+        """Write a finished run's folder (a done one) and its rows."""
+        if result["row"].get("status") != "done":
+            self.n_failed_run[0] += 1
+            if result.get("os_error"):
+                self.os_errors.append(str(result["row"].get("error")))
+            self.record(run.key, result["row"])
+            self.flush()
+            return
+        run_dir = self.out_dir / "runs" / run.folder_name
+        try:
+            _write_run(run_dir, run, result, self.force)
+        finally:
+            # A signal held during the folder's swap is raised when the swap is complete:
+            # the run is on disk then, so its row goes into the table all the same.
+            if (run_dir / "row.json").is_file():
+                self.record(run.key, result["row"])
+        self.flush()
+
+
+def _plan_summary(
+    runs: list[RunSpec],
+    todo: list[RunSpec],
+    by_key: Mapping[str, list[RunSpec]],
+    n_skipped: int,
+    n_refused: int,
+    runs_dir: Path,
+) -> str:
+    """The line said before the runs start (run folders of other inputs included)."""
     names = {r.folder_name for r in runs}
-    runs_dir = out_dir / "runs"
     stale = (
         [d for d in runs_dir.iterdir() if d.name[:1] != "." and d.name not in names]
         if runs_dir.is_dir()
         else []
     )
-    say(
+    return (
         f"sweep: {len(runs)} runs, {n_skipped} done before (reused), {n_refused} refused, "
         f"{sum(len(by_key[r.key]) for r in todo)} to run"
         + (
@@ -443,35 +544,19 @@ def sweep(
         )
     )
 
-    last_write = [0.0]
 
-    def flush(now: bool = False) -> None:
-        if not now and time.monotonic() - last_write[0] < _TABLE_INTERVAL_S:
-            return
-        write_table(out_dir / "table", list(rows.values()), columns, force=force)
-        last_write[0] = time.monotonic()
-
-    n_failed_run = [0]
-    os_errors: list[str] = []
-
-    def finish(run: RunSpec, result: Mapping[str, Any]) -> None:
-        if result["row"].get("status") != "done":
-            n_failed_run[0] += 1
-            if result.get("os_error"):
-                os_errors.append(str(result["row"].get("error")))
-            record(run.key, result["row"])
-            flush()
-            return
-        run_dir = out_dir / "runs" / run.folder_name
-        try:
-            _write_run(run_dir, run, result, force)
-        finally:
-            # A signal held during the folder's swap is raised when the swap is complete:
-            # the run is on disk then, so its row goes into the table all the same.
-            if (run_dir / "row.json").is_file():
-                record(run.key, result["row"])
-        flush()
-
+def _execute(
+    todo: list[RunSpec],
+    tally: _Tally,
+    scheduler: str | None,
+    workers: int | None,
+    timeout: float,
+    progress: bool,
+    stem: str,
+    say: Callable[[str], None],
+) -> str | None:
+    """Run ``todo`` (in this process or on Dask), the table flushed at the end whatever
+    happens; returns the Dask dashboard address, if any."""
     dashboard = None
     with contextlib.ExitStack() as stack:
         client = None
@@ -481,41 +566,16 @@ def sweep(
             dashboard = dashboard_link(client)
             if dashboard:
                 say(f"dask dashboard: {dashboard}")
-        (out_dir / "runs").mkdir(parents=True, exist_ok=True)
-        flush(now=True)
+        (tally.out_dir / "runs").mkdir(parents=True, exist_ok=True)
+        tally.flush(now=True)
         try:
             with _progress_bar(progress, len(todo), stem) as bar:
                 if client is None:
                     for run in todo:
-                        finish(run, run_task(run.config))
-                        bar(advance=1, failed=n_failed_run[0])
+                        tally.finish(run, run_task(run.config))
+                        bar(advance=1, failed=tally.n_failed_run[0])
                 else:
-                    _run_on_dask(client, todo, finish, bar, n_failed_run)
+                    _run_on_dask(client, todo, tally.finish, bar, tally.n_failed_run)
         finally:
-            _final_flush(flush)
-    table = [rows[i] for i in sorted(rows)]
-    n_failed = sum(1 for r in table if r["status"] != "done")
-    figs: list[Path] = []
-    if figures and sp.figures:
-        from .studies import write_figures
-
-        figs = write_figures(sp, table, out_dir / "figures", force=force)
-    res = SweepResult(
-        out=out_dir,
-        rows=table,
-        columns=columns,
-        n_run=len(todo),
-        n_skipped=n_skipped,
-        n_failed=n_failed,
-        figures=figs,
-        dashboard=dashboard,
-        wall_time=time.perf_counter() - t0,
-        n_refused=n_refused,
-        n_os_errors=len(os_errors),
-        os_error=os_errors[0] if os_errors else "",
-    )
-    say(
-        f"sweep: {len(table) - n_failed} done ({n_skipped} from before), {n_failed} failed, "
-        f"in {res.wall_time:.1f} s; table: {res.table}"
-    )
-    return res
+            _final_flush(tally.flush)
+    return dashboard
