@@ -22,23 +22,8 @@ MAX_FUNCTION_LINES = 80
 EXEMPT = "One concept"
 #: Modules and functions over the limits that are still to be split (issue 21, item 6).
 STILL_OVER: set[str] = {
-    "parapath/actuators.py",
-    "parapath/actuators.py:actuators_from_config",
-    "parapath/cli/run_commands.py:_cmd_optimize",
-    "parapath/cli/robot_commands.py:_cmd_torques",
-    "parapath/cli/parser.py:build_parser",
-    "parapath/config/loader.py:problem_from_config",
     "parapath/optimizers/api.py",
-    "parapath/optimizers/global_search.py:run_gaot",
-    "parapath/reporting/animation.py",
-    "parapath/reporting/folders.py",
-    "parapath/reporting/outputs.py:problem_to_dict",
-    "parapath/robots/capaman/inverse_kinematics.py:inverse_kinematics_position",
-    "parapath/robots/capaman/mjcf_builder.py:build_mjcf",
-    "parapath/robots/capaman/mujoco_model.py",
     "parapath/studies/delta/report.py:write_figures_and_report",
-    "parapath/studies/sweeps/runner.py:sweep",
-    "parapath/studies/sweeps/spec.py:parse_sweep",
 }
 
 
