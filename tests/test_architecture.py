@@ -22,7 +22,6 @@ MAX_FUNCTION_LINES = 80
 EXEMPT = "One concept"
 #: Modules and functions over the limits that are still to be split (issue 21, item 6).
 STILL_OVER: set[str] = {
-    "parapath/optimizers/api.py",
     "parapath/studies/delta/report.py:write_figures_and_report",
 }
 

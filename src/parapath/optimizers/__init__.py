@@ -4,9 +4,10 @@ Problem, algorithm and result are kept apart behind one front, :func:`minimize`
 (and :func:`pareto` for the energy-time front).
 """
 
-from .api import METHODS, Method, ParetoResult, minimize, non_dominated, pareto
+from .api import METHODS, Method, minimize
 from .base import History, OptimizationProblem, Progress, Result, package_versions
 from .gaot import GaotSettings, gaot_minimize
+from .pareto import ParetoResult, non_dominated, pareto
 
 __all__ = [
     "METHODS",

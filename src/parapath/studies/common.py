@@ -17,8 +17,9 @@ from typing import TYPE_CHECKING, Any, ClassVar, cast
 
 from ..core.errors import ParapathInputError
 from ..optimizers import Result, minimize
-from ..optimizers.api import METHODS, PARETO_METHODS, Method
+from ..optimizers.api import METHODS, Method
 from ..optimizers.base import package_versions
+from ..optimizers.pareto import PARETO_METHODS
 from ..problem import TrajectoryProblem
 
 if TYPE_CHECKING:
