@@ -68,8 +68,12 @@ class DeltaStudySettings(StudySettings):
 
 
 #: Settings ``parapath delta --quick`` changes (for tests and smoke runs: a few seconds).
+#: The quick front is NSGA-II's: the continuation solves each point to first-order
+#: optimality on the numpy kernel (the Delta's path keep-out), about 100 CPU-s for 4 points
+#: against 2 for the small NSGA-II run (measured 2026-12-21).
 QUICK_SETTINGS: dict[str, Any] = {
     "budget": 300,
+    "pareto_method": "nsga2",
     "pareto_pop": 16,
     "pareto_generations": 6,
     "pareto_points": 4,
@@ -79,12 +83,13 @@ QUICK_SETTINGS: dict[str, Any] = {
 def settings_command(st: DeltaStudySettings) -> str:
     """The command that reproduces a run with these settings."""
     cli = f"parapath delta --seed {st.seed} --method {st.method}"
-    pareto = (st.pareto_pop, st.pareto_generations, st.pareto_points)
+    pareto = (st.pareto_method, st.pareto_pop, st.pareto_generations, st.pareto_points)
     for flag, ref in (
         ("", DeltaStudySettings()),
         (" --quick", DeltaStudySettings(**QUICK_SETTINGS)),
     ):
         if st.budget is not None and pareto == (
+            ref.pareto_method,
             ref.pareto_pop,
             ref.pareto_generations,
             ref.pareto_points,
