@@ -21,9 +21,7 @@ MAX_MODULE_LINES = 600
 MAX_FUNCTION_LINES = 80
 EXEMPT = "One concept"
 #: Modules and functions over the limits that are still to be split (issue 21, item 6).
-STILL_OVER: set[str] = {
-    "parapath/studies/delta/report.py:write_figures_and_report",
-}
+STILL_OVER: set[str] = set()  # empty since issue 21 (keep it so: split, or say why)
 
 
 def _contract_layers() -> list[list[str]]:

@@ -27,6 +27,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "StudySettings",
+    "front_name",
     "kernel_threads",
     "run_record",
     "solve",
@@ -164,3 +165,12 @@ def reproduce_section(command: str, wall_time: float) -> ReportSection:
         code=(command, json.dumps(package_versions(), indent=2)),
         paragraphs=(f"This run took {wall_time:.1f} s.",),
     )
+
+
+def front_name(settings: dict[str, Any]) -> str:
+    """How the front was found, for the report: ``ParetoResult.settings`` in words."""
+    method = str(settings.get("method", "the front"))
+    if method.startswith("NSGA-II"):
+        return f"NSGA-II ({settings.get('pop_size')} x {settings.get('generations')})"
+    n = settings.get("n_points")
+    return f"The {method}" + ("" if n is None else f" ({n} travel times)")

@@ -18,7 +18,7 @@ from ...reporting.files import atomic_write_text
 from ...reporting.html import FigureRef, ReportSection, Table, render_report
 from ...reporting.interactive import pareto_interactive, time_series_interactive
 from ...reporting.view3d import skeleton_view
-from ..common import reproduce_section
+from ..common import front_name, reproduce_section
 from .settings import DeltaStudySettings, settings_command, study_problem
 
 if TYPE_CHECKING:
@@ -223,7 +223,7 @@ def write_figures_and_report(
     wall_time: float,
 ) -> list[Path]:
     """Write the four figures and report.html into ``out``; returns the figure paths."""
-    from .cases import CYCLE_COLUMNS, case_folder, case_label
+    from .cases import case_label
 
     guess_out = study_problem()
     guess_back = return_problem(guess_out)
@@ -239,89 +239,10 @@ def write_figures_and_report(
     for i, c in enumerate(cases):
         states = _cycle_states([(c.out.problem, c.out.x), (c.back.problem, c.back.x)])
         curves.append((case_label(c.weights), states, _STYLES[i % len(_STYLES)]))
-    path = guess_out.path
-    if path is None:  # the study's problem always has its keep-out box
-        raise RuntimeError("the Delta cycle problem has no path constraints")
-    paths = [
-        save_figure(angles_figure(curves), out / FIGURE_FILES[0]),
-        save_figure(torques_figure(curves), out / FIGURE_FILES[1]),
-        save_figure(
-            path_xz_figure(curves, np.asarray(path.keep_out), float(path.margin)),
-            out / FIGURE_FILES[2],
-        ),
-    ]
-    weighted = [(c.summary.time_s, c.summary.energy_j, case_label(c.weights)) for c in cases]
-    paths.append(
-        save_figure(
-            cycle_pareto_figure(2.0 * front.time, 2.0 * front.energy, weighted),
-            out / FIGURE_FILES[3],
-        )
-    )
-
-    main_label, main_states, _ = curves[1]
-    anim = write_animation(
-        out / ANIMATION_FILE,
-        guess_out.robot,
-        [_motion("guess", curves[0][1]), _motion(main_label, main_states)],
-        fps=10,
-        width_px=560,
-        height_px=320,
-        title="Delta: the cycle, out and back",
-        record=False,  # the staged folder's manifest lists it
-    )
-    view = skeleton_view(
-        guess_out.robot,
-        [_motion("guess", curves[0][1]), _motion(main_label, main_states)],
-        title=f"Delta cycle: guess (grey) and {main_label}",
-    )
-    series = [(label, st["t"], st, style is _GUESS) for label, st, style in curves]
-    explore = [
-        time_series_interactive(
-            [(label, t, st[key], dashed) for label, t, st, dashed in series],
-            ylabel=ylabel,
-            scale=scale,
-            joint_labels=[j.label for j in guess_out.robot.actuated],
-            title=title,
-        )
-        for key, scale, ylabel, title in (
-            ("q", _RAD_TO_DEG, "theta [deg]", "Joint angles over the cycle"),
-            ("tau", 1.0, "tau [N m]", "Actuator torques over the cycle"),
-        )
-    ]
-    explore.append(
-        pareto_interactive(
-            2.0 * front.energy,
-            2.0 * front.time,
-            energy_label="actuator work per cycle [J]",
-            weighted=[(e, t, lbl) for t, e, lbl in weighted],
-            title="Energy-time front of the cycle",
-        )
-    )
-
-    show = [c for c in CYCLE_COLUMNS if c not in ("w1", "w2", "kept")]
-    table = Table(
-        columns=tuple(show),
-        rows=tuple(
-            tuple(f"{r[c]:.5g}" if isinstance(r[c], float) else str(r[c]) for c in show)
-            for r in rows
-        ),
-        caption="cycles.csv (dense-grid values; seed and settings in run.json)",
-    )
-    runs = Table(
-        columns=("case", "folder", "f of the out run", "f of the back run", "kept"),
-        rows=tuple(
-            (
-                case_label(c.weights),
-                case_folder(c.weights),
-                f"{c.own_f['out']:.5f}",
-                f"{c.own_f['back']:.5f}",
-                c.kept,
-            )
-            for c in cases
-        ),
-        caption="The two runs of each weighting; the other move is the kept run reversed",
-    )
-    fastest = 2.0 * float(front.time.min()) if len(front.time) else float("nan")
+    paths = _figures(out, curves, front, cases, guess_out)
+    main_label = curves[1][0]
+    anim, view, explore = _media(out, curves, front, cases, guess_out)
+    table, runs = _tables(rows, cases)
     sections = [
         ReportSection(
             heading="Cycles",
@@ -364,30 +285,7 @@ def write_figures_and_report(
             ),
             figures=tuple(FigureRef(path=p, caption=p.name, alt=p.stem) for p in paths[:3]),
         ),
-        ReportSection(
-            heading="The energy-time front",
-            paragraphs=(
-                f"NSGA-II ({front.settings.get('pop_size')} x "
-                f"{front.settings.get('generations')}, seeded with the weighted optima) on "
-                f"the outbound move found {len(front.energy)} non-dominated feasible points; "
-                "each is doubled for the cycle (the way back is its time reversal, with the "
-                "same work). Front energies are on the optimiser's quadrature grid, the "
-                f"marked optima on the dense grid. Fastest cycle on the front: {fastest:.3g} s "
-                f"({60.0 / fastest:.4g} cycles/min).",
-            ),
-            figures=(FigureRef(path=paths[3], caption="pareto.png", alt="Pareto front"),),
-        ),
-        ReportSection(
-            heading="Task and model",
-            paragraphs=(
-                "examples/delta_pick_place.toml: the Adept cycle on the ABB IRB 360 geometry "
-                "(masses are documented estimates, parapath/robots/delta/data/delta.toml).",
-            ),
-            code=(
-                json.dumps(path.to_dict(), indent=2),
-                json.dumps(guess_out.robot.to_config(), indent=2),
-            ),
-        ),
+        *_front_and_model(front, paths[3], guess_out),
         reproduce_section(settings_command(settings), wall_time),
     ]
     html = render_report(
@@ -401,3 +299,151 @@ def write_figures_and_report(
     )
     atomic_write_text(out / "report.html", html)
     return paths
+
+
+def _figures(
+    out: Path,
+    curves: list[tuple[str, dict[str, np.ndarray], dict[str, Any]]],
+    front: ParetoResult,
+    cases: list[DeltaCase],
+    guess_out: TrajectoryProblem,
+) -> list[Path]:
+    """The four PNGs: angles, torques, the path in x-z and the cycle's front."""
+    from .cases import case_label
+
+    path = guess_out.path
+    if path is None:  # the study's problem always has its keep-out box
+        raise RuntimeError("the Delta cycle problem has no path constraints")
+    paths = [
+        save_figure(angles_figure(curves), out / FIGURE_FILES[0]),
+        save_figure(torques_figure(curves), out / FIGURE_FILES[1]),
+        save_figure(
+            path_xz_figure(curves, np.asarray(path.keep_out), float(path.margin)),
+            out / FIGURE_FILES[2],
+        ),
+    ]
+    weighted = [(c.summary.time_s, c.summary.energy_j, case_label(c.weights)) for c in cases]
+    paths.append(
+        save_figure(
+            cycle_pareto_figure(2.0 * front.time, 2.0 * front.energy, weighted),
+            out / FIGURE_FILES[3],
+        )
+    )
+
+    return paths
+
+
+def _media(
+    out: Path,
+    curves: list[tuple[str, dict[str, np.ndarray], dict[str, Any]]],
+    front: ParetoResult,
+    cases: list[DeltaCase],
+    guess_out: TrajectoryProblem,
+) -> tuple[Path, Any, list[Any]]:
+    """The animation, the 3D view and the interactive figures of the report."""
+    from .cases import case_label
+
+    weighted = [(c.summary.time_s, c.summary.energy_j, case_label(c.weights)) for c in cases]
+    main_label, main_states, _ = curves[1]
+    anim = write_animation(
+        out / ANIMATION_FILE,
+        guess_out.robot,
+        [_motion("guess", curves[0][1]), _motion(main_label, main_states)],
+        fps=10,
+        width_px=560,
+        height_px=320,
+        title="Delta: the cycle, out and back",
+        record=False,  # the staged folder's manifest lists it
+    )
+    view = skeleton_view(
+        guess_out.robot,
+        [_motion("guess", curves[0][1]), _motion(main_label, main_states)],
+        title=f"Delta cycle: guess (grey) and {main_label}",
+    )
+    series = [(label, st["t"], st, style is _GUESS) for label, st, style in curves]
+    explore = [
+        time_series_interactive(
+            [(label, t, st[key], dashed) for label, t, st, dashed in series],
+            ylabel=ylabel,
+            scale=scale,
+            joint_labels=[j.label for j in guess_out.robot.actuated],
+            title=title,
+        )
+        for key, scale, ylabel, title in (
+            ("q", _RAD_TO_DEG, "theta [deg]", "Joint angles over the cycle"),
+            ("tau", 1.0, "tau [N m]", "Actuator torques over the cycle"),
+        )
+    ]
+    explore.append(
+        pareto_interactive(
+            2.0 * front.energy,
+            2.0 * front.time,
+            energy_label="actuator work per cycle [J]",
+            weighted=[(e, t, lbl) for t, e, lbl in weighted],
+            title="Energy-time front of the cycle",
+        )
+    )
+
+    return anim, view, explore
+
+
+def _tables(rows: list[dict[str, Any]], cases: list[DeltaCase]) -> tuple[Table, Table]:
+    """The cycles table (cycles.csv) and the two runs of each weighting."""
+    from .cases import CYCLE_COLUMNS, case_folder, case_label
+
+    show = [c for c in CYCLE_COLUMNS if c not in ("w1", "w2", "kept")]
+    table = Table(
+        columns=tuple(show),
+        rows=tuple(
+            tuple(f"{r[c]:.5g}" if isinstance(r[c], float) else str(r[c]) for c in show)
+            for r in rows
+        ),
+        caption="cycles.csv (dense-grid values; seed and settings in run.json)",
+    )
+    runs = Table(
+        columns=("case", "folder", "f of the out run", "f of the back run", "kept"),
+        rows=tuple(
+            (
+                case_label(c.weights),
+                case_folder(c.weights),
+                f"{c.own_f['out']:.5f}",
+                f"{c.own_f['back']:.5f}",
+                c.kept,
+            )
+            for c in cases
+        ),
+        caption="The two runs of each weighting; the other move is the kept run reversed",
+    )
+    return table, runs
+
+
+def _front_and_model(
+    front: ParetoResult, figure: Path, guess_out: TrajectoryProblem
+) -> list[ReportSection]:
+    """The report's front section and its task-and-model section."""
+    fastest = 2.0 * float(front.time.min()) if len(front.time) else float("nan")
+    return [
+        ReportSection(
+            heading="The energy-time front",
+            paragraphs=(
+                f"{front_name(front.settings)} on the outbound move found "
+                f"{len(front.energy)} non-dominated feasible points; "
+                "each is doubled for the cycle (the way back is its time reversal, with the "
+                "same work). Front energies are on the optimiser's quadrature grid, the "
+                f"marked optima on the dense grid. Fastest cycle on the front: {fastest:.3g} s "
+                f"({60.0 / fastest:.4g} cycles/min).",
+            ),
+            figures=(FigureRef(path=figure, caption="pareto.png", alt="Pareto front"),),
+        ),
+        ReportSection(
+            heading="Task and model",
+            paragraphs=(
+                "examples/delta_pick_place.toml: the Adept cycle on the ABB IRB 360 geometry "
+                "(masses are documented estimates, parapath/robots/delta/data/delta.toml).",
+            ),
+            code=(
+                json.dumps(guess_out.path.to_dict() if guess_out.path else None, indent=2),
+                json.dumps(guess_out.robot.to_config(), indent=2),
+            ),
+        ),
+    ]

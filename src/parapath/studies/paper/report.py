@@ -32,7 +32,7 @@ from ...reporting.html import (
 from ...reporting.interactive import pareto_interactive, time_series_interactive
 from ...reporting.view3d import skeleton_view
 from ...verification.physics import CheckResult
-from ..common import reproduce_section
+from ..common import front_name, reproduce_section
 from .pipeline import MAIN_CASE, motion_states
 from .published import PAPER_E0, PAPER_T0, PAPER_TABLE2
 from .settings import settings_command
@@ -223,15 +223,6 @@ def _front_inputs(
         "unit": problem.energy_unit,
         "method": str(pareto.settings.get("method", "")),
     }
-
-
-def front_name(settings: dict[str, Any]) -> str:
-    """How the front was found, for the report: ``ParetoResult.settings`` in words."""
-    method = str(settings.get("method", "the front"))
-    if method.startswith("NSGA-II"):
-        return f"NSGA-II ({settings.get('pop_size')} x {settings.get('generations')})"
-    n = settings.get("n_points")
-    return f"The {method}" + ("" if n is None else f" ({n} travel times)")
 
 
 def _weighted(
