@@ -23,13 +23,17 @@ trajectories) is the reference the tests hold these to.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.sparse as sp
 
+from ..kernels import numba_available
+from ..kernels.derivatives import band_gradient, band_rows, stencil_partials
 from ..trajectory import DEGREE, BandedBasis, banded_basis
+from ..trajectory.quadrature import zone_indices, zone_rule
 from .energy import EnergyMeasure, simpson_weights
 from .limits import Constraint
 from .sampling import states_of
@@ -106,17 +110,17 @@ def _central(values: np.ndarray, n_states: int, steps: np.ndarray) -> np.ndarray
     return d.reshape(rows, 3, n, n_states)
 
 
-def _linearise(problem: TrajectoryProblem, x: np.ndarray) -> _Linearised:
-    """The samples of one checked design (1, n_var) on the grid and the constraint points,
-    and the robot's per-state partials there (one batched call of 1 + 6 n states each)."""
-    sampling = problem.sampling
-    basis = sampling.basis(problem.n_grid, True)
-    cp = sampling.control_points(x)
-    T = float(x[0, -1])
-    z = np.stack(states_of(basis, cp, x[:, -1]))[:, :, 0, :]  # (4, n, L)
-    n, L = z.shape[1], z.shape[2]
+def _steps(problem: TrajectoryProblem, T: float) -> np.ndarray:
+    """Per-state central-difference steps (3, n): q, q_dot, q_ddot of each joint."""
     span = np.array([j.upper - j.lower for j in problem.robot.actuated])
-    steps = np.stack([STEP_Q * span, STEP_RATES * span / T, STEP_RATES * span / T**2])
+    return np.stack([STEP_Q * span, STEP_RATES * span / T, STEP_RATES * span / T**2])
+
+
+def _numpy_partials(problem: TrajectoryProblem, z: np.ndarray, steps: np.ndarray) -> dict:
+    """The per-state partials of :func:`parapath.kernels.derivatives.stencil_partials`,
+    by one batched call of :func:`_per_state` on the stacked stencil (1 + 6 n states per
+    sample): the reference, and the path of robots without a compiled kernel."""
+    n, L = z.shape[1], z.shape[2]
     # States: the base, then +h and -h for each (derivative order d, joint k).
     stack = np.repeat(z[:3, :, None, :], 1 + 2 * 3 * n, axis=2)  # (3, n, 1 + 6n, L)
     for d in range(3):
@@ -126,11 +130,70 @@ def _linearise(problem: TrajectoryProblem, x: np.ndarray) -> _Linearised:
             stack[d, k, c + 1] -= steps[d, k]
     flat = stack.reshape(3, n, -1)
     tau, passive, sing, ok = _per_state(problem, flat[0], flat[1], flat[2])
-    dtau = _central(tau, L, steps)  # (n, 3, n, L)
-    dpassive = _central(passive, L, steps)[:, 0]  # (n_p, n, L)
-    dsing = _central(np.asarray(sing, float)[None], L, steps)[:, 0]  # (1, n, L)
-    ok0 = np.asarray(ok[:L], dtype=bool)
-    return _Linearised(basis, cp, T, z, tau[:, :L], ok0, dtau, dpassive, dsing)
+    return {
+        "tau": tau[:, :L],
+        "ok": np.asarray(ok[:L], dtype=bool),
+        "dtau": _central(tau, L, steps),  # (n, 3, n, L)
+        "dpassive": _central(passive, L, steps)[:, 0],  # (n_p, n, L)
+        "dsing": _central(np.asarray(sing, float)[None], L, steps)[:, 0],  # (1, n, L)
+    }
+
+
+def _linearise(problem: TrajectoryProblem, x: np.ndarray, compiled: bool = True) -> _Linearised:
+    """The samples of one checked design (1, n_var) on the grid and the constraint points,
+    and the robot's per-state partials there: by the compiled stencil of the robot's state
+    loop where the problem has a compiled kernel (and ``compiled``), else by one batched
+    numpy call of 1 + 6 n states each."""
+    sampling = problem.sampling
+    basis = sampling.basis(problem.n_grid, True)
+    cp = sampling.control_points(x)
+    T = float(x[0, -1])
+    z = np.stack(states_of(basis, cp, x[:, -1]))[:, :, 0, :]  # (4, n, L)
+    steps = _steps(problem, T)
+    kernel = problem.compiled_kernel
+    if compiled and kernel is not None and numba_available():
+        r = stencil_partials(kernel.drivers, kernel.consts, z, steps)
+    else:
+        r = _numpy_partials(problem, z, steps)
+    return _Linearised(basis, cp, T, z, r["tau"], r["ok"], r["dtau"], r["dpassive"], r["dsing"])
+
+
+#: The last design's linearisation and evaluations, per problem: SLSQP asks for the
+#: gradient and the Jacobian at the same x, one after the other (one linearisation and one
+#: evaluation serve both).
+_CACHE: weakref.WeakKeyDictionary[Any, dict[str, Any]] = weakref.WeakKeyDictionary()
+
+
+def _cached(problem: TrajectoryProblem, x: np.ndarray) -> dict[str, Any]:
+    """The cache entry of the checked design x (1, n_var), a fresh one if x is new."""
+    key = x.tobytes()
+    entry = _CACHE.get(problem)
+    if entry is None or entry["key"] != key:
+        entry = {"key": key, "ev": {}}
+        _CACHE[problem] = entry
+    return entry
+
+
+def linearised(problem: TrajectoryProblem, x: np.ndarray) -> _Linearised:
+    """:func:`_linearise` of the checked design x (1, n_var), once per design."""
+    entry = _cached(problem, x)
+    if "lin" not in entry:
+        entry["lin"] = _linearise(problem, x)
+    return entry["lin"]
+
+
+def _evaluated(problem: TrajectoryProblem, x: np.ndarray, smoothing: float | None) -> Any:
+    """``problem.evaluate(x, sample_constraints=True, smoothing=...)`` of the checked design
+    x (1, n_var), once per design and smoothing; ``smoothing=None``: any smoothing already
+    evaluated (for g, which does not depend on it), else the exact one."""
+    evs = _cached(problem, x)["ev"]
+    if smoothing is None:
+        if evs:
+            return next(iter(evs.values()))
+        smoothing = 0.0
+    if smoothing not in evs:
+        evs[smoothing] = problem.evaluate(x, sample_constraints=True, smoothing=smoothing)
+    return evs[smoothing]
 
 
 # ------------------------------------------------------------------ the chain to x
@@ -180,6 +243,52 @@ def _chain(
     return cols, vals, dT
 
 
+def _band_sum(
+    partials: np.ndarray,
+    values: np.ndarray,
+    start: np.ndarray,
+    z: np.ndarray,
+    T: float,
+    var: np.ndarray,
+    weights: np.ndarray,
+    compiled: bool = True,
+) -> tuple[np.ndarray, float]:
+    """(sum_r weights_r dY_r/dx (n_var,) with 0 at T, sum_r weights_r dY_r/dT) of the rows
+    of :func:`_chain`: compiled (:func:`parapath.kernels.derivatives.band_gradient`) when
+    numba is there and ``compiled``, else by :func:`_chain` (the reference)."""
+    grad = np.zeros(int(var.max()) + 2)
+    if compiled and numba_available():
+        return grad, band_gradient(partials, values, start, z, T, var, weights, grad)
+    cols, vals, dT = _chain(partials, values, start, z, T, var)
+    keep = cols >= 0
+    np.add.at(grad, cols[keep], (vals * weights[:, None, None])[keep])
+    return grad, float(weights @ dT)
+
+
+def _band_csr(
+    partials: np.ndarray,
+    values: np.ndarray,
+    start: np.ndarray,
+    z: np.ndarray | None,
+    T: float,
+    var: np.ndarray,
+    compiled: bool = True,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The rows of :func:`_chain` as a CSR block (indptr (R + 1,), indices, data), exact
+    zeros left out: compiled (:func:`parapath.kernels.derivatives.band_rows`) when numba is
+    there and ``compiled``, else from :func:`_chain` (the reference)."""
+    t_col = int(var.max()) + 1
+    if compiled and numba_available():
+        return band_rows(partials, values, start, z, T, var, t_col)
+    cols, vals, dT = _chain(partials, values, start, z, T, var)
+    R = partials.shape[0]
+    cols = np.concatenate([cols.reshape(R, -1), np.full((R, 1), t_col)], axis=1)
+    vals = np.concatenate([vals.reshape(R, -1), dT[:, None]], axis=1)
+    keep = (cols >= 0) & (vals != 0.0)
+    indptr = np.concatenate([[0], np.cumsum(keep.sum(axis=1))]).astype(np.int64)
+    return indptr, cols[keep].astype(np.int64), vals[keep]
+
+
 def _sample_rows(lin: _Linearised, samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The banded basis values (R, 4, W) and start (R,) at the given sample indices."""
     return np.moveaxis(lin.basis.values[:, samples], 0, 1), lin.basis.start[samples]
@@ -201,11 +310,7 @@ def _energy_partials(problem: TrajectoryProblem, lin: _Linearised, eps: float) -
         act = problem.actuators
         if act is None:  # the problem refuses this at construction
             raise ValueError(f"energy measure {measure.value!r} needs actuators")
-        part = act.motor_partials(tau[:, None], qd[:, None], qdd[:, None])
-        slope = act.drawn_partials(part["p_e"], eps)  # (n, 1, N)
-        phi_tau = (slope * part["dp_dtau"])[:, 0]
-        phi_qd = (slope * part["dp_dqd"])[:, 0]
-        phi_qdd = (slope * part["dp_dqdd"])[:, 0]
+        phi_tau, phi_qd, phi_qdd = _drawn_slopes(act, tau, qd, qdd, eps)
     else:
         power = tau * qd
         if measure is EnergyMeasure.TORQUE_SQUARED:
@@ -223,11 +328,62 @@ def _energy_partials(problem: TrajectoryProblem, lin: _Linearised, eps: float) -
                 a = power / np.sqrt(power * power + eps * eps) if eps > 0.0 else np.sign(power)
             phi_tau, phi_qd = a * qd, a * tau
         phi_qdd = np.zeros_like(tau)
-    out = np.zeros((N, 4, n))
+    return _through_efforts(phi_tau, phi_qd, phi_qdd, dtau)
+
+
+def _through_efforts(
+    phi_tau: np.ndarray, phi_qd: np.ndarray, phi_qdd: np.ndarray, dtau: np.ndarray
+) -> np.ndarray:
+    """d phi_s / d z_{d,k} (S, 4, n) of an integrand with partials (n, S) in the efforts,
+    speeds and accelerations of the joints, through the efforts' partials (n, 3, n, S)."""
+    n, S = phi_tau.shape
+    out = np.zeros((S, 4, n))
     out[:, :3] = np.einsum("jn,jdkn->ndk", phi_tau, dtau, optimize=False)
     out[:, 1] += phi_qd.T
     out[:, 2] += phi_qdd.T
     return out
+
+
+def _drawn_slopes(
+    act: Any, tau: np.ndarray, qd: np.ndarray, qdd: np.ndarray, eps: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Partials (n, S) of the power drawn from the supply (summed over the drives) in
+    each joint's effort, speed and acceleration (n, S), with smoothing eps (W)."""
+    part = act.motor_partials(tau[:, None], qd[:, None], qdd[:, None])
+    slope = act.drawn_partials(part["p_e"], eps)  # (n, 1, S)
+    return tuple((slope * part[k])[:, 0] for k in ("dp_dtau", "dp_dqd", "dp_dqdd"))  # type: ignore[return-value]
+
+
+def _zone_partials(
+    problem: TrajectoryProblem, lin: _Linearised, eps: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """The graded end zones of the drive quadrature (the electrical measures,
+    :func:`parapath.trajectory.quadrature.zone_correction`): their grid samples (Z,) and
+    d(correction / h)/dz_{d,k} (Z, 4, n) at each. The zone's fine states are the Lagrange
+    interpolation of its grid samples, so a grid sample jj weighs in by
+    sum_m w_m lag[m, jj] phi'(fine_m) - simpson_jj phi'(grid_jj)."""
+    N = problem.n_grid
+    idx = zone_indices(N)
+    n = lin.z.shape[1]
+    k = idx.size // 2 - 1
+    if k < 2:
+        return idx[:0], np.zeros((0, 4, n))
+    act = problem.actuators
+    if act is None:  # the problem refuses this at construction
+        raise ValueError(f"energy measure {problem.energy_measure.value!r} needs actuators")
+    _, w, lag = zone_rule(k)
+    ok = lin.ok[idx]
+    tau = np.where(ok[None], lin.tau[:, idx], 0.0)  # (n, Z)
+    dtau = np.where(ok[None, None, None], lin.dtau[..., idx], 0.0)
+    states = (tau, lin.z[1][:, idx], lin.z[2][:, idx])
+    coef = [np.zeros((n, idx.size)) for _ in range(3)]
+    simpson = simpson_weights(k + 1)
+    for zone in (slice(0, k + 1), slice(k + 1, 2 * k + 2)):
+        fine = [a[:, zone] @ lag.T for a in states]  # (n, M)
+        grid = _drawn_slopes(act, *(a[:, zone] for a in states), eps)
+        for c, pf, pg in zip(coef, _drawn_slopes(act, *fine, eps), grid, strict=True):
+            c[:, zone] += (pf * w) @ lag - pg * simpson
+    return idx, _through_efforts(*coef, dtau)
 
 
 def objective_gradient(
@@ -239,27 +395,30 @@ def objective_gradient(
     (N - 1), or 1 / (N - 1) for the mean-power measures).
     """
     x = problem.check_x(x)[:1]
-    ev = problem.evaluate(x, smoothing=smoothing)
+    ev = _evaluated(problem, x, float(smoothing))
     eps = smoothing * problem.power_scale
-    lin = _linearise(problem, x)
+    lin = linearised(problem, x)
     N = problem.n_grid
-    samples = np.arange(N)
-    values, start = _sample_rows(lin, samples)
+    values, start = _sample_rows(lin, np.arange(N))
     z_rows = np.moveaxis(lin.z[:, :, :N], -1, 0)  # (N, 4, n)
-    cols, vals, dT = _chain(
-        _energy_partials(problem, lin, eps), values, start, z_rows, lin.T, _variable_index(problem)
-    )
     mean = problem.energy_measure in (
         EnergyMeasure.MEAN_ABSOLUTE_POWER,
         EnergyMeasure.MEAN_ELECTRICAL_POWER,
     )
     c = (1.0 if mean else lin.T) / (N - 1)
     wq = simpson_weights(N) * c
-    grad_e = np.zeros(problem.n_var)
-    keep = cols >= 0
-    np.add.at(grad_e, cols[keep], (vals * wq[:, None, None])[keep])
+    var = _variable_index(problem)
+    partials = _energy_partials(problem, lin, eps)
+    grad_e, dT = _band_sum(partials, values, start, z_rows, lin.T, var, wq)
+    if problem.energy_measure.electrical:  # the graded end zones of the drive quadrature
+        idx, zone = _zone_partials(problem, lin, eps)
+        values, start = _sample_rows(lin, idx)
+        z_zone = np.moveaxis(lin.z[:, :, idx], -1, 0)
+        g_zone, dT_zone = _band_sum(zone, values, start, z_zone, lin.T, var, np.full(idx.size, c))
+        grad_e += g_zone
+        dT += dT_zone
     energy = float(ev.energy[0])
-    grad_e[-1] = float(wq @ dT) + (0.0 if mean else energy / lin.T)
+    grad_e[-1] = dT + (0.0 if mean else energy / lin.T)
     w1, w2 = problem.weights
     grad = w1 * grad_e / problem.energy_guess
     grad[-1] += w2 / problem.time_guess
@@ -365,9 +524,8 @@ def constraint_jacobian(
     per joint (those that are free) and T."""
     del smoothing  # g does not depend on the energy's smoothing
     x = problem.check_x(x)[:1]
-    ev = problem.evaluate(x, sample_constraints=True)
-    g = np.asarray(ev.g)[0]
-    lin = _linearise(problem, x)
+    g = np.asarray(_evaluated(problem, x, None).g)[0]
+    lin = linearised(problem, x)
     var = _variable_index(problem)
     L = lin.z.shape[2]
     path_d: dict[str, np.ndarray] = {}
@@ -375,9 +533,10 @@ def constraint_jacobian(
         from .dynamics import dynamics
 
         path_d = dynamics(problem, x, problem.n_grid, singularity=False)
-    rows_all, cols_all, vals_all = [], [], []
+    counts = np.zeros(g.size, dtype=np.int64)  # entries per row
+    indices_all, data_all = [], []
     offset = 0
-    for c in problem.constraints:
+    for c in problem.constraints:  # blocks of rows in ascending order
         if not c.gradient:
             continue
         sign = 1.0 if c.upper else -1.0
@@ -404,18 +563,16 @@ def constraint_jacobian(
                 v = _raw_values(problem, lin, c, r)
                 part = part * np.sign(v)[:, None, None]
             part = np.where(ok[:, None, None], part * (sign / c.scale), 0.0)
-            cols, vals, dT = _chain(part, values, start, z_rows, lin.T, var)
-            row = np.broadcast_to((rows + r * L)[:, None, None], cols.shape)
-            keep = (cols >= 0) & (vals != 0.0)
-            rows_all += [row[keep], rows + r * L]
-            cols_all += [cols[keep], np.full(rows.size, problem.n_var - 1)]
-            vals_all += [vals[keep], dT]
+            indptr, indices, data = _band_csr(part, values, start, z_rows, lin.T, var)
+            counts[rows + r * L] = np.diff(indptr)
+            indices_all.append(indices)
+            data_all.append(data)
         offset += n_rows
+    indptr = np.concatenate([[0], np.cumsum(counts)])
     jac = sp.csr_matrix(
-        (np.concatenate(vals_all), (np.concatenate(rows_all), np.concatenate(cols_all))),
+        (np.concatenate(data_all), np.concatenate(indices_all), indptr),
         shape=(g.size, problem.n_var),
     )
-    jac.eliminate_zeros()
     return g, jac
 
 
