@@ -185,52 +185,42 @@ def stencil_partials(
 
 
 @jit()
-def _entry(partials, values, r, k, wi, scale):  # pragma: no cover - compiled
-    """sum_d partials[r, d, k] values[r, d, wi] scale[d] (in the reference's order)."""
-    s = 0.0
-    for d in range(partials.shape[1]):
-        s += partials[r, d, k] * values[r, d, wi] * scale[d]
-    return s
-
-
-@jit()
-def _t_entry(partials, z, r, T):  # pragma: no cover - compiled
-    """-sum_{d,k} d partials[r, d, k] z[r, d, k] / T."""
-    s = 0.0
-    for d in range(partials.shape[1]):
-        for k in range(partials.shape[2]):
-            s += partials[r, d, k] * z[r, d, k] * float(d)
-    return -s / T
-
-
-@jit()
-def _band_rows(partials, values, start, z, T, var, t_col):  # pragma: no cover - compiled
-    n_rows, _, n = partials.shape
+def _band_rows(partials, values, start, z, T, var, t_col, factor, sample):  # pragma: no cover
+    n_rows, n_d, n = partials.shape
     width = values.shape[2]
-    scale = np.empty(partials.shape[1])
-    for d in range(scale.size):
+    scale = np.empty(n_d)
+    for d in range(n_d):
         scale[d] = T ** (-float(d))
     indptr = np.zeros(n_rows + 1, dtype=np.int64)
     indices = np.empty(n_rows * (n * width + 1), dtype=np.int64)
     data = np.empty(n_rows * (n * width + 1))
     m = 0
     for r in range(n_rows):
-        for k in range(n):
-            for wi in range(width):
-                col = var[k, start[r] + wi]
-                if col < 0:
-                    continue
-                v = _entry(partials, values, r, k, wi, scale)
+        f = factor[r]
+        s = sample[r]
+        if f != 0.0:
+            for k in range(n):
+                for wi in range(width):
+                    col = var[k, start[s] + wi]
+                    if col < 0:
+                        continue
+                    v = 0.0
+                    for d in range(n_d):
+                        v += (partials[r, d, k] * f) * values[d, s, wi] * scale[d]
+                    if v != 0.0:
+                        indices[m] = col
+                        data[m] = v
+                        m += 1
+            if t_col >= 0:
+                v = 0.0
+                for d in range(n_d):
+                    for k in range(n):
+                        v += (partials[r, d, k] * f) * z[d, k, s] * float(d)
+                v = -v / T
                 if v != 0.0:
-                    indices[m] = col
+                    indices[m] = t_col
                     data[m] = v
                     m += 1
-        if t_col >= 0:
-            v = _t_entry(partials, z, r, T)
-            if v != 0.0:
-                indices[m] = t_col
-                data[m] = v
-                m += 1
         indptr[r + 1] = m
     return indptr, indices[:m].copy(), data[:m].copy()
 
@@ -243,6 +233,8 @@ def band_rows(
     T: float,
     var: np.ndarray,
     t_col: int,
+    factor: np.ndarray | None = None,
+    sample: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One CSR block of a Jacobian: a row per sample, its non-zero entries only.
 
@@ -250,17 +242,21 @@ def band_rows(
     ----------
     partials : ndarray (R, 4, n)
         dY_r / dz_{d,k} of each row (d = q .. q_dddot).
-    values : ndarray (R, 4, W)
-        The banded basis at each row's sample (derivatives in u).
-    start : ndarray (R,) int
-        The first control point of each row's span.
-    z : ndarray (R, 4, n) or None
-        The states at each row's sample (for d/dT); None: Y does not depend on T.
+    values : ndarray (4, S, W)
+        The banded basis at S samples (derivatives in u; ``BandedBasis.values``).
+    start : ndarray (S,) int
+        The first control point of each sample's span.
+    z : ndarray (4, n, S) or None
+        The states at the samples (for d/dT); None: Y does not depend on T.
     T : float, s
     var : ndarray (n, m) int
         The design-vector index of every control point, -1 where it is fixed.
     t_col : int
         The design-vector index of T.
+    factor : ndarray (R,), optional
+        A factor of each row's partials (0: the row is empty); default 1.
+    sample : ndarray (R,) int, optional
+        The sample of each row; default row r at sample r (S = R).
 
     Returns
     -------
@@ -269,6 +265,14 @@ def band_rows(
     """
     p = np.ascontiguousarray(partials, dtype=float)
     zz = np.zeros((0, 0, 0)) if z is None else np.ascontiguousarray(z, dtype=float)
+    sample = np.arange(p.shape[0]) if sample is None else np.asarray(sample, dtype=np.int64)
+    if sample.size != p.shape[0] or (
+        sample.size and not 0 <= sample.min() <= sample.max() < values.shape[1]
+    ):
+        raise ValueError(
+            f"band_rows: {p.shape[0]} rows need one sample each in [0, {values.shape[1]}), "
+            f"got {sample.size} samples"
+        )
     return _band_rows(
         p,
         np.ascontiguousarray(values, dtype=float),
@@ -277,15 +281,17 @@ def band_rows(
         float(T),
         np.ascontiguousarray(var, dtype=np.int64),
         -1 if z is None else int(t_col),
+        np.ones(p.shape[0]) if factor is None else np.ascontiguousarray(factor, dtype=float),
+        np.ascontiguousarray(sample),
     )
 
 
 @jit()
 def _band_gradient(partials, values, start, z, T, var, weights, grad):  # pragma: no cover
-    n_rows, _, n = partials.shape
+    n_rows, n_d, n = partials.shape
     width = values.shape[2]
-    scale = np.empty(partials.shape[1])
-    for d in range(scale.size):
+    scale = np.empty(n_d)
+    for d in range(n_d):
         scale[d] = T ** (-float(d))
     dT = 0.0
     for r in range(n_rows):
@@ -293,8 +299,15 @@ def _band_gradient(partials, values, start, z, T, var, weights, grad):  # pragma
             for wi in range(width):
                 col = var[k, start[r] + wi]
                 if col >= 0:
-                    grad[col] += _entry(partials, values, r, k, wi, scale) * weights[r]
-        dT += weights[r] * _t_entry(partials, z, r, T)
+                    v = 0.0
+                    for d in range(n_d):
+                        v += partials[r, d, k] * values[d, r, wi] * scale[d]
+                    grad[col] += v * weights[r]
+        v = 0.0
+        for d in range(n_d):
+            for k in range(n):
+                v += partials[r, d, k] * z[d, k, r] * float(d)
+        dT += weights[r] * (-v / T)
     return dT
 
 
@@ -312,8 +325,8 @@ def band_gradient(
 
     Adds ``sum_r weights[r] dY_r / dp`` to ``grad`` (n_var,) in place (at the control
     points' columns, :func:`band_rows`) and returns ``sum_r weights[r] dY_r / dT``.
-    The arguments are those of :func:`band_rows`, with ``z`` required and ``weights``
-    (R,) the quadrature weights.
+    The arguments are those of :func:`band_rows` (``values`` (4, R, W), ``z`` (4, n, R)
+    required), with ``weights`` (R,) the quadrature weights.
     """
     return float(
         _band_gradient(

@@ -253,13 +253,16 @@ def _band_sum(
     weights: np.ndarray,
     compiled: bool = True,
 ) -> tuple[np.ndarray, float]:
-    """(sum_r weights_r dY_r/dx (n_var,) with 0 at T, sum_r weights_r dY_r/dT) of the rows
-    of :func:`_chain`: compiled (:func:`parapath.kernels.derivatives.band_gradient`) when
-    numba is there and ``compiled``, else by :func:`_chain` (the reference)."""
+    """(sum_r weights_r dY_r/dx (n_var,) with 0 at T, sum_r weights_r dY_r/dT) of rows
+    with partials (R, 4, n) at samples of basis values (4, R, W), starts (R,) and states
+    z (4, n, R): compiled (:func:`parapath.kernels.derivatives.band_gradient`) when numba
+    is there and ``compiled``, else by :func:`_chain` (the reference)."""
     grad = np.zeros(int(var.max()) + 2)
     if compiled and numba_available():
         return grad, band_gradient(partials, values, start, z, T, var, weights, grad)
-    cols, vals, dT = _chain(partials, values, start, z, T, var)
+    cols, vals, dT = _chain(
+        partials, np.moveaxis(values, 0, 1), start, np.moveaxis(z, -1, 0), T, var
+    )
     keep = cols >= 0
     np.add.at(grad, cols[keep], (vals * weights[:, None, None])[keep])
     return grad, float(weights @ dT)
@@ -272,15 +275,23 @@ def _band_csr(
     z: np.ndarray | None,
     T: float,
     var: np.ndarray,
+    factor: np.ndarray,
+    sample: np.ndarray,
     compiled: bool = True,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The rows of :func:`_chain` as a CSR block (indptr (R + 1,), indices, data), exact
-    zeros left out: compiled (:func:`parapath.kernels.derivatives.band_rows`) when numba is
+    """Rows with partials (R, 4, n), each times ``factor`` (R,) (0: an empty row), at the
+    samples ``sample`` (R,) of basis values (4, S, W), starts (S,) and states z (4, n, S)
+    (None: no T column), as a CSR block (indptr (R + 1,), indices, data), exact zeros
+    left out: compiled (:func:`parapath.kernels.derivatives.band_rows`) when numba is
     there and ``compiled``, else from :func:`_chain` (the reference)."""
     t_col = int(var.max()) + 1
     if compiled and numba_available():
-        return band_rows(partials, values, start, z, T, var, t_col)
-    cols, vals, dT = _chain(partials, values, start, z, T, var)
+        return band_rows(partials, values, start, z, T, var, t_col, factor, sample)
+    part = np.where((factor != 0.0)[:, None, None], partials * factor[:, None, None], 0.0)
+    z_rows = None if z is None else np.moveaxis(z[:, :, sample], -1, 0)
+    cols, vals, dT = _chain(
+        part, np.moveaxis(values[:, sample], 0, 1), start[sample], z_rows, T, var
+    )
     R = partials.shape[0]
     cols = np.concatenate([cols.reshape(R, -1), np.full((R, 1), t_col)], axis=1)
     vals = np.concatenate([vals.reshape(R, -1), dT[:, None]], axis=1)
@@ -289,9 +300,12 @@ def _band_csr(
     return indptr, cols[keep].astype(np.int64), vals[keep]
 
 
-def _sample_rows(lin: _Linearised, samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The banded basis values (R, 4, W) and start (R,) at the given sample indices."""
-    return np.moveaxis(lin.basis.values[:, samples], 0, 1), lin.basis.start[samples]
+def _sample_rows(lin: _Linearised, samples: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """The banded basis values (4, R, W) and start (R,) at the given sample indices
+    (None: every sample)."""
+    if samples is None:
+        return lin.basis.values, lin.basis.start
+    return lin.basis.values[:, samples], lin.basis.start[samples]
 
 
 # ------------------------------------------------------------------ energy and cost
@@ -300,7 +314,6 @@ def _sample_rows(lin: _Linearised, samples: np.ndarray) -> tuple[np.ndarray, np.
 def _energy_partials(problem: TrajectoryProblem, lin: _Linearised, eps: float) -> np.ndarray:
     """d(integrand_s)/dz_{d,k} (N, 4, n) on the quadrature grid (the first N samples)."""
     N = problem.n_grid
-    n = lin.z.shape[1]
     ok = lin.ok[:N]
     tau = np.where(ok[None], lin.tau[:, :N], 0.0)  # (n, N), the energy's masked efforts
     dtau = np.where(ok[None, None, None], lin.dtau[..., :N], 0.0)  # (n, 3, n, N)
@@ -387,20 +400,21 @@ def _zone_partials(
 
 
 def objective_gradient(
-    problem: TrajectoryProblem, x: np.ndarray, smoothing: float = 0.0
+    problem: TrajectoryProblem, x: np.ndarray, smoothing: float = 0.0, compiled: bool = True
 ) -> tuple[float, np.ndarray]:
     """The cost f and its gradient (n_var,) at one design (n_var,), from the structure.
 
     f = w1 E / E0 + w2 T / T0 with E = c(T) sum_s w_s phi_s (composite Simpson, c = T /
-    (N - 1), or 1 / (N - 1) for the mean-power measures).
+    (N - 1), or 1 / (N - 1) for the mean-power measures; the electrical measures add the
+    graded end zones of the drive quadrature). ``compiled``: the chain summed by numba
+    where it is there (False: the numpy reference, for the tests).
     """
     x = problem.check_x(x)[:1]
     ev = _evaluated(problem, x, float(smoothing))
     eps = smoothing * problem.power_scale
     lin = linearised(problem, x)
     N = problem.n_grid
-    values, start = _sample_rows(lin, np.arange(N))
-    z_rows = np.moveaxis(lin.z[:, :, :N], -1, 0)  # (N, 4, n)
+    values, start = lin.basis.values[:, :N], lin.basis.start[:N]
     mean = problem.energy_measure in (
         EnergyMeasure.MEAN_ABSOLUTE_POWER,
         EnergyMeasure.MEAN_ELECTRICAL_POWER,
@@ -409,12 +423,13 @@ def objective_gradient(
     wq = simpson_weights(N) * c
     var = _variable_index(problem)
     partials = _energy_partials(problem, lin, eps)
-    grad_e, dT = _band_sum(partials, values, start, z_rows, lin.T, var, wq)
+    grad_e, dT = _band_sum(partials, values, start, lin.z[:, :, :N], lin.T, var, wq, compiled)
     if problem.energy_measure.electrical:  # the graded end zones of the drive quadrature
         idx, zone = _zone_partials(problem, lin, eps)
         values, start = _sample_rows(lin, idx)
-        z_zone = np.moveaxis(lin.z[:, :, idx], -1, 0)
-        g_zone, dT_zone = _band_sum(zone, values, start, z_zone, lin.T, var, np.full(idx.size, c))
+        z_zone = lin.z[:, :, idx]
+        wz = np.full(idx.size, c)
+        g_zone, dT_zone = _band_sum(zone, values, start, z_zone, lin.T, var, wz, compiled)
         grad_e += g_zone
         dT += dT_zone
     energy = float(ev.energy[0])
@@ -471,7 +486,7 @@ def _path_partials(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """d distance(platform(q(u))) / d q_k at normalised times u (R,) by central
     differences in q (2 n platform poses per point): (partials (R, 4, n), basis values
-    (R, 4, W), start (R,)). The path quantities do not depend on T (q(u) does not)."""
+    (4, R, W), start (R,)). The path quantities do not depend on T (q(u) does not)."""
     basis = banded_basis(problem.n_ctrl, np.clip(u, 0.0, 1.0), 3)
     q = states_of(basis, lin.cp, np.array([lin.T]))[0][:, 0, :]  # (n, R)
     n, R = q.shape
@@ -487,7 +502,7 @@ def _path_partials(
     grad = (dist[0::2] - dist[1::2]) / (2.0 * h[:, None])  # (n, R)
     out = np.zeros((R, 4, n))
     out[:, 0] = np.where(np.isfinite(grad), grad, 0.0).T
-    return out, np.moveaxis(basis.values, 0, 1), basis.start
+    return out, basis.values, basis.start
 
 
 def _path_rows(
@@ -517,11 +532,12 @@ def _path_rows(
 
 
 def constraint_jacobian(
-    problem: TrajectoryProblem, x: np.ndarray, smoothing: float = 0.0
+    problem: TrajectoryProblem, x: np.ndarray, smoothing: float = 0.0, compiled: bool = True
 ) -> tuple[np.ndarray, sp.csr_matrix]:
     """The per-sample constraints g (n_g,) of one design (n_var,) and their Jacobian
     (n_g, n_var) as a CSR matrix: a row of sample s has the 5 control points of its span
-    per joint (those that are free) and T."""
+    per joint (those that are free) and T. ``compiled``: assembled by numba where it is
+    there (False: the numpy reference, for the tests)."""
     del smoothing  # g does not depend on the energy's smoothing
     x = problem.check_x(x)[:1]
     g = np.asarray(_evaluated(problem, x, None).g)[0]
@@ -533,47 +549,75 @@ def constraint_jacobian(
         from .dynamics import dynamics
 
         path_d = dynamics(problem, x, problem.n_grid, singularity=False)
-    counts = np.zeros(g.size, dtype=np.int64)  # entries per row
-    indices_all, data_all = [], []
+    # The per-state rows of every constraint in one block (one call of the chain), the
+    # path constraints' rows (their own basis) one block each; then placed by row.
+    state: dict[str, list[np.ndarray]] = {"rows": [], "part": [], "factor": []}
+    blocks = []
     offset = 0
-    for c in problem.constraints:  # blocks of rows in ascending order
+    for c in problem.constraints:
         if not c.gradient:
             continue
         sign = 1.0 if c.upper else -1.0
         if c.key.startswith(("keep_out", "via")):
             samples, partials, values, start = _path_rows(problem, lin, c, path_d)
-            z_rows = None
             rows = offset + (np.arange(samples.size) if c.over == "every" else np.zeros(1, int))
-            value = path_d[c.key][0, 0, samples]
             ok = lin.ok[samples] if c.needs_assembly else np.ones(samples.size, bool)
-            ok = ok & np.isfinite(value)
-            partials = partials[None]
-            n_rows = c.bound.size * (L if c.over == "every" else 1)
-        else:
-            samples = np.arange(L)
-            values, start = _sample_rows(lin, samples)
-            z_rows = np.moveaxis(lin.z, -1, 0)
-            partials = _state_partials(problem, lin, c)  # (comp, L, 4, n)
-            ok = lin.ok if c.needs_assembly else np.ones(L, bool)
-            n_rows = c.bound.size * L
-            rows = offset + np.arange(L)
+            ok = ok & np.isfinite(path_d[c.key][0, 0, samples])
+            factor = np.where(ok, sign / c.scale, 0.0)
+            block = _band_csr(
+                partials, values, start, None, lin.T, var, factor, np.arange(rows.size), compiled
+            )
+            blocks.append((rows, block))
+            offset += c.bound.size * (L if c.over == "every" else 1)
+            continue
+        partials = _state_partials(problem, lin, c)  # (comp, L, 4, n)
+        ok = lin.ok if c.needs_assembly else np.ones(L, bool)
         for r in range(partials.shape[0]):
-            part = partials[r]
+            factor = np.where(ok, sign / c.scale, 0.0)
             if c.absolute:  # d|v| = sign(v) dv (almost everywhere)
-                v = _raw_values(problem, lin, c, r)
-                part = part * np.sign(v)[:, None, None]
-            part = np.where(ok[:, None, None], part * (sign / c.scale), 0.0)
-            indptr, indices, data = _band_csr(part, values, start, z_rows, lin.T, var)
-            counts[rows + r * L] = np.diff(indptr)
-            indices_all.append(indices)
-            data_all.append(data)
-        offset += n_rows
+                factor = factor * np.sign(_raw_values(problem, lin, c, r))
+            state["rows"].append(offset + r * L + np.arange(L))
+            state["factor"].append(factor)
+        state["part"].append(partials.reshape(-1, *partials.shape[2:]))
+        offset += c.bound.size * L
+    if state["rows"]:
+        rows = np.concatenate(state["rows"])
+        sample = np.tile(np.arange(L), rows.size // L)
+        block = _band_csr(
+            np.concatenate(state["part"]),
+            *_sample_rows(lin, None),
+            lin.z,
+            lin.T,
+            var,
+            np.concatenate(state["factor"]),
+            sample,
+            compiled,
+        )
+        blocks.append((rows, block))
+    return g, _place(blocks, g.size, problem.n_var)
+
+
+def _place(
+    blocks: list[tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]],
+    n_rows: int,
+    n_cols: int,
+) -> sp.csr_matrix:
+    """One CSR matrix (n_rows, n_cols) from CSR blocks of given (ascending) rows."""
+    if len(blocks) == 1 and blocks[0][0].size == n_rows:  # every row, in order
+        indptr, indices, data = blocks[0][1]
+        return sp.csr_matrix((data, indices, indptr), shape=(n_rows, n_cols))
+    counts = np.zeros(n_rows, dtype=np.int64)
+    for rows, (indptr, _, _) in blocks:
+        counts[rows] = np.diff(indptr)
     indptr = np.concatenate([[0], np.cumsum(counts)])
-    jac = sp.csr_matrix(
-        (np.concatenate(data_all), np.concatenate(indices_all), indptr),
-        shape=(g.size, problem.n_var),
-    )
-    return g, jac
+    indices = np.empty(indptr[-1], dtype=np.int64)
+    data = np.empty(indptr[-1])
+    for rows, (bptr, bind, bdat) in blocks:
+        # entry j of the block's row i goes to indptr[rows[i]] + j - bptr[i]
+        at = np.repeat(indptr[rows] - bptr[:-1], np.diff(bptr)) + np.arange(bptr[-1])
+        indices[at] = bind
+        data[at] = bdat
+    return sp.csr_matrix((data, indices, indptr), shape=(n_rows, n_cols))
 
 
 def _raw_values(problem: TrajectoryProblem, lin: _Linearised, c: Constraint, r: int) -> np.ndarray:
