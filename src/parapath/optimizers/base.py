@@ -130,12 +130,15 @@ def _takes_smoothing(fn: Any) -> bool:
 
 
 #: Fewest design variables at which the local phase uses a problem's exact derivatives
-#: instead of batched finite differences. Chosen by measurement (CPU per gradient of f and
-#: of every per-sample constraint, paper example, 2026-12-21, wt24a's structured
-#: derivatives): n_var 13: forward differences 1.6 ms, central 0.9 ms, exact 19 ms; n_var
-#: 37: 4.3 / 11 / 27 ms; n_var 85: 18 / 35 / 32 ms. Below this the differences are
-#: cheaper and converge as far (KKT <= 1e-6 with the central-difference polish).
-EXACT_DERIVATIVES_MIN_VARS = 64
+#: instead of batched finite differences: 0, every size. Measured (CPU per gradient of f
+#: and of every per-sample constraint, ``benchmarks/bench_derivatives.py``, 2026-12-21,
+#: load 8-10 on 2 cores): with one linearisation per design and the compiled stencil and
+#: chain, the exact pair costs 2.5 ms against 1.0 ms forward differences at n_var 13 and
+#: is cheaper from n_var 37 on (3.3 / 4.5 ms; 18 / 262 ms at 289); Table 2's three
+#: solves take 0.88 CPU-s exact against 1.01 with differences (the polish's central
+#: differences cost 2 n + 1 designs), and on the Delta the exact solves converge (KKT
+#: 8e-8) where the differences stall (2e-5). Was 64 when a derivative call cost 20-60 ms.
+EXACT_DERIVATIVES_MIN_VARS = 0
 
 
 #: Evaluations one call of ``objective_gradient`` or ``constraint_jacobian`` counts for in
