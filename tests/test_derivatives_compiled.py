@@ -2,7 +2,7 @@
 
 ``parapath.kernels.derivatives`` runs the per-state stencil on the robot's compiled state
 loop and sums the chain through the banded basis (gradient, CSR Jacobian) in numba;
-``parapath.problem.derivatives`` keeps the numpy forms (``compiled=False``). Same
+``parapath.problem.derivatives`` and ``.linearisation`` keep the numpy forms (``compiled=False``). Same
 arithmetic up to the order of a few sums: held to 1e-12 relative to the largest entry.
 The derivatives themselves are held to the whole evaluation in tests/test_derivatives.py.
 """
@@ -21,6 +21,7 @@ from parapath.kernels import numba_available
 from parapath.kernels.derivatives import band_rows
 from parapath.problem import Limits, Task, TrajectoryProblem
 from parapath.problem import derivatives as D
+from parapath.problem import linearisation as LIN
 from parapath.robots.capaman import default_capaman
 from parapath.robots.delta.model import default_delta
 from parapath.robots.delta.robot import DeltaModel
@@ -75,8 +76,8 @@ def test_compiled_stencil_equals_numpy(name):
     p = _problem(name)
     assert p.compiled_kernel is not None
     x = p.check_x(_design(p, 1))
-    a = D._linearise(p, x, compiled=True)
-    b = D._linearise(p, x, compiled=False)
+    a = LIN.linearise(p, x, compiled=True)
+    b = LIN.linearise(p, x, compiled=False)
     np.testing.assert_array_equal(a.ok, b.ok)
     for key in ("tau", "dtau", "dpassive", "dsing"):
         va, vb = getattr(a, key), getattr(b, key)
@@ -121,14 +122,14 @@ def test_band_rows_factor_and_samples():
     factor[::4] = 0.0
     sample = rng.integers(0, S, R)
     for zz in (z, None):
-        a = D._band_csr(partials, values, start, zz, 1.7, var, factor, sample, compiled=True)
-        b = D._band_csr(partials, values, start, zz, 1.7, var, factor, sample, compiled=False)
+        a = LIN.band_csr(partials, values, start, zz, 1.7, var, factor, sample, compiled=True)
+        b = LIN.band_csr(partials, values, start, zz, 1.7, var, factor, sample, compiled=False)
         np.testing.assert_array_equal(a[0], b[0])
         np.testing.assert_array_equal(a[1], b[1])
         _close(a[2], b[2], "entries")
     # defaults: factor 1, row r at sample r
     a = band_rows(partials[:S], values, start, z, 1.7, var, int(var.max()) + 1)
-    b = D._band_csr(partials[:S], values, start, z, 1.7, var, np.ones(S), np.arange(S), False)
+    b = LIN.band_csr(partials[:S], values, start, z, 1.7, var, np.ones(S), np.arange(S), False)
     np.testing.assert_array_equal(a[0], b[0])
     _close(a[2], b[2], "entries")
 
@@ -138,13 +139,13 @@ def test_one_linearisation_per_design(monkeypatch):
     # evaluation serve both; a new x gets its own; the cached results are the fresh ones.
     p = _problem("capaman")
     calls = []
-    real = D._linearise
+    real = LIN.linearise
 
     def counting(problem, x, compiled=True):
         calls.append(x.copy())
         return real(problem, x, compiled)
 
-    monkeypatch.setattr(D, "_linearise", counting)
+    monkeypatch.setattr(LIN, "linearise", counting)
     x = _design(p, 4)
     f, grad = p.objective_gradient(x, smoothing=0.05)
     g, jac = p.constraint_jacobian(x, smoothing=0.05)
@@ -153,7 +154,7 @@ def test_one_linearisation_per_design(monkeypatch):
     x2[-1] *= 1.001
     p.objective_gradient(x2)
     assert len(calls) == 2
-    D._CACHE.clear()
+    LIN._CACHE.clear()
     f0, grad0 = p.objective_gradient(x, smoothing=0.05)
     g0, jac0 = p.constraint_jacobian(x, smoothing=0.05)
     assert f == f0

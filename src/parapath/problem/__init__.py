@@ -19,6 +19,10 @@ which composes them, is imported by :mod:`.pick_place` alone):
 - :mod:`.constraints`: violations per group and per-sample constraints g <= 0;
 - :mod:`.compiled_eval`: the numpy / compiled kernel choice and the compiled pass;
 - :mod:`.evaluation`: :class:`Evaluation` and the batched evaluation (dispatch, chunks);
+- :mod:`.linearisation`: one design's samples and per-state partials (kept per design),
+  the chain through the banded basis (compiled or numpy);
+- :mod:`.derivatives`: the exact gradient of the cost and the sparse Jacobian of the
+  per-sample constraints;
 - :mod:`.task`: the rest-to-rest task and the up-front checks;
 - :mod:`.trajectory_problem`: :class:`TrajectoryProblem`;
 - :mod:`.pick_place`: the way back of a move and the per-cycle figures.

@@ -3,8 +3,9 @@
 :func:`choose_kernel` decides per problem whether :meth:`TrajectoryProblem.evaluate` runs
 on the robot's compiled kernel or on the numpy reference (``docs/kernels.md``);
 :func:`run_compiled` packs the problem (banded basis, quadrature weights, constraint tables, drive
-model) and makes the kernel's one fused pass. This is the only module of the package that
-imports :mod:`parapath.kernels`.
+model) and makes the kernel's one fused pass. This module and :mod:`.derivatives` (the
+compiled stencil and chain of the exact derivatives) are the ones of the package that
+import :mod:`parapath.kernels`.
 """
 
 from __future__ import annotations

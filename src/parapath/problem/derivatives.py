@@ -15,7 +15,14 @@ kernel's batched inverse dynamics where the problem has one). The efforts are af
 q_ddot and quadratic in q_dot, so the central differences in those are exact for any step;
 in q they are accurate to O(h^2). The drive model's partials are analytic
 (:meth:`parapath.actuators.ActuatorSet.motor_partials`). The exact |x| and max(x, 0) of the
-energy measures get their derivative almost everywhere (sign(x), x > 0).
+energy measures get their derivative almost everywhere (sign(x), x > 0); the electrical
+measures add the graded end zones of the drive quadrature (:func:`_zone_partials`).
+
+Cost (docs/optimizers.md, section 2.2): one linearisation and one evaluation per design,
+kept for the gradient and the Jacobian at the same x (:func:`linearised`); where the
+problem has a compiled kernel the stencil runs on the robot's state loop, and the chain
+is summed in numba (:mod:`parapath.kernels.derivatives`); the numpy forms here
+(``compiled=False``) are the reference.
 
 :func:`whole_differences` (central differences of the whole evaluation, 2 n_var + 1
 trajectories) is the reference the tests hold these to.
@@ -23,19 +30,25 @@ trajectories) is the reference the tests hold these to.
 
 from __future__ import annotations
 
-import weakref
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.sparse as sp
 
-from ..kernels import numba_available
-from ..kernels.derivatives import band_gradient, band_rows, stencil_partials
-from ..trajectory import DEGREE, BandedBasis, banded_basis
+from ..trajectory import banded_basis
 from ..trajectory.quadrature import zone_indices, zone_rule
 from .energy import EnergyMeasure, simpson_weights
 from .limits import Constraint
+from .linearisation import (
+    STEP_Q,
+    Linearised,
+    band_csr,
+    band_sum,
+    evaluated,
+    linearised,
+    sample_rows,
+    variable_index,
+)
 from .sampling import states_of
 
 if TYPE_CHECKING:
@@ -53,265 +66,10 @@ __all__ = [
 #: measure (|x|, max(x, 0)) or of a min (the Delta's singularity measure) rarely falls
 #: within a step.
 REFERENCE_STEP = 1e-7
-#: Per-state central-difference steps, relative to each actuated joint's range (and that
-#: range over T, T^2 for the speeds and accelerations): q to O(h^2) ~ 1e-12, rounding
-#: ~ 1e-16 / 1e-6 relative; q_dot, q_ddot exact (quadratic, affine) up to rounding.
-STEP_Q = 1e-6
-STEP_RATES = 1e-4
-_W = DEGREE + 1  # non-zero basis functions per sample
-
-
-@dataclass(frozen=True, eq=False)
-class _Linearised:
-    """One design's samples and the per-state partials of the robot's quantities.
-
-    ``z`` (4, n, L): q .. q_dddot; ``dtau`` (n, 3, n, L): d tau_j / d z_{d,k} for d = 0..2;
-    ``dpassive`` (n_p, n, L) and ``dsing`` (1, n, L): d / d q_k; ``tau``, ``passive``,
-    ``sing`` the values, ``ok`` (L,).
-    """
-
-    basis: BandedBasis
-    cp: np.ndarray
-    T: float
-    z: np.ndarray
-    tau: np.ndarray
-    ok: np.ndarray
-    dtau: np.ndarray
-    dpassive: np.ndarray
-    dsing: np.ndarray
-
-
-def _per_state(
-    problem: TrajectoryProblem, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(tau (n, M), passive (n_p, M), singularity (M,), ok (M,)) of joint-first states:
-    the compiled kernel's batched inverse dynamics when the problem has one, else the
-    robot's numpy ``motion``."""
-    kernel = problem.compiled_kernel
-    if kernel is not None:
-        r = kernel.inverse_dynamics(q, qd, qdd)
-        return r["tau"], r["passive"], r["singularity"], r["ok"]
-    with np.errstate(all="ignore"):
-        mo = problem.robot.motion(q, qd, qdd, singularity=True)
-    m = q.shape[1]
-    sing = np.ones(m) if mo.singularity is None else np.asarray(mo.singularity)
-    return mo.tau, mo.passive.reshape(-1, m), sing, np.asarray(mo.ok)
-
-
-def _central(values: np.ndarray, n_states: int, steps: np.ndarray) -> np.ndarray:
-    """Central differences (rows, 3, n, L) from stacked values (rows, L * (1 + 6 n)):
-    column block 1 + 2 (d n + k) is +h_{d,k}, the next -h_{d,k}; 0 where not finite."""
-    rows = values.shape[0]
-    v = values.reshape(rows, 1 + 2 * steps.size, n_states)
-    plus, minus = v[:, 1::2], v[:, 2::2]
-    d = (plus - minus) / (2.0 * steps.ravel()[None, :, None])
-    d = np.where(np.isfinite(d), d, 0.0)
-    n = steps.shape[1]
-    return d.reshape(rows, 3, n, n_states)
-
-
-def _steps(problem: TrajectoryProblem, T: float) -> np.ndarray:
-    """Per-state central-difference steps (3, n): q, q_dot, q_ddot of each joint."""
-    span = np.array([j.upper - j.lower for j in problem.robot.actuated])
-    return np.stack([STEP_Q * span, STEP_RATES * span / T, STEP_RATES * span / T**2])
-
-
-def _numpy_partials(problem: TrajectoryProblem, z: np.ndarray, steps: np.ndarray) -> dict:
-    """The per-state partials of :func:`parapath.kernels.derivatives.stencil_partials`,
-    by one batched call of :func:`_per_state` on the stacked stencil (1 + 6 n states per
-    sample): the reference, and the path of robots without a compiled kernel."""
-    n, L = z.shape[1], z.shape[2]
-    # States: the base, then +h and -h for each (derivative order d, joint k).
-    stack = np.repeat(z[:3, :, None, :], 1 + 2 * 3 * n, axis=2)  # (3, n, 1 + 6n, L)
-    for d in range(3):
-        for k in range(n):
-            c = 1 + 2 * (d * n + k)
-            stack[d, k, c] += steps[d, k]
-            stack[d, k, c + 1] -= steps[d, k]
-    flat = stack.reshape(3, n, -1)
-    tau, passive, sing, ok = _per_state(problem, flat[0], flat[1], flat[2])
-    return {
-        "tau": tau[:, :L],
-        "ok": np.asarray(ok[:L], dtype=bool),
-        "dtau": _central(tau, L, steps),  # (n, 3, n, L)
-        "dpassive": _central(passive, L, steps)[:, 0],  # (n_p, n, L)
-        "dsing": _central(np.asarray(sing, float)[None], L, steps)[:, 0],  # (1, n, L)
-    }
-
-
-def _linearise(problem: TrajectoryProblem, x: np.ndarray, compiled: bool = True) -> _Linearised:
-    """The samples of one checked design (1, n_var) on the grid and the constraint points,
-    and the robot's per-state partials there: by the compiled stencil of the robot's state
-    loop where the problem has a compiled kernel (and ``compiled``), else by one batched
-    numpy call of 1 + 6 n states each."""
-    sampling = problem.sampling
-    basis = sampling.basis(problem.n_grid, True)
-    cp = sampling.control_points(x)
-    T = float(x[0, -1])
-    z = np.stack(states_of(basis, cp, x[:, -1]))[:, :, 0, :]  # (4, n, L)
-    steps = _steps(problem, T)
-    kernel = problem.compiled_kernel
-    if compiled and kernel is not None and numba_available():
-        r = stencil_partials(kernel.drivers, kernel.consts, z, steps)
-    else:
-        r = _numpy_partials(problem, z, steps)
-    return _Linearised(basis, cp, T, z, r["tau"], r["ok"], r["dtau"], r["dpassive"], r["dsing"])
-
-
-#: The last design's linearisation and evaluations, per problem: SLSQP asks for the
-#: gradient and the Jacobian at the same x, one after the other (one linearisation and one
-#: evaluation serve both).
-_CACHE: weakref.WeakKeyDictionary[Any, dict[str, Any]] = weakref.WeakKeyDictionary()
-
-
-def _cached(problem: TrajectoryProblem, x: np.ndarray) -> dict[str, Any]:
-    """The cache entry of the checked design x (1, n_var), a fresh one if x is new."""
-    key = x.tobytes()
-    entry = _CACHE.get(problem)
-    if entry is None or entry["key"] != key:
-        entry = {"key": key, "ev": {}}
-        _CACHE[problem] = entry
-    return entry
-
-
-def linearised(problem: TrajectoryProblem, x: np.ndarray) -> _Linearised:
-    """:func:`_linearise` of the checked design x (1, n_var), once per design."""
-    entry = _cached(problem, x)
-    if "lin" not in entry:
-        entry["lin"] = _linearise(problem, x)
-    return entry["lin"]
-
-
-def _evaluated(problem: TrajectoryProblem, x: np.ndarray, smoothing: float | None) -> Any:
-    """``problem.evaluate(x, sample_constraints=True, smoothing=...)`` of the checked design
-    x (1, n_var), once per design and smoothing; ``smoothing=None``: any smoothing already
-    evaluated (for g, which does not depend on it), else the exact one."""
-    evs = _cached(problem, x)["ev"]
-    if smoothing is None:
-        if evs:
-            return next(iter(evs.values()))
-        smoothing = 0.0
-    if smoothing not in evs:
-        evs[smoothing] = problem.evaluate(x, sample_constraints=True, smoothing=smoothing)
-    return evs[smoothing]
-
-
-# ------------------------------------------------------------------ the chain to x
-
-
-def _variable_index(problem: TrajectoryProblem) -> np.ndarray:
-    """Design-vector index of every control point (n, m), -1 where it is fixed."""
-    rest = problem.rest_to_rest
-    idx = np.full((rest.n_joints, rest.n_ctrl), -1, dtype=np.intp)
-    free = np.arange(rest.n_joints * rest.n_free).reshape(rest.n_joints, rest.n_free)
-    idx[:, rest.free_slice] = free
-    return idx
-
-
-def _chain(
-    partials: np.ndarray,
-    values: np.ndarray,
-    start: np.ndarray,
-    z: np.ndarray | None,
-    T: float,
-    var: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Rows' derivatives with respect to the design vector.
-
-    Parameters
-    ----------
-    partials : ndarray (R, 4, n)
-        dY_R / dz_{d,k} of each row R (d = q .. q_dddot).
-    values, start : ndarray (R, 4, W), (R,)
-        The banded basis at each row's sample.
-    z : ndarray (R, 4, n) or None
-        The states at each row's sample (for d/dT; None: Y does not depend on T).
-
-    Returns
-    -------
-    (cols (R, n, W), vals (R, n, W), dT (R,)): the free control points' columns (-1:
-    fixed) and the derivatives, and the derivative with respect to T.
-    """
-    scale = T ** -np.arange(4.0)
-    vals = np.einsum("rdk,rdw,d->rkw", partials, values, scale, optimize=False)
-    idx = start[:, None] + np.arange(values.shape[-1])  # (R, W)
-    cols = var[:, idx].transpose(1, 0, 2)  # (R, n, W)
-    if z is None:
-        dT = np.zeros(partials.shape[0])
-    else:
-        dT = -np.einsum("rdk,rdk,d->r", partials, z, np.arange(4.0), optimize=False) / T
-    return cols, vals, dT
-
-
-def _band_sum(
-    partials: np.ndarray,
-    values: np.ndarray,
-    start: np.ndarray,
-    z: np.ndarray,
-    T: float,
-    var: np.ndarray,
-    weights: np.ndarray,
-    compiled: bool = True,
-) -> tuple[np.ndarray, float]:
-    """(sum_r weights_r dY_r/dx (n_var,) with 0 at T, sum_r weights_r dY_r/dT) of rows
-    with partials (R, 4, n) at samples of basis values (4, R, W), starts (R,) and states
-    z (4, n, R): compiled (:func:`parapath.kernels.derivatives.band_gradient`) when numba
-    is there and ``compiled``, else by :func:`_chain` (the reference)."""
-    grad = np.zeros(int(var.max()) + 2)
-    if compiled and numba_available():
-        return grad, band_gradient(partials, values, start, z, T, var, weights, grad)
-    cols, vals, dT = _chain(
-        partials, np.moveaxis(values, 0, 1), start, np.moveaxis(z, -1, 0), T, var
-    )
-    keep = cols >= 0
-    np.add.at(grad, cols[keep], (vals * weights[:, None, None])[keep])
-    return grad, float(weights @ dT)
-
-
-def _band_csr(
-    partials: np.ndarray,
-    values: np.ndarray,
-    start: np.ndarray,
-    z: np.ndarray | None,
-    T: float,
-    var: np.ndarray,
-    factor: np.ndarray,
-    sample: np.ndarray,
-    compiled: bool = True,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Rows with partials (R, 4, n), each times ``factor`` (R,) (0: an empty row), at the
-    samples ``sample`` (R,) of basis values (4, S, W), starts (S,) and states z (4, n, S)
-    (None: no T column), as a CSR block (indptr (R + 1,), indices, data), exact zeros
-    left out: compiled (:func:`parapath.kernels.derivatives.band_rows`) when numba is
-    there and ``compiled``, else from :func:`_chain` (the reference)."""
-    t_col = int(var.max()) + 1
-    if compiled and numba_available():
-        return band_rows(partials, values, start, z, T, var, t_col, factor, sample)
-    part = np.where((factor != 0.0)[:, None, None], partials * factor[:, None, None], 0.0)
-    z_rows = None if z is None else np.moveaxis(z[:, :, sample], -1, 0)
-    cols, vals, dT = _chain(
-        part, np.moveaxis(values[:, sample], 0, 1), start[sample], z_rows, T, var
-    )
-    R = partials.shape[0]
-    cols = np.concatenate([cols.reshape(R, -1), np.full((R, 1), t_col)], axis=1)
-    vals = np.concatenate([vals.reshape(R, -1), dT[:, None]], axis=1)
-    keep = (cols >= 0) & (vals != 0.0)
-    indptr = np.concatenate([[0], np.cumsum(keep.sum(axis=1))]).astype(np.int64)
-    return indptr, cols[keep].astype(np.int64), vals[keep]
-
-
-def _sample_rows(lin: _Linearised, samples: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-    """The banded basis values (4, R, W) and start (R,) at the given sample indices
-    (None: every sample)."""
-    if samples is None:
-        return lin.basis.values, lin.basis.start
-    return lin.basis.values[:, samples], lin.basis.start[samples]
-
-
 # ------------------------------------------------------------------ energy and cost
 
 
-def _energy_partials(problem: TrajectoryProblem, lin: _Linearised, eps: float) -> np.ndarray:
+def _energy_partials(problem: TrajectoryProblem, lin: Linearised, eps: float) -> np.ndarray:
     """d(integrand_s)/dz_{d,k} (N, 4, n) on the quadrature grid (the first N samples)."""
     N = problem.n_grid
     ok = lin.ok[:N]
@@ -364,11 +122,15 @@ def _drawn_slopes(
     each joint's effort, speed and acceleration (n, S), with smoothing eps (W)."""
     part = act.motor_partials(tau[:, None], qd[:, None], qdd[:, None])
     slope = act.drawn_partials(part["p_e"], eps)  # (n, 1, S)
-    return tuple((slope * part[k])[:, 0] for k in ("dp_dtau", "dp_dqd", "dp_dqdd"))  # type: ignore[return-value]
+    return (
+        (slope * part["dp_dtau"])[:, 0],
+        (slope * part["dp_dqd"])[:, 0],
+        (slope * part["dp_dqdd"])[:, 0],
+    )
 
 
 def _zone_partials(
-    problem: TrajectoryProblem, lin: _Linearised, eps: float
+    problem: TrajectoryProblem, lin: Linearised, eps: float
 ) -> tuple[np.ndarray, np.ndarray]:
     """The graded end zones of the drive quadrature (the electrical measures,
     :func:`parapath.trajectory.quadrature.zone_correction`): their grid samples (Z,) and
@@ -388,15 +150,18 @@ def _zone_partials(
     ok = lin.ok[idx]
     tau = np.where(ok[None], lin.tau[:, idx], 0.0)  # (n, Z)
     dtau = np.where(ok[None, None, None], lin.dtau[..., idx], 0.0)
-    states = (tau, lin.z[1][:, idx], lin.z[2][:, idx])
+    qd, qdd = lin.z[1][:, idx], lin.z[2][:, idx]
     coef = [np.zeros((n, idx.size)) for _ in range(3)]
     simpson = simpson_weights(k + 1)
     for zone in (slice(0, k + 1), slice(k + 1, 2 * k + 2)):
-        fine = [a[:, zone] @ lag.T for a in states]  # (n, M)
-        grid = _drawn_slopes(act, *(a[:, zone] for a in states), eps)
-        for c, pf, pg in zip(coef, _drawn_slopes(act, *fine, eps), grid, strict=True):
+        # the fine nodes' states: Lagrange interpolation of the zone's grid samples (n, M)
+        fine = _drawn_slopes(
+            act, tau[:, zone] @ lag.T, qd[:, zone] @ lag.T, qdd[:, zone] @ lag.T, eps
+        )
+        grid = _drawn_slopes(act, tau[:, zone], qd[:, zone], qdd[:, zone], eps)
+        for c, pf, pg in zip(coef, fine, grid, strict=True):
             c[:, zone] += (pf * w) @ lag - pg * simpson
-    return idx, _through_efforts(*coef, dtau)
+    return idx, _through_efforts(coef[0], coef[1], coef[2], dtau)
 
 
 def objective_gradient(
@@ -410,7 +175,7 @@ def objective_gradient(
     where it is there (False: the numpy reference, for the tests).
     """
     x = problem.check_x(x)[:1]
-    ev = _evaluated(problem, x, float(smoothing))
+    ev = evaluated(problem, x, float(smoothing))
     eps = smoothing * problem.power_scale
     lin = linearised(problem, x)
     N = problem.n_grid
@@ -421,15 +186,15 @@ def objective_gradient(
     )
     c = (1.0 if mean else lin.T) / (N - 1)
     wq = simpson_weights(N) * c
-    var = _variable_index(problem)
+    var = variable_index(problem)
     partials = _energy_partials(problem, lin, eps)
-    grad_e, dT = _band_sum(partials, values, start, lin.z[:, :, :N], lin.T, var, wq, compiled)
+    grad_e, dT = band_sum(partials, values, start, lin.z[:, :, :N], lin.T, var, wq, compiled)
     if problem.energy_measure.electrical:  # the graded end zones of the drive quadrature
         idx, zone = _zone_partials(problem, lin, eps)
-        values, start = _sample_rows(lin, idx)
+        values, start = sample_rows(lin, idx)
         z_zone = lin.z[:, :, idx]
         wz = np.full(idx.size, c)
-        g_zone, dT_zone = _band_sum(zone, values, start, z_zone, lin.T, var, wz, compiled)
+        g_zone, dT_zone = band_sum(zone, values, start, z_zone, lin.T, var, wz, compiled)
         grad_e += g_zone
         dT += dT_zone
     energy = float(ev.energy[0])
@@ -443,7 +208,7 @@ def objective_gradient(
 # ------------------------------------------------------------------ constraints
 
 
-def _state_partials(problem: TrajectoryProblem, lin: _Linearised, c: Constraint) -> np.ndarray:
+def _state_partials(problem: TrajectoryProblem, lin: Linearised, c: Constraint) -> np.ndarray:
     """d value / d z_{d,k} of a per-state constraint's quantity, (comp, L, 4, n)."""
     n, L = lin.z.shape[1], lin.z.shape[2]
     rows = c.bound.size
@@ -482,7 +247,7 @@ def _state_partials(problem: TrajectoryProblem, lin: _Linearised, c: Constraint)
 
 
 def _path_partials(
-    problem: TrajectoryProblem, lin: _Linearised, distance, u: np.ndarray
+    problem: TrajectoryProblem, lin: Linearised, distance, u: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """d distance(platform(q(u))) / d q_k at normalised times u (R,) by central
     differences in q (2 n platform poses per point): (partials (R, 4, n), basis values
@@ -506,7 +271,7 @@ def _path_partials(
 
 
 def _path_rows(
-    problem: TrajectoryProblem, lin: _Linearised, c: Constraint, d: dict[str, np.ndarray]
+    problem: TrajectoryProblem, lin: Linearised, c: Constraint, d: dict[str, np.ndarray]
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(samples (R,), partials (R, 4, n), values (R, 4, W), start (R,)) of a keep-out or
     via constraint: the derivative where each value is attained (the sample, or the
@@ -540,9 +305,9 @@ def constraint_jacobian(
     there (False: the numpy reference, for the tests)."""
     del smoothing  # g does not depend on the energy's smoothing
     x = problem.check_x(x)[:1]
-    g = np.asarray(_evaluated(problem, x, None).g)[0]
+    g = np.asarray(evaluated(problem, x, None).g)[0]
     lin = linearised(problem, x)
-    var = _variable_index(problem)
+    var = variable_index(problem)
     L = lin.z.shape[2]
     path_d: dict[str, np.ndarray] = {}
     if problem.path is not None:
@@ -564,7 +329,7 @@ def constraint_jacobian(
             ok = lin.ok[samples] if c.needs_assembly else np.ones(samples.size, bool)
             ok = ok & np.isfinite(path_d[c.key][0, 0, samples])
             factor = np.where(ok, sign / c.scale, 0.0)
-            block = _band_csr(
+            block = band_csr(
                 partials, values, start, None, lin.T, var, factor, np.arange(rows.size), compiled
             )
             blocks.append((rows, block))
@@ -583,9 +348,9 @@ def constraint_jacobian(
     if state["rows"]:
         rows = np.concatenate(state["rows"])
         sample = np.tile(np.arange(L), rows.size // L)
-        block = _band_csr(
+        block = band_csr(
             np.concatenate(state["part"]),
-            *_sample_rows(lin, None),
+            *sample_rows(lin, None),
             lin.z,
             lin.T,
             var,
@@ -620,7 +385,7 @@ def _place(
     return sp.csr_matrix((data, indices, indptr), shape=(n_rows, n_cols))
 
 
-def _raw_values(problem: TrajectoryProblem, lin: _Linearised, c: Constraint, r: int) -> np.ndarray:
+def _raw_values(problem: TrajectoryProblem, lin: Linearised, c: Constraint, r: int) -> np.ndarray:
     """Component r of an absolute constraint's signed quantity (L,) (rates, motor)."""
     d_of = {"q_dot": 1, "q_ddot": 2, "q_dddot": 3}
     if c.key in d_of:
