@@ -180,6 +180,25 @@ def _loop(fn: Callable[[], Any], number: int) -> float:
     return time.perf_counter() - t0
 
 
+def run_in_src(src: str, module: str, call: str) -> dict:
+    """``module.call`` (a benchmark function returning a JSON-ready dict) run in a
+    subprocess on another source tree (``PYTHONPATH=src``: the "before" rows of a
+    before/after benchmark, same machine, same run); ``{"error": ...}`` if it fails."""
+    import subprocess
+
+    code = (
+        f"import json, sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); "
+        f"import {module} as b; print(json.dumps(b.{call}))"
+    )
+    env = dict(os.environ, PYTHONPATH=src)
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=False
+    )
+    if out.returncode != 0:
+        return {"error": out.stderr.strip()[-400:]}
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def verdict(value: float, target: float, higher_is_better: bool = True) -> str:
     """PASS or MISS against a target."""
     ok = value >= target if higher_is_better else value <= target

@@ -27,17 +27,13 @@ kernel), the Delta move of ``examples/delta_pick_place.toml`` without its keep-o
 from __future__ import annotations
 
 import dataclasses
-import json
-import os
 import statistics
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 from rich.table import Table
 
-from _common import console, load_average, machine, machine_line, parser, write_json
+from _common import console, load_average, machine, machine_line, parser, run_in_src, write_json
 
 NAME = "bench_derivatives"
 ROOT = Path(__file__).resolve().parents[1]
@@ -110,18 +106,8 @@ def measure(case: str, n_ctrl: int, repeat: int) -> dict:
 
 def before_row(src: str, case: str, n_ctrl: int, repeat: int) -> dict:
     """The same measurement on another source tree, in a subprocess."""
-    code = (
-        f"import json, sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); "
-        "import bench_derivatives as b; "
-        f"print(json.dumps(b.measure({case!r}, {n_ctrl}, {repeat})))"
-    )
-    env = dict(os.environ, PYTHONPATH=src)
-    out = subprocess.run(
-        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=False
-    )
-    if out.returncode != 0:
-        return {"case": case, "n_ctrl": n_ctrl, "error": out.stderr.strip()[-400:]}
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    row = run_in_src(src, NAME, f"measure({case!r}, {n_ctrl}, {repeat})")
+    return {"case": case, "n_ctrl": n_ctrl, **row}
 
 
 def table(rows: list[dict]) -> Table:

@@ -2,8 +2,9 @@
 
 ``parapath.kernels.derivatives`` runs the per-state stencil on the robot's compiled state
 loop and sums the chain through the banded basis (gradient, CSR Jacobian) in numba;
-``parapath.problem.derivatives`` and ``.linearisation`` keep the numpy forms (``compiled=False``). Same
-arithmetic up to the order of a few sums: held to 1e-12 relative to the largest entry.
+``parapath.problem.derivatives`` and ``.linearisation`` keep the numpy forms
+(``compiled=False``). Same arithmetic up to the order of a few sums: held to 1e-12
+relative to the largest entry.
 The derivatives themselves are held to the whole evaluation in tests/test_derivatives.py.
 """
 

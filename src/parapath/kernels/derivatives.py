@@ -24,11 +24,11 @@ these to them to 1e-12 (``tests/test_derivatives_compiled.py``).
 
 from __future__ import annotations
 
-import types
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .driver import _copy_of
 from .fused import BL, ROWS
 from .numba_jit import jit, kernel_digest
 
@@ -122,18 +122,10 @@ def _stencil_of(drivers: Drivers) -> Any:
             "_block": drivers.block,
         }
         prefix = f"{drivers.name}_{kernel_digest()[:8]}"
-        ns["_fill"] = _copy(_fill, ns, f"{prefix}._fill")
-        fn = _copy(_stencil, ns, f"{prefix}._stencil")
+        ns["_fill"] = _copy_of(_fill, ns, f"{prefix}._fill")
+        fn = _copy_of(_stencil, ns, f"{prefix}._stencil")
         _STENCILS[key] = fn
     return fn
-
-
-def _copy(template: Any, namespace: dict[str, Any], qualname: str) -> Any:
-    """``template`` with the globals ``namespace`` and the name ``qualname``, jitted."""
-    fn = types.FunctionType(template.__code__, namespace, template.__name__)
-    fn.__qualname__ = qualname
-    fn.__doc__ = template.__doc__
-    return jit()(fn)
 
 
 def stencil_partials(
