@@ -15,7 +15,7 @@ from typing import Literal
 import numpy as np
 from scipy.optimize import Bounds, minimize, nnls
 
-from .base import BudgetExhausted, EvaluationCounter
+from .base import DERIVATIVE_CALL_COST, BudgetExhausted, EvaluationCounter
 
 __all__ = ["LocalSettings", "first_order_optimality", "kkt_residual", "slsqp_refine"]
 
@@ -246,11 +246,13 @@ def kkt_residual(
     """First-order optimality at x, by central differences through ``counter``.
 
     Uses the counter's current smoothing, and the problem's exact derivatives where it has
-    them. None if the budget cannot pay for the 2 n + 1 evaluations of the differences.
+    them. None if the budget cannot pay for the 2 n + 1 evaluations of the differences
+    (or the two calls of the exact derivatives).
     """
     st = settings or LocalSettings()
     check = _Model(counter, st.fd_step, central=True)
-    if not check.exact and counter.remaining < 2 * x.size + 1:
+    cost = 2 * DERIVATIVE_CALL_COST if check.exact else 2 * x.size + 1
+    if counter.remaining < cost:
         return None
     lower, upper = np.asarray(counter.problem.lower), np.asarray(counter.problem.upper)
     grad, jac = check.derivatives(x)
