@@ -16,7 +16,8 @@ q_ddot and quadratic in q_dot, so the central differences in those are exact for
 in q they are accurate to O(h^2). The drive model's partials are analytic
 (:meth:`parapath.actuators.ActuatorSet.motor_partials`). The exact |x| and max(x, 0) of the
 energy measures get their derivative almost everywhere (sign(x), x > 0); the electrical
-measures add the graded end zones of the drive quadrature (:func:`_zone_partials`).
+measures add the graded end zones of the drive quadrature
+(:func:`parapath.trajectory.quadrature.zone_correction_partials`).
 
 Cost (docs/optimizers.md, section 2.2): one linearisation and one evaluation per design,
 kept for the gradient and the Jacobian at the same x (:func:`linearised`); where the
@@ -30,13 +31,13 @@ trajectories) is the reference the tests hold these to.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
 
 from ..trajectory import banded_basis
-from ..trajectory.quadrature import zone_indices, zone_rule
+from ..trajectory.quadrature import zone_correction_partials, zone_indices
 from .energy import EnergyMeasure, simpson_weights
 from .limits import Constraint
 from .linearisation import (
@@ -72,16 +73,15 @@ REFERENCE_STEP = 1e-7
 def _energy_partials(problem: TrajectoryProblem, lin: Linearised, eps: float) -> np.ndarray:
     """d(integrand_s)/dz_{d,k} (N, 4, n) on the quadrature grid (the first N samples)."""
     N = problem.n_grid
+    n = lin.z.shape[1]
     ok = lin.ok[:N]
     tau = np.where(ok[None], lin.tau[:, :N], 0.0)  # (n, N), the energy's masked efforts
     dtau = np.where(ok[None, None, None], lin.dtau[..., :N], 0.0)  # (n, 3, n, N)
     qd, qdd = lin.z[1, :, :N], lin.z[2, :, :N]
     measure = problem.energy_measure
     if measure.electrical:
-        act = problem.actuators
-        if act is None:  # the problem refuses this at construction
-            raise ValueError(f"energy measure {measure.value!r} needs actuators")
-        phi_tau, phi_qd, phi_qdd = _drawn_slopes(act, tau, qd, qdd, eps)
+        phi = _electrical_partials(problem, eps)(tau[:, None], qd[:, None], qdd[:, None])
+        phi_tau, phi_qd, phi_qdd = phi[:, :, 0]
     else:
         power = tau * qd
         if measure is EnergyMeasure.TORQUE_SQUARED:
@@ -99,69 +99,41 @@ def _energy_partials(problem: TrajectoryProblem, lin: Linearised, eps: float) ->
                 a = power / np.sqrt(power * power + eps * eps) if eps > 0.0 else np.sign(power)
             phi_tau, phi_qd = a * qd, a * tau
         phi_qdd = np.zeros_like(tau)
-    return _through_efforts(phi_tau, phi_qd, phi_qdd, dtau)
-
-
-def _through_efforts(
-    phi_tau: np.ndarray, phi_qd: np.ndarray, phi_qdd: np.ndarray, dtau: np.ndarray
-) -> np.ndarray:
-    """d phi_s / d z_{d,k} (S, 4, n) of an integrand with partials (n, S) in the efforts,
-    speeds and accelerations of the joints, through the efforts' partials (n, 3, n, S)."""
-    n, S = phi_tau.shape
-    out = np.zeros((S, 4, n))
+    if measure.electrical:  # the graded end zones of the drive quadrature, per sample
+        idx = zone_indices(N)
+        zone = zone_correction_partials(
+            _electrical_partials(problem, eps),
+            tau[:, None, idx],
+            qd[:, None, idx],
+            qdd[:, None, idx],
+            N,
+        )[:, :, 0]  # (3, n, Z)
+        extra = np.zeros((N, 3, n))  # samples first: a sample in both zones adds up
+        np.add.at(extra, idx, np.moveaxis(zone, -1, 0))
+        extra = np.moveaxis(extra, 0, -1)
+        # The caller weights sample s by simpson_s c; the zone term is c * extra.
+        extra /= simpson_weights(N)
+        phi_tau, phi_qd, phi_qdd = phi_tau + extra[0], phi_qd + extra[1], phi_qdd + extra[2]
+    out = np.zeros((N, 4, n))
     out[:, :3] = np.einsum("jn,jdkn->ndk", phi_tau, dtau, optimize=False)
     out[:, 1] += phi_qd.T
     out[:, 2] += phi_qdd.T
     return out
 
 
-def _drawn_slopes(
-    act: Any, tau: np.ndarray, qd: np.ndarray, qdd: np.ndarray, eps: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Partials (n, S) of the power drawn from the supply (summed over the drives) in
-    each joint's effort, speed and acceleration (n, S), with smoothing eps (W)."""
-    part = act.motor_partials(tau[:, None], qd[:, None], qdd[:, None])
-    slope = act.drawn_partials(part["p_e"], eps)  # (n, 1, S)
-    return (
-        (slope * part["dp_dtau"])[:, 0],
-        (slope * part["dp_dqd"])[:, 0],
-        (slope * part["dp_dqdd"])[:, 0],
-    )
-
-
-def _zone_partials(
-    problem: TrajectoryProblem, lin: Linearised, eps: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """The graded end zones of the drive quadrature (the electrical measures,
-    :func:`parapath.trajectory.quadrature.zone_correction`): their grid samples (Z,) and
-    d(correction / h)/dz_{d,k} (Z, 4, n) at each. The zone's fine states are the Lagrange
-    interpolation of its grid samples, so a grid sample jj weighs in by
-    sum_m w_m lag[m, jj] phi'(fine_m) - simpson_jj phi'(grid_jj)."""
-    N = problem.n_grid
-    idx = zone_indices(N)
-    n = lin.z.shape[1]
-    k = idx.size // 2 - 1
-    if k < 2:
-        return idx[:0], np.zeros((0, 4, n))
+def _electrical_partials(problem: TrajectoryProblem, eps: float):
+    """The partials (3, n, P, M) of the drawn power (W) with respect to each joint's tau,
+    q_dot and q_ddot, as a function of joint-first states (n, P, M)."""
     act = problem.actuators
     if act is None:  # the problem refuses this at construction
         raise ValueError(f"energy measure {problem.energy_measure.value!r} needs actuators")
-    _, w, lag = zone_rule(k)
-    ok = lin.ok[idx]
-    tau = np.where(ok[None], lin.tau[:, idx], 0.0)  # (n, Z)
-    dtau = np.where(ok[None, None, None], lin.dtau[..., idx], 0.0)
-    qd, qdd = lin.z[1][:, idx], lin.z[2][:, idx]
-    coef = [np.zeros((n, idx.size)) for _ in range(3)]
-    simpson = simpson_weights(k + 1)
-    for zone in (slice(0, k + 1), slice(k + 1, 2 * k + 2)):
-        # the fine nodes' states: Lagrange interpolation of the zone's grid samples (n, M)
-        fine = _drawn_slopes(
-            act, tau[:, zone] @ lag.T, qd[:, zone] @ lag.T, qdd[:, zone] @ lag.T, eps
-        )
-        grid = _drawn_slopes(act, tau[:, zone], qd[:, zone], qdd[:, zone], eps)
-        for c, pf, pg in zip(coef, fine, grid, strict=True):
-            c[:, zone] += (pf * w) @ lag - pg * simpson
-    return idx, _through_efforts(coef[0], coef[1], coef[2], dtau)
+
+    def partials(tau: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        part = act.motor_partials(tau, qd, qdd)
+        slope = act.drawn_partials(part["p_e"], eps)
+        return np.stack([slope * part["dp_dtau"], slope * part["dp_dqd"], slope * part["dp_dqdd"]])
+
+    return partials
 
 
 def objective_gradient(
@@ -189,14 +161,6 @@ def objective_gradient(
     var = variable_index(problem)
     partials = _energy_partials(problem, lin, eps)
     grad_e, dT = band_sum(partials, values, start, lin.z[:, :, :N], lin.T, var, wq, compiled)
-    if problem.energy_measure.electrical:  # the graded end zones of the drive quadrature
-        idx, zone = _zone_partials(problem, lin, eps)
-        values, start = sample_rows(lin, idx)
-        z_zone = lin.z[:, :, idx]
-        wz = np.full(idx.size, c)
-        g_zone, dT_zone = band_sum(zone, values, start, z_zone, lin.T, var, wz, compiled)
-        grad_e += g_zone
-        dT += dT_zone
     energy = float(ev.energy[0])
     grad_e[-1] = dT + (0.0 if mean else energy / lin.T)
     w1, w2 = problem.weights
