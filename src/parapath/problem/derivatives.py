@@ -15,7 +15,15 @@ kernel's batched inverse dynamics where the problem has one). The efforts are af
 q_ddot and quadratic in q_dot, so the central differences in those are exact for any step;
 in q they are accurate to O(h^2). The drive model's partials are analytic
 (:meth:`parapath.actuators.ActuatorSet.motor_partials`). The exact |x| and max(x, 0) of the
-energy measures get their derivative almost everywhere (sign(x), x > 0).
+energy measures get their derivative almost everywhere (sign(x), x > 0); the electrical
+measures add the graded end zones of the drive quadrature
+(:func:`parapath.trajectory.quadrature.zone_correction_partials`).
+
+Cost (docs/optimizers.md, section 2.2): one linearisation and one evaluation per design,
+kept for the gradient and the Jacobian at the same x (:func:`linearised`); where the
+problem has a compiled kernel the stencil runs on the robot's state loop, and the chain
+is summed in numba (:mod:`parapath.kernels.derivatives`); the numpy forms here
+(``compiled=False``) are the reference.
 
 :func:`whole_differences` (central differences of the whole evaluation, 2 n_var + 1
 trajectories) is the reference the tests hold these to.
@@ -23,16 +31,25 @@ trajectories) is the reference the tests hold these to.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 import scipy.sparse as sp
 
-from ..trajectory import DEGREE, BandedBasis, banded_basis
+from ..trajectory import banded_basis
 from ..trajectory.quadrature import zone_correction_partials, zone_indices
 from .energy import EnergyMeasure, simpson_weights
 from .limits import Constraint
+from .linearisation import (
+    STEP_Q,
+    Linearised,
+    band_csr,
+    band_sum,
+    evaluated,
+    linearised,
+    sample_rows,
+    variable_index,
+)
 from .sampling import states_of
 
 if TYPE_CHECKING:
@@ -50,146 +67,10 @@ __all__ = [
 #: measure (|x|, max(x, 0)) or of a min (the Delta's singularity measure) rarely falls
 #: within a step.
 REFERENCE_STEP = 1e-7
-#: Per-state central-difference steps, relative to each actuated joint's range (and that
-#: range over T, T^2 for the speeds and accelerations): q to O(h^2) ~ 1e-12, rounding
-#: ~ 1e-16 / 1e-6 relative; q_dot, q_ddot exact (quadratic, affine) up to rounding.
-STEP_Q = 1e-6
-STEP_RATES = 1e-4
-_W = DEGREE + 1  # non-zero basis functions per sample
-
-
-@dataclass(frozen=True, eq=False)
-class _Linearised:
-    """One design's samples and the per-state partials of the robot's quantities.
-
-    ``z`` (4, n, L): q .. q_dddot; ``dtau`` (n, 3, n, L): d tau_j / d z_{d,k} for d = 0..2;
-    ``dpassive`` (n_p, n, L) and ``dsing`` (1, n, L): d / d q_k; ``tau``, ``passive``,
-    ``sing`` the values, ``ok`` (L,).
-    """
-
-    basis: BandedBasis
-    cp: np.ndarray
-    T: float
-    z: np.ndarray
-    tau: np.ndarray
-    ok: np.ndarray
-    dtau: np.ndarray
-    dpassive: np.ndarray
-    dsing: np.ndarray
-
-
-def _per_state(
-    problem: TrajectoryProblem, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(tau (n, M), passive (n_p, M), singularity (M,), ok (M,)) of joint-first states:
-    the compiled kernel's batched inverse dynamics when the problem has one, else the
-    robot's numpy ``motion``."""
-    kernel = problem.compiled_kernel
-    if kernel is not None:
-        r = kernel.inverse_dynamics(q, qd, qdd)
-        return r["tau"], r["passive"], r["singularity"], r["ok"]
-    with np.errstate(all="ignore"):
-        mo = problem.robot.motion(q, qd, qdd, singularity=True)
-    m = q.shape[1]
-    sing = np.ones(m) if mo.singularity is None else np.asarray(mo.singularity)
-    return mo.tau, mo.passive.reshape(-1, m), sing, np.asarray(mo.ok)
-
-
-def _central(values: np.ndarray, n_states: int, steps: np.ndarray) -> np.ndarray:
-    """Central differences (rows, 3, n, L) from stacked values (rows, L * (1 + 6 n)):
-    column block 1 + 2 (d n + k) is +h_{d,k}, the next -h_{d,k}; 0 where not finite."""
-    rows = values.shape[0]
-    v = values.reshape(rows, 1 + 2 * steps.size, n_states)
-    plus, minus = v[:, 1::2], v[:, 2::2]
-    d = (plus - minus) / (2.0 * steps.ravel()[None, :, None])
-    d = np.where(np.isfinite(d), d, 0.0)
-    n = steps.shape[1]
-    return d.reshape(rows, 3, n, n_states)
-
-
-def _linearise(problem: TrajectoryProblem, x: np.ndarray) -> _Linearised:
-    """The samples of one checked design (1, n_var) on the grid and the constraint points,
-    and the robot's per-state partials there (one batched call of 1 + 6 n states each)."""
-    sampling = problem.sampling
-    basis = sampling.basis(problem.n_grid, True)
-    cp = sampling.control_points(x)
-    T = float(x[0, -1])
-    z = np.stack(states_of(basis, cp, x[:, -1]))[:, :, 0, :]  # (4, n, L)
-    n, L = z.shape[1], z.shape[2]
-    span = np.array([j.upper - j.lower for j in problem.robot.actuated])
-    steps = np.stack([STEP_Q * span, STEP_RATES * span / T, STEP_RATES * span / T**2])
-    # States: the base, then +h and -h for each (derivative order d, joint k).
-    stack = np.repeat(z[:3, :, None, :], 1 + 2 * 3 * n, axis=2)  # (3, n, 1 + 6n, L)
-    for d in range(3):
-        for k in range(n):
-            c = 1 + 2 * (d * n + k)
-            stack[d, k, c] += steps[d, k]
-            stack[d, k, c + 1] -= steps[d, k]
-    flat = stack.reshape(3, n, -1)
-    tau, passive, sing, ok = _per_state(problem, flat[0], flat[1], flat[2])
-    dtau = _central(tau, L, steps)  # (n, 3, n, L)
-    dpassive = _central(passive, L, steps)[:, 0]  # (n_p, n, L)
-    dsing = _central(np.asarray(sing, float)[None], L, steps)[:, 0]  # (1, n, L)
-    ok0 = np.asarray(ok[:L], dtype=bool)
-    return _Linearised(basis, cp, T, z, tau[:, :L], ok0, dtau, dpassive, dsing)
-
-
-# ------------------------------------------------------------------ the chain to x
-
-
-def _variable_index(problem: TrajectoryProblem) -> np.ndarray:
-    """Design-vector index of every control point (n, m), -1 where it is fixed."""
-    rest = problem.rest_to_rest
-    idx = np.full((rest.n_joints, rest.n_ctrl), -1, dtype=np.intp)
-    free = np.arange(rest.n_joints * rest.n_free).reshape(rest.n_joints, rest.n_free)
-    idx[:, rest.free_slice] = free
-    return idx
-
-
-def _chain(
-    partials: np.ndarray,
-    values: np.ndarray,
-    start: np.ndarray,
-    z: np.ndarray | None,
-    T: float,
-    var: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Rows' derivatives with respect to the design vector.
-
-    Parameters
-    ----------
-    partials : ndarray (R, 4, n)
-        dY_R / dz_{d,k} of each row R (d = q .. q_dddot).
-    values, start : ndarray (R, 4, W), (R,)
-        The banded basis at each row's sample.
-    z : ndarray (R, 4, n) or None
-        The states at each row's sample (for d/dT; None: Y does not depend on T).
-
-    Returns
-    -------
-    (cols (R, n, W), vals (R, n, W), dT (R,)): the free control points' columns (-1:
-    fixed) and the derivatives, and the derivative with respect to T.
-    """
-    scale = T ** -np.arange(4.0)
-    vals = np.einsum("rdk,rdw,d->rkw", partials, values, scale, optimize=False)
-    idx = start[:, None] + np.arange(values.shape[-1])  # (R, W)
-    cols = var[:, idx].transpose(1, 0, 2)  # (R, n, W)
-    if z is None:
-        dT = np.zeros(partials.shape[0])
-    else:
-        dT = -np.einsum("rdk,rdk,d->r", partials, z, np.arange(4.0), optimize=False) / T
-    return cols, vals, dT
-
-
-def _sample_rows(lin: _Linearised, samples: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The banded basis values (R, 4, W) and start (R,) at the given sample indices."""
-    return np.moveaxis(lin.basis.values[:, samples], 0, 1), lin.basis.start[samples]
-
-
 # ------------------------------------------------------------------ energy and cost
 
 
-def _energy_partials(problem: TrajectoryProblem, lin: _Linearised, eps: float) -> np.ndarray:
+def _energy_partials(problem: TrajectoryProblem, lin: Linearised, eps: float) -> np.ndarray:
     """d(integrand_s)/dz_{d,k} (N, 4, n) on the quadrature grid (the first N samples)."""
     N = problem.n_grid
     n = lin.z.shape[1]
@@ -256,35 +137,32 @@ def _electrical_partials(problem: TrajectoryProblem, eps: float):
 
 
 def objective_gradient(
-    problem: TrajectoryProblem, x: np.ndarray, smoothing: float = 0.0
+    problem: TrajectoryProblem, x: np.ndarray, smoothing: float = 0.0, compiled: bool = True
 ) -> tuple[float, np.ndarray]:
     """The cost f and its gradient (n_var,) at one design (n_var,), from the structure.
 
     f = w1 E / E0 + w2 T / T0 with E = c(T) sum_s w_s phi_s (composite Simpson, c = T /
-    (N - 1), or 1 / (N - 1) for the mean-power measures).
+    (N - 1), or 1 / (N - 1) for the mean-power measures; the electrical measures add the
+    graded end zones of the drive quadrature). ``compiled``: the chain summed by numba
+    where it is there (False: the numpy reference, for the tests).
     """
     x = problem.check_x(x)[:1]
-    ev = problem.evaluate(x, smoothing=smoothing)
+    ev = evaluated(problem, x, float(smoothing))
     eps = smoothing * problem.power_scale
-    lin = _linearise(problem, x)
+    lin = linearised(problem, x)
     N = problem.n_grid
-    samples = np.arange(N)
-    values, start = _sample_rows(lin, samples)
-    z_rows = np.moveaxis(lin.z[:, :, :N], -1, 0)  # (N, 4, n)
-    cols, vals, dT = _chain(
-        _energy_partials(problem, lin, eps), values, start, z_rows, lin.T, _variable_index(problem)
-    )
+    values, start = lin.basis.values[:, :N], lin.basis.start[:N]
     mean = problem.energy_measure in (
         EnergyMeasure.MEAN_ABSOLUTE_POWER,
         EnergyMeasure.MEAN_ELECTRICAL_POWER,
     )
     c = (1.0 if mean else lin.T) / (N - 1)
     wq = simpson_weights(N) * c
-    grad_e = np.zeros(problem.n_var)
-    keep = cols >= 0
-    np.add.at(grad_e, cols[keep], (vals * wq[:, None, None])[keep])
+    var = variable_index(problem)
+    partials = _energy_partials(problem, lin, eps)
+    grad_e, dT = band_sum(partials, values, start, lin.z[:, :, :N], lin.T, var, wq, compiled)
     energy = float(ev.energy[0])
-    grad_e[-1] = float(wq @ dT) + (0.0 if mean else energy / lin.T)
+    grad_e[-1] = dT + (0.0 if mean else energy / lin.T)
     w1, w2 = problem.weights
     grad = w1 * grad_e / problem.energy_guess
     grad[-1] += w2 / problem.time_guess
@@ -294,7 +172,7 @@ def objective_gradient(
 # ------------------------------------------------------------------ constraints
 
 
-def _state_partials(problem: TrajectoryProblem, lin: _Linearised, c: Constraint) -> np.ndarray:
+def _state_partials(problem: TrajectoryProblem, lin: Linearised, c: Constraint) -> np.ndarray:
     """d value / d z_{d,k} of a per-state constraint's quantity, (comp, L, 4, n)."""
     n, L = lin.z.shape[1], lin.z.shape[2]
     rows = c.bound.size
@@ -333,11 +211,11 @@ def _state_partials(problem: TrajectoryProblem, lin: _Linearised, c: Constraint)
 
 
 def _path_partials(
-    problem: TrajectoryProblem, lin: _Linearised, distance, u: np.ndarray
+    problem: TrajectoryProblem, lin: Linearised, distance, u: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """d distance(platform(q(u))) / d q_k at normalised times u (R,) by central
     differences in q (2 n platform poses per point): (partials (R, 4, n), basis values
-    (R, 4, W), start (R,)). The path quantities do not depend on T (q(u) does not)."""
+    (4, R, W), start (R,)). The path quantities do not depend on T (q(u) does not)."""
     basis = banded_basis(problem.n_ctrl, np.clip(u, 0.0, 1.0), 3)
     q = states_of(basis, lin.cp, np.array([lin.T]))[0][:, 0, :]  # (n, R)
     n, R = q.shape
@@ -353,11 +231,11 @@ def _path_partials(
     grad = (dist[0::2] - dist[1::2]) / (2.0 * h[:, None])  # (n, R)
     out = np.zeros((R, 4, n))
     out[:, 0] = np.where(np.isfinite(grad), grad, 0.0).T
-    return out, np.moveaxis(basis.values, 0, 1), basis.start
+    return out, basis.values, basis.start
 
 
 def _path_rows(
-    problem: TrajectoryProblem, lin: _Linearised, c: Constraint, d: dict[str, np.ndarray]
+    problem: TrajectoryProblem, lin: Linearised, c: Constraint, d: dict[str, np.ndarray]
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(samples (R,), partials (R, 4, n), values (R, 4, W), start (R,)) of a keep-out or
     via constraint: the derivative where each value is attained (the sample, or the
@@ -383,24 +261,27 @@ def _path_rows(
 
 
 def constraint_jacobian(
-    problem: TrajectoryProblem, x: np.ndarray, smoothing: float = 0.0
+    problem: TrajectoryProblem, x: np.ndarray, smoothing: float = 0.0, compiled: bool = True
 ) -> tuple[np.ndarray, sp.csr_matrix]:
     """The per-sample constraints g (n_g,) of one design (n_var,) and their Jacobian
     (n_g, n_var) as a CSR matrix: a row of sample s has the 5 control points of its span
-    per joint (those that are free) and T."""
+    per joint (those that are free) and T. ``compiled``: assembled by numba where it is
+    there (False: the numpy reference, for the tests)."""
     del smoothing  # g does not depend on the energy's smoothing
     x = problem.check_x(x)[:1]
-    ev = problem.evaluate(x, sample_constraints=True)
-    g = np.asarray(ev.g)[0]
-    lin = _linearise(problem, x)
-    var = _variable_index(problem)
+    g = np.asarray(evaluated(problem, x, None).g)[0]
+    lin = linearised(problem, x)
+    var = variable_index(problem)
     L = lin.z.shape[2]
     path_d: dict[str, np.ndarray] = {}
     if problem.path is not None:
         from .dynamics import dynamics
 
         path_d = dynamics(problem, x, problem.n_grid, singularity=False)
-    rows_all, cols_all, vals_all = [], [], []
+    # The per-state rows of every constraint in one block (one call of the chain), the
+    # path constraints' rows (their own basis) one block each; then placed by row.
+    state: dict[str, list[np.ndarray]] = {"rows": [], "part": [], "factor": []}
+    blocks = []
     offset = 0
     for c in problem.constraints:
         if not c.gradient:
@@ -408,43 +289,67 @@ def constraint_jacobian(
         sign = 1.0 if c.upper else -1.0
         if c.key.startswith(("keep_out", "via")):
             samples, partials, values, start = _path_rows(problem, lin, c, path_d)
-            z_rows = None
             rows = offset + (np.arange(samples.size) if c.over == "every" else np.zeros(1, int))
-            value = path_d[c.key][0, 0, samples]
             ok = lin.ok[samples] if c.needs_assembly else np.ones(samples.size, bool)
-            ok = ok & np.isfinite(value)
-            partials = partials[None]
-            n_rows = c.bound.size * (L if c.over == "every" else 1)
-        else:
-            samples = np.arange(L)
-            values, start = _sample_rows(lin, samples)
-            z_rows = np.moveaxis(lin.z, -1, 0)
-            partials = _state_partials(problem, lin, c)  # (comp, L, 4, n)
-            ok = lin.ok if c.needs_assembly else np.ones(L, bool)
-            n_rows = c.bound.size * L
-            rows = offset + np.arange(L)
+            ok = ok & np.isfinite(path_d[c.key][0, 0, samples])
+            factor = np.where(ok, sign / c.scale, 0.0)
+            block = band_csr(
+                partials, values, start, None, lin.T, var, factor, np.arange(rows.size), compiled
+            )
+            blocks.append((rows, block))
+            offset += c.bound.size * (L if c.over == "every" else 1)
+            continue
+        partials = _state_partials(problem, lin, c)  # (comp, L, 4, n)
+        ok = lin.ok if c.needs_assembly else np.ones(L, bool)
         for r in range(partials.shape[0]):
-            part = partials[r]
+            factor = np.where(ok, sign / c.scale, 0.0)
             if c.absolute:  # d|v| = sign(v) dv (almost everywhere)
-                v = _raw_values(problem, lin, c, r)
-                part = part * np.sign(v)[:, None, None]
-            part = np.where(ok[:, None, None], part * (sign / c.scale), 0.0)
-            cols, vals, dT = _chain(part, values, start, z_rows, lin.T, var)
-            row = np.broadcast_to((rows + r * L)[:, None, None], cols.shape)
-            keep = (cols >= 0) & (vals != 0.0)
-            rows_all += [row[keep], rows + r * L]
-            cols_all += [cols[keep], np.full(rows.size, problem.n_var - 1)]
-            vals_all += [vals[keep], dT]
-        offset += n_rows
-    jac = sp.csr_matrix(
-        (np.concatenate(vals_all), (np.concatenate(rows_all), np.concatenate(cols_all))),
-        shape=(g.size, problem.n_var),
-    )
-    jac.eliminate_zeros()
-    return g, jac
+                factor = factor * np.sign(_raw_values(problem, lin, c, r))
+            state["rows"].append(offset + r * L + np.arange(L))
+            state["factor"].append(factor)
+        state["part"].append(partials.reshape(-1, *partials.shape[2:]))
+        offset += c.bound.size * L
+    if state["rows"]:
+        rows = np.concatenate(state["rows"])
+        sample = np.tile(np.arange(L), rows.size // L)
+        block = band_csr(
+            np.concatenate(state["part"]),
+            *sample_rows(lin, None),
+            lin.z,
+            lin.T,
+            var,
+            np.concatenate(state["factor"]),
+            sample,
+            compiled,
+        )
+        blocks.append((rows, block))
+    return g, _place(blocks, g.size, problem.n_var)
 
 
-def _raw_values(problem: TrajectoryProblem, lin: _Linearised, c: Constraint, r: int) -> np.ndarray:
+def _place(
+    blocks: list[tuple[np.ndarray, tuple[np.ndarray, np.ndarray, np.ndarray]]],
+    n_rows: int,
+    n_cols: int,
+) -> sp.csr_matrix:
+    """One CSR matrix (n_rows, n_cols) from CSR blocks of given (ascending) rows."""
+    if len(blocks) == 1 and blocks[0][0].size == n_rows:  # every row, in order
+        indptr, indices, data = blocks[0][1]
+        return sp.csr_matrix((data, indices, indptr), shape=(n_rows, n_cols))
+    counts = np.zeros(n_rows, dtype=np.int64)
+    for rows, (indptr, _, _) in blocks:
+        counts[rows] = np.diff(indptr)
+    indptr = np.concatenate([[0], np.cumsum(counts)])
+    indices = np.empty(indptr[-1], dtype=np.int64)
+    data = np.empty(indptr[-1])
+    for rows, (bptr, bind, bdat) in blocks:
+        # entry j of the block's row i goes to indptr[rows[i]] + j - bptr[i]
+        at = np.repeat(indptr[rows] - bptr[:-1], np.diff(bptr)) + np.arange(bptr[-1])
+        indices[at] = bind
+        data[at] = bdat
+    return sp.csr_matrix((data, indices, indptr), shape=(n_rows, n_cols))
+
+
+def _raw_values(problem: TrajectoryProblem, lin: Linearised, c: Constraint, r: int) -> np.ndarray:
     """Component r of an absolute constraint's signed quantity (L,) (rates, motor)."""
     d_of = {"q_dot": 1, "q_ddot": 2, "q_dddot": 3}
     if c.key in d_of:
