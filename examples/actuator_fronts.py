@@ -33,7 +33,7 @@ import numpy as np
 import parapath as pp
 from parapath.actuators import Regeneration
 from parapath.config import load_config, problem_from_config
-from parapath.optimizers.pareto import non_dominated
+from parapath.optimizers import non_dominated
 from parapath.problem import EnergyMeasure, TrajectoryProblem, return_problem
 
 EXAMPLES = Path(__file__).resolve().parent

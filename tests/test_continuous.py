@@ -204,7 +204,9 @@ def test_torque_limits_example_holds_jerk_at_1khz():
     cfg = tomllib.loads((EXAMPLES / "torque_limits.toml").read_text())
     cfg["trajectory"] = {"n_ctrl": 20}
     prob = problem_from_config(cfg)[0]
-    r = pp.minimize(prob, "slsqp", seed=0, budget=2000)
+    # Unbudgeted, this solve is feasible after 2632 evaluations (exact derivatives, measured
+    # 2026-12-21); 2000 ended 2.5e-6 outside the torque limit.
+    r = pp.minimize(prob, "slsqp", seed=0, budget=4000)
     assert r.feasible
     s = r.trajectory.sample(int(1000 * r.time) + 1)
     jerk_max = prob.limits.jerk_max
@@ -235,7 +237,8 @@ def test_every_method_is_dense_checked(method, options):
 
 def test_budget_too_small_for_the_refinement_is_reported():
     prob = problem_from_config(min_time_config(8))[0]
-    r = pp.minimize(prob, "hybrid", seed=0, budget=400)  # the run alone needs ~850
+    # The run alone needs 152 evaluations with the exact derivatives (~850 before them).
+    r = pp.minimize(prob, "hybrid", seed=0, budget=100)
     assert not r.dense_check.passed
     assert not r.feasible
     assert "dense check failed: torque" in r.message

@@ -24,6 +24,7 @@ import parapath.studies.delta.report as report_mod
 from parapath.cli import main
 from parapath.config import load_config
 from parapath.core.errors import ParapathInputError
+from parapath.optimizers.base import FEASIBILITY_TOL
 from parapath.problem import DENSE_RTOL, box_signed_distance
 from parapath.reporting.browser_check import check_media
 from parapath.reporting.folders import MANIFEST_NAME
@@ -159,7 +160,10 @@ def test_cycles_csv_equals_the_result_files(out_dir, cycles):
         # Every case feasible: dense check passed and no violation on the samples.
         assert r["feasible"] == "True"
         for m in MOVES:
-            assert res[m]["feasible"] is True and res[m]["constraint_violation"] == 0.0
+            # Feasible within the optimisers' tolerance (FEASIBILITY_TOL = 1e-9 of the
+            # scaled limits): a local solve converged onto an active limit ends within it.
+            assert res[m]["feasible"] is True
+            assert res[m]["constraint_violation"] <= FEASIBILITY_TOL
         # The closest approach to the box is at least the margin (dense-check tolerance).
         assert float(r["clearance_mm"]) >= 5.0 * (1.0 - DENSE_RTOL)
 

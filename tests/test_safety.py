@@ -565,4 +565,7 @@ def test_result_json_has_no_nan_strings(capsys, tmp_path):
     assert '"nan"' not in text and "NaN" not in text
     data = json.loads(text, parse_constant=lambda c: pytest.fail(f"non-standard JSON {c}"))
     assert data["run"]["history"]["mean_f"][-1] is None
-    assert data["run"]["history"]["mean_f"][:-1] == mean_f[:-1].tolist()
+    # Every other value round-trips; NaN ones (records with no feasible design: this budget
+    # may find none) are null too.
+    expected = [None if np.isnan(v) else v for v in mean_f[:-1].tolist()]
+    assert data["run"]["history"]["mean_f"][:-1] == expected

@@ -7,7 +7,7 @@ Problem, algorithm and result are kept apart behind one front, :func:`minimize`
 from .api import METHODS, Method, minimize
 from .base import History, OptimizationProblem, Progress, Result, package_versions
 from .gaot import GaotSettings, gaot_minimize
-from .pareto import ParetoResult, non_dominated, pareto
+from .pareto_front import ParetoResult, non_dominated, pareto
 
 __all__ = [
     "METHODS",

@@ -1,4 +1,4 @@
-"""One front for every optimizer: :func:`minimize` (the E-T front is in ``pareto.py``)."""
+"""One front for every optimizer: :func:`minimize` (the E-T front is in ``pareto_front.py``)."""
 
 from __future__ import annotations
 

@@ -19,7 +19,7 @@ from ..core.errors import ParapathInputError
 from ..optimizers import Result, minimize
 from ..optimizers.api import METHODS, Method
 from ..optimizers.base import package_versions
-from ..optimizers.pareto import PARETO_METHODS
+from ..optimizers.pareto_front import PARETO_METHODS
 from ..problem import TrajectoryProblem
 
 if TYPE_CHECKING:
