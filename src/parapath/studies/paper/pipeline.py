@@ -171,7 +171,7 @@ def table2_markdown(rows: list[dict[str, Any]]) -> str:
         "  hardly depends on T, so every weighting drives T to its lower bound: a different",
         "  answer from the paper's, and a finding rather than a bug.",
         "- With mean power, E ~ e (T0/T) E0 and the optimum is T* = T0 sqrt(w1 e / w2),",
-        "  clipped to [1, 3] s. For (0.5, 0.5) the model's optimum sits at 1.964 s rather",
+        "  clipped to [1, 3] s. For (0.5, 0.5) the model's optimum sits at 1.962 s rather",
         "  than 2.0 s: the optimiser lowers the shape factor e to about 0.978, and at the",
         "  optimal shape e grows slightly with T (the inertial share), which gives",
         "  T* = T0 sqrt(w1 (e - T e') / w2) (docs/problem.md, section 12).",
