@@ -20,7 +20,7 @@ dynamics; it is exact for the states' polynomial part and resolves any t_s down 
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from functools import lru_cache
 
 import numpy as np
@@ -113,6 +113,16 @@ def zone_indices(n_samples: int) -> np.ndarray:
     return np.concatenate([np.arange(k + 1), np.arange(n_samples - 1, n_samples - k - 2, -1)])
 
 
+def _zone_states(
+    tau: np.ndarray, q_dot: np.ndarray, q_ddot: np.ndarray, k: int, lag: np.ndarray
+) -> Iterator[tuple[slice, list[np.ndarray], list[np.ndarray]]]:
+    """Each end zone's slice of the zone samples, its states there and at the fine nodes
+    (interpolated by ``lag`` of :func:`zone_rule`)."""
+    for part in (slice(0, k + 1), slice(k + 1, 2 * k + 2)):
+        st = [a[..., part] for a in (tau, q_dot, q_ddot)]
+        yield part, st, [np.einsum("mj,npj->npm", lag, a, optimize=False) for a in st]
+
+
 def zone_correction(
     integrand: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
     tau: np.ndarray,
@@ -145,9 +155,7 @@ def zone_correction(
         return np.zeros(np.shape(integrand(tau, q_dot, q_ddot))[:-1])
     _, w, lag = zone_rule(k)
     out = 0.0
-    for part in (slice(0, k + 1), slice(k + 1, 2 * k + 2)):
-        st = [a[..., part] for a in (tau, q_dot, q_ddot)]
-        fine = [np.einsum("mj,npj->npm", lag, a, optimize=False) for a in st]
+    for _, st, fine in _zone_states(tau, q_dot, q_ddot, k, lag):
         out = out + integrand(*fine) @ w - integrand(*st) @ simpson_weights(k + 1)
     return out * h
 
@@ -188,9 +196,7 @@ def zone_correction_partials(
         return out
     _, w, lag = zone_rule(k)
     wl = w[:, None] * lag  # (M, k + 1)
-    for part in (slice(0, k + 1), slice(k + 1, 2 * k + 2)):
-        st = [a[..., part] for a in (tau, q_dot, q_ddot)]
-        fine = [np.einsum("mj,npj->npm", lag, a, optimize=False) for a in st]
+    for part, st, fine in _zone_states(tau, q_dot, q_ddot, k, lag):
         out[..., part] = np.einsum("cnpm,mj->cnpj", partials(*fine), wl, optimize=False)
         out[..., part] -= partials(*st) * simpson_weights(k + 1)
     return out
