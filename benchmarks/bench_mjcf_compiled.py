@@ -13,6 +13,10 @@ figure: the machine is shared):
   load included), ``PARAPATH_KERNEL=numpy`` (the reference) then the default (compiled);
   and one hybrid solve of the MJCF CaPaMan paper case (mean_absolute_power, (0.8, 0.2),
   min_singularity = 0) in this process, both paths;
+* ``CPU ms per linearisation``: the optimiser's per-state partials of one design of
+  examples/five_bar.toml and stewart.toml (``linearisation.linearise``) by the compiled
+  stencil (``MjcfModel.motion_partials``) and by the stacked 1 + 6 n states through
+  ``motion`` (the path before it, ``compiled=False``), best of the repeats, one thread;
 * ``CPU us per state``: the compiled CaPaMan on one numba thread by the process's CPU time
   (``time.process_time``, best of the repeats: less sensitive to the load than wall time),
   without and with the singularity measure. ``--before SRC`` measures the same in a
@@ -94,6 +98,34 @@ def _cpu_per_state(mj: MjcfModel, q, qd, qdd, repeat: int) -> dict:
     return out
 
 
+def _linearisation_cpu(repeat: int) -> list[dict]:
+    """CPU ms per linearisation of the guess design (perturbed by N(0, 0.01)), stencil
+    against stacked, one numba thread (see the module)."""
+    from parapath.config import load_config
+    from parapath.problem.linearisation import linearise
+
+    saved = numba.get_num_threads()
+    numba.set_num_threads(1)
+    rows = []
+    for cfg in ("examples/five_bar.toml", "examples/stewart.toml"):
+        p = load_config(cfg)[0]
+        x = p.x_guess[None, :].copy()
+        x[:, :-1] += np.random.default_rng(0).normal(0.0, 0.01, x.shape[1] - 1)
+        x = np.clip(x, p.lower, p.upper)
+        row: dict = {"case": cfg}
+        for label, compiled in (("stencil", True), ("stacked", False)):
+            linearise(p, x, compiled=compiled)
+            best = np.inf
+            for _ in range(repeat):
+                t0 = time.process_time()
+                linearise(p, x, compiled=compiled)
+                best = min(best, time.process_time() - t0)
+            row[f"{label}_ms"] = 1e3 * best
+        rows.append(row)
+    numba.set_num_threads(saved)
+    return rows
+
+
 def _cpu_before(src: str, args) -> dict:
     """:func:`_cpu_per_state` of another source tree (``PYTHONPATH=src``), in a subprocess."""
     with tempfile.TemporaryDirectory() as tmp:
@@ -148,6 +180,16 @@ def main() -> None:
     mj.motion(q[:, :8], qd[:, :8], qdd[:, :8])  # compile or load the kernels
     cpu = _cpu_per_state(mj, q, qd, qdd, repeat)
     cpu["src"] = str(Path(parapath.__file__).parents[1])
+    cpu["linearisation"] = _linearisation_cpu(max(repeat, 3))
+    lin_tab = Table(title="CPU ms per linearisation (one design, 1 thread)")
+    for col in ("case", "compiled stencil", "stacked states", "ratio"):
+        lin_tab.add_column(col)
+    for r in cpu["linearisation"]:
+        ratio = r["stacked_ms"] / r["stencil_ms"]
+        lin_tab.add_row(
+            r["case"], f"{r['stencil_ms']:.1f}", f"{r['stacked_ms']:.1f}", f"{ratio:.2f}x"
+        )
+    console().print(lin_tab)
     if args.cpu_only:
         console().print(_cpu_table(before, cpu))
         write_json(args.json, NAME, args, {"machine": machine(), "cpu": cpu, "before": before})

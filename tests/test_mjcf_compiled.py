@@ -156,3 +156,46 @@ def test_without_numba_the_reference_runs_and_says_so_once(monkeypatch):
     assert len(said) == 1 and "numba is not installed" in str(said[0].message)
     ref = robot.reference_motion(q, qd, qdd)
     np.testing.assert_array_equal(first.tau, ref.tau)
+
+
+def test_stencil_partials_agree_with_the_stacked_differences(robot):
+    """The compiled stencil (``MjcfModel.motion_partials``: the rate steps share the base
+    closure, the position steps are assembled from it) against the reference layout of
+    the optimiser's linearisation, ``linearisation._numpy_partials`` (1 + 6 n independent
+    states per sample through ``motion``), on the check move (21 samples in order): the
+    same efforts, and partials to 1e-7 of each one's peak. Both are the same central
+    differences of closures converged to TOL; they differ by the rounding of the closure
+    over the step (about 1e-16 x the Jacobian's condition / STEP_Q; measured <= 2.4e-8
+    on stewart.xml at a perturbed guess, <= 2e-9 on the others)."""
+    from types import SimpleNamespace
+
+    from parapath.problem.linearisation import STEP_Q, STEP_RATES, _numpy_partials
+
+    q, qd, qdd = (a[:, :21].copy() for a in _states(robot))
+    span = np.array([j.upper - j.lower for j in robot.actuated])
+    steps = np.stack([STEP_Q * span, STEP_RATES * span, STEP_RATES * span])
+    fast = robot.motion_partials(q, qd, qdd, steps)
+    assert fast is not None
+    z = np.stack([q, qd, qdd])
+    ref = _numpy_partials(SimpleNamespace(robot=robot, compiled_kernel=None), z, steps)
+    np.testing.assert_array_equal(fast["ok"], ref["ok"])
+    assert ref["ok"].all()
+    np.testing.assert_array_equal(fast["tau"], ref["tau"])
+    # The singularity measure is exact to about eps / (2 s) (_compiled_eig), so its
+    # differences carry an absolute ~1e-16 / STEP_Q on top (measured 3.3e-9 on 2f85.xml).
+    floor = {"dtau": 0.0, "dpassive": 0.0, "dsing": 1e-8}
+    for key in ("dtau", "dpassive", "dsing"):
+        assert fast[key].shape == ref[key].shape, key
+        peak = float(np.max(np.abs(ref[key]), initial=0.0))  # dpassive: none on some
+        err = float(np.max(np.abs(fast[key] - ref[key]), initial=0.0))
+        assert err <= 1e-7 * peak + floor[key], key
+
+
+def test_stencil_falls_back_to_the_stacked_differences(monkeypatch):
+    """With ``PARAPATH_KERNEL=numpy`` (the MuJoCo reference path) the robot has no
+    compiled stencil: ``motion_partials`` gives None and the linearisation differences
+    ``motion`` (the stacked reference)."""
+    robot = MODELS["five_bar.xml"]()
+    monkeypatch.setenv("PARAPATH_KERNEL", "numpy")
+    q, qd, qdd = (a[:, :5].copy() for a in _states(robot))
+    assert robot.motion_partials(q, qd, qdd, np.full((3, 2), 1e-6)) is None

@@ -131,8 +131,9 @@ def _numpy_partials(problem: TrajectoryProblem, z: np.ndarray, steps: np.ndarray
 def linearise(problem: TrajectoryProblem, x: np.ndarray, compiled: bool = True) -> Linearised:
     """The samples of one checked design (1, n_var) on the grid and the constraint points,
     and the robot's per-state partials there: by the compiled stencil of the robot's state
-    loop where the problem has a compiled kernel (and ``compiled``), else by one batched
-    numpy call of 1 + 6 n states each."""
+    loop where the problem has a compiled kernel (and ``compiled``), else by the robot's
+    own ``motion_partials`` where it has one (MJCF robots on their compiled path), else by
+    one batched numpy call of 1 + 6 n states each (also with ``compiled=False``)."""
     sampling = problem.sampling
     basis = sampling.basis(problem.n_grid, True)
     cp = sampling.control_points(x)
@@ -140,9 +141,13 @@ def linearise(problem: TrajectoryProblem, x: np.ndarray, compiled: bool = True) 
     z = np.stack(states_of(basis, cp, x[:, -1]))[:, :, 0, :]  # (4, n, L)
     steps = _steps(problem, T)
     kernel = problem.compiled_kernel
+    robot_partials = getattr(problem.robot, "motion_partials", None)
+    r = None
     if compiled and kernel is not None and numba_available():
         r = stencil_partials(kernel.drivers, kernel.consts, z, steps)
-    else:
+    elif compiled and robot_partials is not None:
+        r = robot_partials(z[0], z[1], z[2], steps)
+    if r is None:
         r = _numpy_partials(problem, z, steps)
     return Linearised(basis, cp, T, z, r["tau"], r["ok"], r["dtau"], r["dpassive"], r["dsing"])
 

@@ -372,7 +372,17 @@ def singularity(t, jac, w):  # pragma: no cover - compiled
 @jit()
 def state_dynamics(t, qpos, qd, qdd, w, tau):  # pragma: no cover - compiled
     """Velocity and acceleration closure and the actuated efforts tau (n,) at the
-    assembled qpos (kinematics and Jacobian of it in w), actuated rates qd, qdd (n,)."""
+    assembled qpos (kinematics and Jacobian of it in w), actuated rates qd, qdd (n,):
+    :func:`position_dynamics`, then :func:`rate_dynamics`."""
+    position_dynamics(t, w)
+    rate_dynamics(t, qpos, qd, qdd, w, tau)
+
+
+@jit()
+def position_dynamics(t, w):  # pragma: no cover - compiled
+    """What the efforts need of the assembled state alone (kinematics and Jacobian in w):
+    the body inertias, the passive rate map G_p (w.gp) and, without free internal motions,
+    the factor w.chol of the least-squares solve."""
     n, rows = t.adof.shape[0], t.rows
     adof, pdof, jac, col = t.adof, t.pdof, w.jac, w.col
     npd = pdof.shape[0]
@@ -400,10 +410,20 @@ def state_dynamics(t, qpos, qd, qdd, w, tau):  # pragma: no cover - compiled
             for r in range(rows):
                 col[r, a] = -jac[r, adof[a]]
         _lsq_solve(t, w, n)
-    gp, qvel, qacc = w.gp, w.qvel, w.qacc
     for i in range(npd):
         for a in range(n):
-            gp[i, a] = col[i, a]
+            w.gp[i, a] = col[i, a]
+
+
+@jit()
+def rate_dynamics(t, qpos, qd, qdd, w, tau):  # pragma: no cover - compiled
+    """The efforts tau (n,) of the actuated rates qd, qdd (n,) at the assembled qpos once
+    :func:`position_dynamics` has run there (the rate steps of a stencil share it)."""
+    n, rows = t.adof.shape[0], t.rows
+    adof, pdof, jac, col = t.adof, t.pdof, w.jac, w.col
+    npd = pdof.shape[0]
+    internal = t.n_internal > 0
+    gp, qvel, qacc = w.gp, w.qvel, w.qacc
     for a in range(n):
         qvel[adof[a]] = qd[a]
         qacc[adof[a]] = qdd[a]
@@ -450,47 +470,54 @@ def _act_distance(t, qpos, qa):  # pragma: no cover - compiled
     return big
 
 
+@jit(inline=True)
+def next_state(t, qa, prev, before, anchor, flags, qpos, w):  # pragma: no cover - compiled
+    """Assemble qa (n,) into qpos (nq,) as the next state of a chunk: from the last solved
+    state prev (with the predictor from ``before`` when flags[0]), or from the chunk's first
+    solved state ``anchor`` (flags[1]: set) when that is within one continuation step and
+    prev is not (the next trajectory of a P x N batch: the trajectories' common start).
+    Updates prev, before, anchor and flags; False where the closure fails."""
+    start, predict = prev, flags[0]
+    if (
+        flags[1]
+        and _act_distance(t, prev, qa) > MAX_STEP
+        and _act_distance(t, anchor, qa) <= MAX_STEP
+    ):
+        start, predict = anchor, False
+    if not assemble(t, start, before, predict, qa, qpos, w):
+        flags[0] = False
+        return False
+    before[:] = start
+    flags[0] = True
+    prev[:] = qpos
+    if not flags[1]:
+        anchor[:] = qpos
+        flags[1] = True
+    return True
+
+
 @jit(parallel=True, nogil=True)
 def motion_batch(
     t, home, qa, qd, qdd, bounds, want_sing, tau, ok, qpos_out, sing
 ):  # pragma: no cover
     """Closure and efforts of states qa, qd, qdd (M, n) in chunks bounds (c + 1,), each
-    chunk in order from the home assembly (nq,) (a long jump from the chunk's first solved
-    state when that is within one continuation step): tau (M, n), ok (M,), the assembled
-    qpos_out (M, nq) and, with want_sing, the singularity measure sing (M,)."""
+    chunk in order from the home assembly (nq,) (:func:`next_state`): tau (M, n), ok (M,),
+    the assembled qpos_out (M, nq) and, with want_sing, the singularity measure sing (M,)."""
     for ch in prange(bounds.shape[0] - 1):
         w = work(t)
         prev = home.copy()
         before = home.copy()
         qpos = home.copy()
         anchor = home.copy()
-        has_before = False
-        has_anchor = False
+        flags = np.zeros(2, dtype=np.bool_)
         for i in range(bounds[ch], bounds[ch + 1]):
-            # More than one continuation step from the last state but within one of the
-            # chunk's first solved state (the next trajectory of a P x N batch: the
-            # trajectories' common start): start from that one, as from prev otherwise.
-            start, predict = prev, has_before
-            if (
-                has_anchor
-                and _act_distance(t, prev, qa[i]) > MAX_STEP
-                and _act_distance(t, anchor, qa[i]) <= MAX_STEP
-            ):
-                start, predict = anchor, False
-            if assemble(t, start, before, predict, qa[i], qpos, w):
-                before[:] = start
-                has_before = True
-                prev[:] = qpos
-                if not has_anchor:
-                    anchor[:] = qpos
-                    has_anchor = True
+            if next_state(t, qa[i], prev, before, anchor, flags, qpos, w):
                 ok[i] = True
                 qpos_out[i] = qpos
                 state_dynamics(t, qpos, qd[i], qdd[i], w, tau[i])
                 if want_sing:
                     sing[i] = singularity(t, w.jac, w)
             else:
-                has_before = False
                 ok[i] = False
                 tau[i] = np.nan
                 qpos_out[i] = np.nan

@@ -487,6 +487,15 @@ class MjcfModel:
         fast = self.tree_path.motion(q, qd, qdd, singularity)
         return self.reference_motion(q, qd, qdd, singularity=singularity) if fast is None else fast
 
+    def motion_partials(
+        self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, steps: np.ndarray
+    ) -> dict[str, np.ndarray] | None:
+        """The optimiser's per-state partials of joint-first states (n, L) of one
+        trajectory, steps (3, n) of q, q_dot, q_ddot, by the compiled stencil
+        (:mod:`._compiled_stencil`: the rate steps share the base closure); None where the
+        compiled path does not run (the caller then differences :meth:`motion`)."""
+        return self.tree_path.partials(q, qd, qdd, steps)
+
     def reference_motion(
         self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, *, singularity: bool = False
     ) -> RobotMotion:

@@ -223,6 +223,36 @@ class CompiledTree:
         )
         return tau, ok, qpos, sing
 
+    def partials(
+        self, qa: np.ndarray, qd: np.ndarray, qdd: np.ndarray, steps: np.ndarray, singularity: bool
+    ) -> tuple[np.ndarray, ...]:
+        """Efforts and their central-difference partials of the states qa, qd, qdd (L, n)
+        of one trajectory with steps (3, n) (:func:`._compiled_stencil.stencil_batch`):
+        tau (L, n), ok (L,), qpos (L, nq), sing (L,), dtau (L, 3, n, n), dqpos (L, n, nq)
+        and dsing (L, n)."""
+        import numba
+
+        from ._compiled_stencil import stencil_batch
+
+        count, n = qa.shape
+        chunks = max(1, min(numba.get_num_threads(), count // _MIN_CHUNK))
+        bounds = np.linspace(0, count, chunks + 1).astype(np.int64)
+        out = (
+            np.empty((count, n)),
+            np.zeros(count, dtype=bool),
+            np.empty((count, self.nq)),
+            np.zeros(count),
+            np.empty((count, 3, n, n)),
+            np.empty((count, n, self.nq)),
+            np.empty((count, n)),
+        )
+        c = np.ascontiguousarray
+        stencil_batch(
+            self.arrays, self.home, c(qa), c(qd), c(qdd), c(steps, dtype=float), bounds,
+            singularity, *out,
+        )  # fmt: skip
+        return out
+
 
 def compiled_tree(robot: MjcfModel) -> tuple[CompiledTree | None, str]:
     """The compiled path of the robot, or None and why not (numba missing, a model
@@ -272,18 +302,17 @@ class TreePath:
             self._warned = True
             warn_fallback(self._robot, why)
 
-    def motion(
-        self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, singularity: bool
-    ) -> RobotMotion | None:
-        """The compiled :class:`RobotMotion` of joint-first states (n, M), or None (the
-        reference must run)."""
+    def _run(self, name: str, *args: Any) -> tuple[np.ndarray, ...] | None:
+        """``self.tree.<name>(*args)``, or None where the reference must run (no compiled
+        path, ``PARAPATH_KERNEL=numpy``, or a compiled call that failed: then the
+        reference runs from here on, said once)."""
         if self.tree is None:
             self._fallback(self.reason)
             return None
         if not self.active:
             return None
         try:
-            tau, ok, qpos, sing = self.tree.motion(q.T, qd.T, qdd.T, singularity)
+            return getattr(self.tree, name)(*args)
         except Exception as exc:
             self.tree, self.reason = (
                 None,
@@ -291,6 +320,16 @@ class TreePath:
             )
             self._fallback(self.reason)
             return None
+
+    def motion(
+        self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, singularity: bool
+    ) -> RobotMotion | None:
+        """The compiled :class:`RobotMotion` of joint-first states (n, M), or None (the
+        reference must run)."""
+        r = self._run("motion", q.T, qd.T, qdd.T, singularity)
+        if r is None:
+            return None
+        tau, ok, qpos, sing = r
         ok &= np.isfinite(tau).all(axis=1)
         return RobotMotion(
             tau=np.where(ok[:, None], tau, np.nan).T.copy(),
@@ -298,3 +337,23 @@ class TreePath:
             passive=np.where(ok[:, None], qpos[:, self._pqpos], np.nan).T.copy(),
             singularity=np.where(ok, sing, 0.0) if singularity else None,
         )
+
+    def partials(
+        self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, steps: np.ndarray
+    ) -> dict[str, np.ndarray] | None:
+        """The per-state partials of joint-first states (n, L) with steps (3, n) by the
+        compiled stencil, in the layout of :func:`parapath.problem.linearisation.linearise`
+        (tau, ok, dtau (n, 3, n, L), dpassive (n_p, n, L), dsing (1, n, L)), or None where
+        the reference must run (then the caller differences :meth:`motion`)."""
+        r = self._run("partials", q.T, qd.T, qdd.T, steps, True)
+        if r is None:
+            return None
+        tau, ok, _, _, dtau, dqpos, dsing = r
+        ok &= np.isfinite(tau).all(axis=1)
+        return {
+            "tau": np.where(ok[:, None], tau, np.nan).T.copy(),
+            "ok": ok,
+            "dtau": np.ascontiguousarray(np.transpose(dtau, (3, 1, 2, 0))),
+            "dpassive": np.ascontiguousarray(np.transpose(dqpos[:, :, self._pqpos], (2, 1, 0))),
+            "dsing": np.ascontiguousarray(dsing.T[None]),
+        }
