@@ -496,29 +496,42 @@ def next_state(t, qa, prev, before, anchor, flags, qpos, w):  # pragma: no cover
     return True
 
 
+@jit(nogil=True)
+def motion_chunk(
+    t, home, qa, qd, qdd, lo, hi, want_sing, tau, ok, qpos_out, sing
+):  # pragma: no cover - compiled
+    """States lo..hi-1 of :func:`motion_batch`, in order from the home assembly."""
+    w = work(t)
+    prev = home.copy()
+    before = home.copy()
+    qpos = home.copy()
+    anchor = home.copy()
+    flags = np.zeros(2, dtype=np.bool_)
+    for i in range(lo, hi):
+        if next_state(t, qa[i], prev, before, anchor, flags, qpos, w):
+            ok[i] = True
+            qpos_out[i] = qpos
+            state_dynamics(t, qpos, qd[i], qdd[i], w, tau[i])
+            if want_sing:
+                sing[i] = singularity(t, w.jac, w)
+        else:
+            ok[i] = False
+            tau[i] = np.nan
+            qpos_out[i] = np.nan
+            sing[i] = 0.0
+
+
 @jit(parallel=True, nogil=True)
 def motion_batch(
     t, home, qa, qd, qdd, bounds, want_sing, tau, ok, qpos_out, sing
 ):  # pragma: no cover
-    """Closure and efforts of states qa, qd, qdd (M, n) in chunks bounds (c + 1,), each
-    chunk in order from the home assembly (nq,) (:func:`next_state`): tau (M, n), ok (M,),
-    the assembled qpos_out (M, nq) and, with want_sing, the singularity measure sing (M,)."""
+    """Closure and efforts of states qa, qd, qdd (M, n) in chunks bounds (c + 1,), one
+    thread each, each chunk in order from the home assembly (nq,) (:func:`next_state`):
+    tau (M, n), ok (M,), the assembled qpos_out (M, nq) and, with want_sing, the
+    singularity measure sing (M,). One chunk: call :func:`motion_chunk` directly (the
+    parallel region's start-up costs 5-10 ms on a busy 2-core machine, 10x the work of
+    one 101-sample trajectory)."""
     for ch in prange(bounds.shape[0] - 1):
-        w = work(t)
-        prev = home.copy()
-        before = home.copy()
-        qpos = home.copy()
-        anchor = home.copy()
-        flags = np.zeros(2, dtype=np.bool_)
-        for i in range(bounds[ch], bounds[ch + 1]):
-            if next_state(t, qa[i], prev, before, anchor, flags, qpos, w):
-                ok[i] = True
-                qpos_out[i] = qpos
-                state_dynamics(t, qpos, qd[i], qdd[i], w, tau[i])
-                if want_sing:
-                    sing[i] = singularity(t, w.jac, w)
-            else:
-                ok[i] = False
-                tau[i] = np.nan
-                qpos_out[i] = np.nan
-                sing[i] = 0.0
+        motion_chunk(
+            t, home, qa, qd, qdd, bounds[ch], bounds[ch + 1], want_sing, tau, ok, qpos_out, sing
+        )

@@ -95,42 +95,54 @@ def _position_partials(
         dsing_i[k] = _diff(s_p, singularity(t, w.jac, w), h) if want_sing else 0.0
 
 
+@jit(nogil=True)
+def stencil_chunk(
+    t, home, qa, qd, qdd, steps, lo, hi, want_sing, tau, ok, qpos_out, sing, dtau, dqpos, dsing
+):  # pragma: no cover - compiled
+    """Samples lo..hi-1 of :func:`stencil_batch`, in order from the home assembly."""
+    n = qa.shape[1]
+    w, wp = work(t), work(t)
+    prev = home.copy()
+    before = home.copy()
+    qpos = home.copy()
+    anchor = home.copy()
+    qpos_p = home.copy()
+    flags = np.zeros(2, dtype=np.bool_)
+    buf = np.empty((2, n))
+    for i in range(lo, hi):
+        dtau[i] = 0.0
+        dqpos[i] = 0.0
+        dsing[i] = 0.0
+        sing[i] = 0.0
+        if not next_state(t, qa[i], prev, before, anchor, flags, qpos, w):
+            ok[i] = False
+            tau[i] = np.nan
+            qpos_out[i] = np.nan
+            continue
+        ok[i] = True
+        qpos_out[i] = qpos
+        state_dynamics(t, qpos, qd[i], qdd[i], w, tau[i])
+        if want_sing:
+            sing[i] = singularity(t, w.jac, w)
+        _rate_partials(t, qpos, qd[i], qdd[i], steps, w, buf, dtau[i])
+        _position_partials(
+            t, qpos, qa[i], qd[i], qdd[i], steps, want_sing, wp, qpos_p, buf,
+            dtau[i], dqpos[i], dsing[i],
+        )  # fmt: skip
+
+
 @jit(parallel=True, nogil=True)
 def stencil_batch(
     t, home, qa, qd, qdd, steps, bounds, want_sing, tau, ok, qpos_out, sing, dtau, dqpos, dsing
 ):  # pragma: no cover - compiled
     """Efforts and central-difference partials of the states qa, qd, qdd (L, n) of one
-    trajectory, in chunks bounds (c + 1,) from the home assembly (nq,); steps (3, n): the
-    step of q_k, q_dot_k, q_ddot_k. Out: tau (L, n), ok (L,), qpos_out (L, nq), sing (L,)
+    trajectory, in chunks bounds (c + 1,) (one thread each; one chunk: call
+    :func:`stencil_chunk` directly) from the home assembly (nq,); steps (3, n): the step
+    of q_k, q_dot_k, q_ddot_k. Out: tau (L, n), ok (L,), qpos_out (L, nq), sing (L,)
     (zeros unless want_sing), dtau (L, 3, n, n) [sample, order, joint moved, effort],
     dqpos (L, n, nq) and dsing (L, n): d / d q_k. Partials are 0 where the base fails."""
-    n = qa.shape[1]
     for ch in prange(bounds.shape[0] - 1):
-        w, wp = work(t), work(t)
-        prev = home.copy()
-        before = home.copy()
-        qpos = home.copy()
-        anchor = home.copy()
-        qpos_p = home.copy()
-        flags = np.zeros(2, dtype=np.bool_)
-        buf = np.empty((2, n))
-        for i in range(bounds[ch], bounds[ch + 1]):
-            dtau[i] = 0.0
-            dqpos[i] = 0.0
-            dsing[i] = 0.0
-            sing[i] = 0.0
-            if not next_state(t, qa[i], prev, before, anchor, flags, qpos, w):
-                ok[i] = False
-                tau[i] = np.nan
-                qpos_out[i] = np.nan
-                continue
-            ok[i] = True
-            qpos_out[i] = qpos
-            state_dynamics(t, qpos, qd[i], qdd[i], w, tau[i])
-            if want_sing:
-                sing[i] = singularity(t, w.jac, w)
-            _rate_partials(t, qpos, qd[i], qdd[i], steps, w, buf, dtau[i])
-            _position_partials(
-                t, qpos, qa[i], qd[i], qdd[i], steps, want_sing, wp, qpos_p, buf,
-                dtau[i], dqpos[i], dsing[i],
-            )  # fmt: skip
+        stencil_chunk(
+            t, home, qa, qd, qdd, steps, bounds[ch], bounds[ch + 1], want_sing,
+            tau, ok, qpos_out, sing, dtau, dqpos, dsing,
+        )  # fmt: skip

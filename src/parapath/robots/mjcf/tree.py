@@ -193,6 +193,15 @@ def _arrays(robot: MjcfModel) -> TreeArrays:
     )
 
 
+def _bounds(count: int) -> np.ndarray:
+    """Chunk bounds (c + 1,) of count states: one chunk per numba thread, at least
+    _MIN_CHUNK states each (one chunk runs without the parallel region)."""
+    import numba
+
+    chunks = max(1, min(numba.get_num_threads(), count // _MIN_CHUNK))
+    return np.linspace(0, count, chunks + 1).astype(np.int64)
+
+
 class CompiledTree:
     """The compiled closure and inverse dynamics of one MJCF robot (see the module)."""
 
@@ -206,21 +215,20 @@ class CompiledTree:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Efforts tau (M, n), assembled flags ok (M,), qpos (M, nq) and the singularity
         measure (M,) (zeros unless asked) of the states qa, qd, qdd (M, n)."""
-        import numba
-
-        from ._compiled_dynamics import motion_batch
+        from ._compiled_dynamics import motion_batch, motion_chunk
 
         count, n = qa.shape
-        chunks = max(1, min(numba.get_num_threads(), count // _MIN_CHUNK))
-        bounds = np.linspace(0, count, chunks + 1).astype(np.int64)
+        bounds = _bounds(count)
         tau = np.empty((count, n))
         ok = np.zeros(count, dtype=bool)
         qpos = np.empty((count, self.nq))
         sing = np.zeros(count)
         c = np.ascontiguousarray
-        motion_batch(
-            self.arrays, self.home, c(qa), c(qd), c(qdd), bounds, singularity, tau, ok, qpos, sing
-        )
+        args = (self.arrays, self.home, c(qa), c(qd), c(qdd))
+        if bounds.size > 2:
+            motion_batch(*args, bounds, singularity, tau, ok, qpos, sing)
+        else:
+            motion_chunk(*args, 0, count, singularity, tau, ok, qpos, sing)
         return tau, ok, qpos, sing
 
     def partials(
@@ -230,13 +238,10 @@ class CompiledTree:
         of one trajectory with steps (3, n) (:func:`._compiled_stencil.stencil_batch`):
         tau (L, n), ok (L,), qpos (L, nq), sing (L,), dtau (L, 3, n, n), dqpos (L, n, nq)
         and dsing (L, n)."""
-        import numba
-
-        from ._compiled_stencil import stencil_batch
+        from ._compiled_stencil import stencil_batch, stencil_chunk
 
         count, n = qa.shape
-        chunks = max(1, min(numba.get_num_threads(), count // _MIN_CHUNK))
-        bounds = np.linspace(0, count, chunks + 1).astype(np.int64)
+        bounds = _bounds(count)
         out = (
             np.empty((count, n)),
             np.zeros(count, dtype=bool),
@@ -247,10 +252,11 @@ class CompiledTree:
             np.empty((count, n)),
         )
         c = np.ascontiguousarray
-        stencil_batch(
-            self.arrays, self.home, c(qa), c(qd), c(qdd), c(steps, dtype=float), bounds,
-            singularity, *out,
-        )  # fmt: skip
+        args = (self.arrays, self.home, c(qa), c(qd), c(qdd), c(steps, dtype=float))
+        if bounds.size > 2:
+            stencil_batch(*args, bounds, singularity, *out)
+        else:
+            stencil_chunk(*args, 0, count, singularity, *out)
         return out
 
 
