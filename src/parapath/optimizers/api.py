@@ -391,7 +391,6 @@ def _local(
                 "a polish run): the noise floor of the derivatives"
             )
             break
-    message = _stop_message(counter, message, kkt, stop_reason)
     exact = counter.exact_derivatives()
     settings["local"] = {
         "method": "SLSQP",
@@ -405,7 +404,10 @@ def _local(
         "kkt_tolerance": KKT_TOL,
         "extra_iterations": extra,
     }
-    return _choose_end(counter, x0, x, message, kkt, last_smoothing)
+    x, kkt, note = _choose_end(counter, x0, x, kkt, last_smoothing)
+    # The message states the optimality of the point returned: one figure, computed once.
+    message = _stop_message(counter, message, kkt, stop_reason)
+    return x, f"{message}; {note}" if note else message, kkt
 
 
 def _slsqp_stage(counter: EvaluationCounter, x: np.ndarray, rel: float, st: LocalSettings):
@@ -445,11 +447,11 @@ def _choose_end(
     counter: EvaluationCounter,
     x0: np.ndarray,
     x: np.ndarray,
-    message: str,
     kkt: float | None,
     last_smoothing: float,
-) -> tuple[np.ndarray, str, float | None]:
-    """The end point unless the start or the best exactly evaluated design beats it.
+) -> tuple[np.ndarray, float | None, str]:
+    """The end point unless the start or the best exactly evaluated design beats it:
+    (design, its first-order optimality, a note for the message, "" for the end point).
 
     Compared by an exact, feasibility-first evaluation (feasible within FEASIBILITY_TOL: an
     optimum on an active constraint violates it by round-off). The end point is kept unless
@@ -464,7 +466,7 @@ def _choose_end(
         ev.f[0]
     ) <= float(ev.f[i]) + END_MARGIN * abs(float(ev.f[i]))
     if keep_end or np.array_equal(cands[i], x):
-        return x, message, kkt
+        return x, kkt, ""
     counter.smoothing = last_smoothing
     try:
         kkt = kkt_residual(counter, cands[i])
@@ -472,8 +474,7 @@ def _choose_end(
         kkt = None
     finally:
         counter.smoothing = 0.0
-    note = "a design met on the way is better than the end point and is returned"
-    return cands[i], f"{message}; {note}", kkt
+    return cands[i], kkt, "a design met on the way is better than the end point and is returned"
 
 
 def _supports_smoothing(problem: Any) -> bool:

@@ -83,44 +83,72 @@ class _Model:
         self._val: tuple[float, np.ndarray] | None = None
         self._dkey: bytes | None = None
         self._der: tuple[np.ndarray, np.ndarray] | None = None
+        self._dval: tuple[float, np.ndarray] | None = None
         self.last_x: np.ndarray | None = None
+        #: The last iterate SLSQP accepted and its cost: the last point where it asked
+        #: for the gradient (it asks only there; the point its callback sees is the first
+        #: trial of the next line search, measured on scipy 1.17).
+        self.accepted_x: np.ndarray | None = None
+        self.accepted_f = np.inf
 
     def values(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         self.last_x = np.array(x, dtype=float)
         key = x.tobytes()
         if key != self._key:
-            if self.eager or self.exact:
-                # SLSQP nearly always asks for the gradient where it asked for the value:
-                # one batched stencil is cheaper than a single row followed by the stencil.
+            if key == self._dkey:
+                self._key, self._val = key, self._dval
+            elif self.eager and not self.exact:
+                # A batched stencil costs little more than a single row, and SLSQP asks
+                # for the gradient at most points it asks the value at.
                 self.derivatives(x)
             else:
+                # Exact derivatives cost a linearisation (several evaluations): only at
+                # the points SLSQP accepts, not at the rejected line-search trials.
                 ev = self.counter.evaluate(x[None, :], sample_constraints=True)
                 self._key, self._val = key, (float(ev.f[0]), np.asarray(ev.g)[0])
         return self._val  # type: ignore[return-value]
+
+    def accept(self, x: np.ndarray) -> np.ndarray:
+        """The gradient of f at x, SLSQP's new iterate (recorded as :attr:`accepted_x`)."""
+        grad = self.derivatives(x)[0]
+        self.accepted_x = np.array(x, dtype=float)
+        self.accepted_f = self.values(x)[0]
+        return grad
 
     def derivatives(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         key = x.tobytes()
         if key != self._dkey:
             if self.exact:
                 f0, grad, g0, jac = self.counter.derivatives(x)
-                self._dkey, self._der = key, (grad, jac)
-                self._key, self._val = key, (f0, g0)
-                return self._der
-            n = x.size
-            steps = self.h * np.eye(n)
-            parts = [x[None, :], x + steps] + ([x - steps] if self.central else [])
-            ev = self.counter.evaluate(np.vstack(parts), sample_constraints=True)
-            g = np.asarray(ev.g)
-            f = np.asarray(ev.f)
-            if self.central:
-                grad = (f[1 : n + 1] - f[n + 1 :]) / (2.0 * self.h)
-                jac = ((g[1 : n + 1] - g[n + 1 :]) / (2.0 * self.h)).T  # (n_g, n)
             else:
-                grad = (f[1:] - f[0]) / self.h
-                jac = ((g[1:] - g[0]) / self.h).T
-            self._dkey, self._der = key, (grad, jac)
-            self._key, self._val = key, (float(f[0]), g[0])
+                n = x.size
+                steps = self.h * np.eye(n)
+                parts = [x[None, :], x + steps] + ([x - steps] if self.central else [])
+                ev = self.counter.evaluate(np.vstack(parts), sample_constraints=True)
+                g = np.asarray(ev.g)
+                f = np.asarray(ev.f)
+                if self.central:
+                    grad = (f[1 : n + 1] - f[n + 1 :]) / (2.0 * self.h)
+                    jac = ((g[1 : n + 1] - g[n + 1 :]) / (2.0 * self.h)).T  # (n_g, n)
+                else:
+                    grad = (f[1:] - f[0]) / self.h
+                    jac = ((g[1:] - g[0]) / self.h).T
+                f0, g0 = float(f[0]), g[0]
+            self._dkey, self._der, self._dval = key, (grad, jac), (f0, g0)
+            self._key, self._val = key, (f0, g0)
         return self._der  # type: ignore[return-value]
+
+    def optimality(self, x: np.ndarray, settings: LocalSettings) -> float | None:
+        """First-order optimality at x (:func:`first_order_optimality`), from the
+        derivatives held for x if they are exact or central, else by :func:`kkt_residual`
+        (central differences, or None when the budget cannot pay for them)."""
+        if not (x.tobytes() == self._dkey and (self.exact or self.central)):
+            return kkt_residual(self.counter, x, settings)
+        problem = self.counter.problem
+        grad, jac = self.derivatives(x)
+        _, g = self.values(x)
+        lower, upper = np.asarray(problem.lower), np.asarray(problem.upper)
+        return first_order_optimality(grad, g, jac, x, lower, upper, settings.active_tol)
 
 
 def first_order_optimality(
@@ -177,8 +205,9 @@ def slsqp_refine(
     """Refine ``x0`` by SLSQP with per-sample constraints and batched FD gradients.
 
     The evaluations go through ``counter`` (budget, history, best-so-far). Returns SLSQP's
-    final iterate (or the last point evaluated, on budget exhaustion or a stop request);
-    the caller compares it with the start by an exact evaluation.
+    final iterate, or on budget exhaustion, a stall or a stop request the last iterate it
+    accepted (never a rejected line-search trial); the caller compares it with the start
+    by an exact evaluation. The first-order optimality is that of the point returned.
     """
     st = settings or LocalSettings()
     problem = counter.problem
@@ -191,7 +220,9 @@ def slsqp_refine(
     def cb(xk: np.ndarray) -> None:
         nonlocal n_iter
         n_iter += 1
-        f_hist.append(model.values(np.asarray(xk, dtype=float))[0])
+        # xk is the first trial point of the line search that follows: the iterate is the
+        # point SLSQP last asked the gradient at.
+        f_hist.append(model.accepted_f)
         # The history, the progress display and the best-so-far (returned on Ctrl-C) stay
         # in exact terms: smoothed evaluations carry the exact cost (Evaluation.f_exact).
         counter.record()
@@ -205,12 +236,12 @@ def slsqp_refine(
 
     message = ""
     success = False
-    x_end = x0
+    x_end: np.ndarray | None = None
     try:
         res = minimize(
             lambda x: model.values(x)[0],
             x0,
-            jac=lambda x: model.derivatives(x)[0],
+            jac=model.accept,
             method="SLSQP",
             bounds=Bounds(lower, upper),
             constraints=[
@@ -235,9 +266,9 @@ def slsqp_refine(
             f"stalled: f decreased by at most {st.stall_rtol:g} (relative) in "
             f"{st.stall_window} iterations"
         )
-    if x_end is x0 and model.last_x is not None:
-        x_end = model.last_x
-    return LocalOutcome(x_end, n_iter, success, message, kkt_residual(counter, x_end, st))
+    if x_end is None:
+        x_end = x0 if model.accepted_x is None else np.clip(model.accepted_x, lower, upper)
+    return LocalOutcome(x_end, n_iter, success, message, model.optimality(x_end, st))
 
 
 def kkt_residual(
