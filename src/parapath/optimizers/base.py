@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
+from scipy import sparse
 
 __all__ = [
     "FEASIBILITY_TOL",
@@ -388,8 +389,9 @@ class EvaluationCounter:
             p.constraint_jacobian  # type: ignore[attr-defined]
         )
 
-    def derivatives(self, x: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, np.ndarray]:
-        """Exact f, grad f (n_var,), g (n_g,) and its Jacobian (n_g, n_var, dense) at x.
+    def derivatives(self, x: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, Any]:
+        """Exact f, grad f (n_var,), g (n_g,) and its Jacobian (n_g, n_var) at x: a
+        ``scipy.sparse.csr_array`` (an ndarray if the problem gives a dense one).
 
         Counts ``2 * DERIVATIVE_CALL_COST`` evaluations against the budget. The best-so-far
         is not updated (the caller compares its end points by :meth:`evaluate`).
@@ -402,7 +404,7 @@ class EvaluationCounter:
         f, grad = p.objective_gradient(x, **kw)
         g, jac = p.constraint_jacobian(x, **kw)
         self.n_evaluations += 2 * DERIVATIVE_CALL_COST
-        jac = jac.toarray() if hasattr(jac, "toarray") else np.asarray(jac, dtype=float)
+        jac = sparse.csr_array(jac) if sparse.issparse(jac) else np.asarray(jac, dtype=float)
         return float(f), np.asarray(grad, dtype=float), np.asarray(g, dtype=float), jac
 
     @property

@@ -9,15 +9,34 @@ KKT check).
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
+from scipy import sparse
 from scipy.optimize import Bounds, minimize, nnls
 
 from .base import DERIVATIVE_CALL_COST, BudgetExhausted, EvaluationCounter
 
 __all__ = ["LocalSettings", "first_order_optimality", "kkt_residual", "slsqp_refine"]
+
+
+#: Working-set margin of the per-sample constraints (normalised g <= 0; LocalSettings).
+#: SLSQP's QP costs O(rows x n_var^2) per iteration, and most rows are far from their
+#: bound (examples/paper.toml at n_ctrl 50: 8,057 rows, none above -0.2, the QP 60 % of
+#: the solve's CPU time). SLSQP starts with the rows within SCREEN_MARGIN of their bound;
+#: when an iterate it accepts violates a row outside the set, or its end point has one
+#: within half the margin, the rows within SCREEN_GROW x SCREEN_MARGIN join and SLSQP
+#: starts again there (a restart loses its quasi-Newton Hessian: measured on
+#: torque_limits at n_ctrl 32, growing on "within half the margin" and by 1x the margin
+#: took 1200 polish iterations without converging, growing on violation by 3x converged
+#: in 29 runs, f equal to the all-rows solve's to 1e-10).
+#: Problems with at most SCREEN_MIN_ROWS rows give SLSQP every row (the QP is cheap, and
+#: a user problem's g need not be normalised).
+SCREEN_MARGIN = 0.1
+SCREEN_GROW = 3.0
+SCREEN_MIN_ROWS = 200
 
 
 @dataclass(frozen=True)
@@ -41,6 +60,9 @@ class LocalSettings:
         Stop the run when the cost SLSQP minimises has not decreased by more than
         ``stall_rtol`` (relative) over this many iterations (None: never).
     stall_rtol : float
+    screen_margin : float or None
+        SLSQP sees only the per-sample constraints with g > -screen_margin at its start
+        (the working set, see SCREEN_MARGIN); None: every row, always.
     """
 
     max_iter: int = 100
@@ -50,6 +72,7 @@ class LocalSettings:
     active_tol: float = 1e-6
     stall_window: int | None = None
     stall_rtol: float = 1e-12
+    screen_margin: float | None = SCREEN_MARGIN
 
     def __post_init__(self) -> None:
         if self.max_iter < 1:
@@ -90,6 +113,7 @@ class _Model:
         #: trial of the next line search, measured on scipy 1.17).
         self.accepted_x: np.ndarray | None = None
         self.accepted_f = np.inf
+        self.accepted_g: np.ndarray | None = None
 
     def values(self, x: np.ndarray) -> tuple[float, np.ndarray]:
         self.last_x = np.array(x, dtype=float)
@@ -112,7 +136,7 @@ class _Model:
         """The gradient of f at x, SLSQP's new iterate (recorded as :attr:`accepted_x`)."""
         grad = self.derivatives(x)[0]
         self.accepted_x = np.array(x, dtype=float)
-        self.accepted_f = self.values(x)[0]
+        self.accepted_f, self.accepted_g = self.values(x)
         return grad
 
     def derivatives(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -167,7 +191,7 @@ def first_order_optimality(
     norm divided by ``max(1, ||grad||_inf)``. Zero at an exact KKT point.
     """
     span = np.maximum(upper - lower, 1e-300)
-    rows = [jac[g > -active_tol]]
+    rows = [_dense_rows(jac, np.flatnonzero(g > -active_tol))]
     at_lo = (x - lower) <= 1e-9 * span
     at_hi = (upper - x) <= 1e-9 * span
     eye = np.eye(x.size)
@@ -182,8 +206,18 @@ def first_order_optimality(
     return float(np.max(np.abs(res)) / max(1.0, float(np.max(np.abs(grad)))))
 
 
+def _dense_rows(jac: Any, rows: np.ndarray) -> np.ndarray:
+    """Rows of a dense or sparse (n_g, n) Jacobian as a dense (len(rows), n) array."""
+    part = jac[rows]
+    return part.toarray() if sparse.issparse(part) else np.asarray(part, dtype=float)
+
+
 class _Stalled(Exception):
     """Raised in SLSQP's callback when the run stalls (LocalSettings.stall_window)."""
+
+
+class _Grow(Exception):
+    """Raised in SLSQP's callback when a row outside the working set nears its bound."""
 
 
 @dataclass(frozen=True)
@@ -197,23 +231,69 @@ class LocalOutcome:
     first_order_optimality: float | None
 
 
+class _End(enum.Enum):
+    """How one SLSQP run ended."""
+
+    RETURNED = "SLSQP returned"
+    STALLED = "the stall rule"
+    STOPPED = "a stop request"
+    GROW = "a row outside the working set came near its bound"
+
+
 def slsqp_refine(
     counter: EvaluationCounter,
     x0: np.ndarray,
     settings: LocalSettings | None = None,
 ) -> LocalOutcome:
-    """Refine ``x0`` by SLSQP with per-sample constraints and batched FD gradients.
+    """Refine ``x0`` by SLSQP on the working set of the per-sample constraints.
 
-    The evaluations go through ``counter`` (budget, history, best-so-far). Returns SLSQP's
-    final iterate, or on budget exhaustion, a stall or a stop request the last iterate it
+    The evaluations go through ``counter`` (budget, history, best-so-far); the derivatives
+    are exact or batched finite differences (:class:`_Model`). SLSQP sees the rows of the
+    working set (``LocalSettings.screen_margin``); when an iterate SLSQP accepts violates a
+    row outside the set, or its end point has one within half the margin of its bound, the
+    set grows (every row within ``SCREEN_GROW`` margins there) and SLSQP starts again from
+    that point (``max_iter`` counts the iterations of all runs). Returns SLSQP's final
+    iterate, or on budget exhaustion, a stall or a stop request the last iterate it
     accepted (never a rejected line-search trial); the caller compares it with the start
-    by an exact evaluation. The first-order optimality is that of the point returned.
+    by an exact evaluation. The first-order optimality is that of the point returned, on every row.
     """
     st = settings or LocalSettings()
     problem = counter.problem
     lower, upper = np.asarray(problem.lower, float), np.asarray(problem.upper, float)
     model = _Model(counter, st.fd_step, central=st.fd_scheme == "central", eager=True)
-    x0 = np.clip(np.asarray(x0, dtype=float), lower, upper)
+    x = np.clip(np.asarray(x0, dtype=float), lower, upper)
+    n_iter, message, success = 0, "", False
+    margin = np.inf if st.screen_margin is None else st.screen_margin
+    try:
+        g = model.values(x)[1]
+        if g.size <= SCREEN_MIN_ROWS:
+            margin = np.inf
+        work = g > -margin
+        while True:
+            x, run_iter, success, message, end = _slsqp_run(model, x, work, st, n_iter)
+            n_iter += run_iter
+            if end in (_End.STALLED, _End.STOPPED) or n_iter >= st.max_iter:
+                break
+            g = model.values(x)[1]
+            if end is _End.RETURNED and not (g[~work] > -0.5 * margin).any():
+                break
+            work |= g > -SCREEN_GROW * margin
+    except BudgetExhausted:
+        message = "evaluation budget exhausted"
+        if model.accepted_x is not None:
+            x = np.clip(model.accepted_x, lower, upper)
+    return LocalOutcome(x, n_iter, success, message, model.optimality(x, st))
+
+
+def _slsqp_run(
+    model: _Model, x0: np.ndarray, work: np.ndarray, st: LocalSettings, n_done: int
+) -> tuple[np.ndarray, int, bool, str, _End]:
+    """One SLSQP run with the constraint rows ``work`` (boolean, n_g) from x0, after
+    ``n_done`` iterations: (end point, iterations, success, message, how it ended)."""
+    counter = model.counter
+    lower = np.asarray(counter.problem.lower, float)
+    upper = np.asarray(counter.problem.upper, float)
+    rows = np.flatnonzero(work)
     n_iter = 0
     f_hist: list[float] = []
 
@@ -228,15 +308,22 @@ def slsqp_refine(
         counter.record()
         if counter.stop_requested:
             raise StopIteration
+        g = model.accepted_g
+        if g is not None and (g[~work] > 0.0).any():
+            raise _Grow
         w = st.stall_window
         if w is not None and len(f_hist) > w:
             ref = f_hist[-1 - w]
             if not f_hist[-1] < ref - st.stall_rtol * max(abs(ref), 1e-300):
                 raise _Stalled
 
-    message = ""
-    success = False
-    x_end: np.ndarray | None = None
+    constraints = [
+        {
+            "type": "ineq",
+            "fun": lambda x: -model.values(x)[1][rows],
+            "jac": lambda x: -_dense_rows(model.derivatives(x)[1], rows),
+        }
+    ]
     try:
         res = minimize(
             lambda x: model.values(x)[0],
@@ -244,31 +331,30 @@ def slsqp_refine(
             jac=model.accept,
             method="SLSQP",
             bounds=Bounds(lower, upper),
-            constraints=[
-                {
-                    "type": "ineq",
-                    "fun": lambda x: -model.values(x)[1],
-                    "jac": lambda x: -model.derivatives(x)[1],
-                }
-            ],
+            constraints=constraints if rows.size else [],
             callback=cb,
-            options={"maxiter": st.max_iter, "ftol": st.ftol},
+            options={"maxiter": max(1, st.max_iter - n_done), "ftol": st.ftol},
         )
-        success = bool(res.success)
-        message = "stopped by callback" if counter.stop_requested else str(res.message)
-        x_end = np.clip(res.x, lower, upper)
-    except BudgetExhausted:
-        message = "evaluation budget exhausted"
     except StopIteration:
-        message = "stopped by callback"
+        return _accepted(model, x0), n_iter, False, "stopped by callback", _End.STOPPED
+    except _Grow:
+        return _accepted(model, x0), n_iter, False, "working set grown", _End.GROW
     except _Stalled:
         message = (
             f"stalled: f decreased by at most {st.stall_rtol:g} (relative) in "
             f"{st.stall_window} iterations"
         )
-    if x_end is None:
-        x_end = x0 if model.accepted_x is None else np.clip(model.accepted_x, lower, upper)
-    return LocalOutcome(x_end, n_iter, success, message, model.optimality(x_end, st))
+        return _accepted(model, x0), n_iter, False, message, _End.STALLED
+    if counter.stop_requested:
+        return np.clip(res.x, lower, upper), n_iter, False, "stopped by callback", _End.STOPPED
+    return np.clip(res.x, lower, upper), n_iter, bool(res.success), str(res.message), _End.RETURNED
+
+
+def _accepted(model: _Model, x0: np.ndarray) -> np.ndarray:
+    """The last iterate SLSQP accepted (x0 if none), within the bounds."""
+    problem = model.counter.problem
+    x = x0 if model.accepted_x is None else model.accepted_x
+    return np.clip(x, np.asarray(problem.lower, float), np.asarray(problem.upper, float))
 
 
 def kkt_residual(
