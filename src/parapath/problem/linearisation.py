@@ -39,6 +39,7 @@ __all__ = [
     "evaluated",
     "linearise",
     "linearised",
+    "remember",
     "sample_rows",
     "variable_index",
 ]
@@ -169,6 +170,12 @@ def linearised(problem: TrajectoryProblem, x: np.ndarray) -> Linearised:
     if "lin" not in entry:
         entry["lin"] = linearise(problem, x)
     return entry["lin"]
+
+
+def remember(problem: TrajectoryProblem, x: np.ndarray, smoothing: float, ev: Any) -> None:
+    """Keep ``problem.evaluate(x, sample_constraints=True, smoothing=smoothing)`` = ``ev``
+    of the checked design x (1, n_var) for :func:`evaluated` (x becomes the cached design)."""
+    _cached(problem, x)["ev"].setdefault(smoothing, ev)
 
 
 def evaluated(problem: TrajectoryProblem, x: np.ndarray, smoothing: float | None) -> Any:

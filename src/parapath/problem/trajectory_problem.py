@@ -31,7 +31,7 @@ from ..core.validation import (
 )
 from ..robots.base import RobotModel
 from ..trajectory import DEGREE, RestToRest, SplineTrajectory, refine_control_points
-from . import dense, derivatives, evaluation, sampling
+from . import dense, derivatives, evaluation, linearisation, sampling
 from . import task as task_checks
 from .compiled_eval import CompiledKernel, KernelChoice, choose_kernel, pack_drive
 from .dense import DenseCheck
@@ -381,7 +381,12 @@ class TrajectoryProblem:
         """
         x = self.check_x(x)
         n = self.n_grid if n_samples is None else check_n_samples(n_samples)
-        return evaluation.evaluate(self, x, n, sample_constraints, smoothing)
+        ev = evaluation.evaluate(self, x, n, sample_constraints, smoothing)
+        if sample_constraints and n_samples is None and x.shape[0] == 1:
+            # The derivatives at this design (SLSQP asks for them where it has just asked
+            # for the value) reuse this evaluation.
+            linearisation.remember(self, x, float(smoothing), ev)
+        return ev
 
     def sample_constraints(self, x: np.ndarray) -> np.ndarray:
         """Per-sample constraints in g <= 0 form, normalised, for gradient methods.
