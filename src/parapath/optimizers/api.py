@@ -16,6 +16,7 @@ from ..core.validation import (
     check_seed,
 )
 from .base import (
+    FEASIBILITY_TOL,
     BudgetExhausted,
     EvaluationCounter,
     OptimizationProblem,
@@ -404,7 +405,12 @@ def _local(
         "kkt_tolerance": KKT_TOL,
         "extra_iterations": extra,
     }
+    kkt_end = kkt
     x, kkt, note = _choose_end(counter, x0, x, kkt, last_smoothing)
+    if note and kkt_end is not None:
+        note = f"{note} (the end point's first-order optimality: {kkt_end:.1e})"
+    if note and not stop_reason:
+        stop_reason, note = note, ""
     # The message states the optimality of the point returned: one figure, computed once.
     message = _stop_message(counter, message, kkt, stop_reason)
     return x, f"{message}; {note}" if note else message, kkt
@@ -474,7 +480,12 @@ def _choose_end(
         kkt = None
     finally:
         counter.smoothing = 0.0
-    return cands[i], kkt, "a design met on the way is better than the end point and is returned"
+    why = (
+        f"the end point violates a limit (cv {float(ev.cv[0]):.1e} > {FEASIBILITY_TOL:g})"
+        if not is_feasible(float(ev.cv[0]))
+        else f"a design met on the way is lower by more than {END_MARGIN:g} (relative)"
+    )
+    return cands[i], kkt, f"{why}: a design met on the way is returned"
 
 
 def _supports_smoothing(problem: Any) -> bool:
