@@ -372,16 +372,22 @@ def _local(
     polish = LocalSettings(
         max_iter=POLISH_ITER, fd_scheme="central", ftol=1e-14, stall_window=STALL_WINDOW
     )
+    f_after, cv = _stage_f(counter, x, last_smoothing)
+    restored = False
     while not (counter.stop_requested or counter.remaining <= 0):
         if kkt is not None and kkt <= KKT_TOL:
-            break
+            # Converged, unless the point violates a limit by more than FEASIBILITY_TOL
+            # (SLSQP's iteration-limit ends may, by ~1e-8): then one more run restores it.
+            if is_feasible(cv) or restored:
+                break
+            restored = True
         if extra >= MAX_EXTRA_ITER:
             stop_reason = f"polish iteration limit ({MAX_EXTRA_ITER}) reached"
             break
-        f_before = _stage_f(counter, x, last_smoothing)
+        f_before = f_after
         x, message, kkt, n_iter = _slsqp_stage(counter, x, last_smoothing, polish)
         extra += n_iter
-        f_after = _stage_f(counter, x, last_smoothing)
+        f_after, cv = _stage_f(counter, x, last_smoothing)
         if (
             kkt is not None
             and kkt > KKT_TOL
@@ -426,13 +432,15 @@ def _slsqp_stage(counter: EvaluationCounter, x: np.ndarray, rel: float, st: Loca
     return out.x, out.message, out.first_order_optimality, out.n_iter
 
 
-def _stage_f(counter: EvaluationCounter, x: np.ndarray, rel: float) -> float:
-    """The cost SLSQP minimises (smoothed by ``rel``) at x (one evaluation, counted)."""
+def _stage_f(counter: EvaluationCounter, x: np.ndarray, rel: float) -> tuple[float, float]:
+    """The cost SLSQP minimises (smoothed by ``rel``) and the aggregate violation at x
+    (one evaluation, counted; NaN when the budget is spent)."""
     counter.smoothing = float(rel)
     try:
-        return float(counter.evaluate(x[None, :]).f[0])
+        ev = counter.evaluate(x[None, :])
+        return float(ev.f[0]), float(ev.cv[0])
     except BudgetExhausted:
-        return float("nan")
+        return float("nan"), float("nan")
     finally:
         counter.smoothing = 0.0
 
