@@ -88,3 +88,21 @@ def test_working_set_matches_every_row():
     # 8e-3, its restarts take other paths); 1e-6.
     assert f[1] == pytest.approx(f[0], rel=1e-6)
     assert all(o.first_order_optimality is not None for o in outs)
+
+
+def test_coarse_start_levels_and_monotone_f(solved_16):
+    # n_ctrl 16 (12 spans) is solved at 10 (6 spans, nested) first; the finer optimum
+    # cannot be worse than the coarse one carried over exactly, up to the finer problem's
+    # quadrature grid (~1e-5 relative, docs/optimizers.md 2.1).
+    levels = solved_16.settings["coarse_start"]["levels"]
+    assert [lv["n_ctrl"] for lv in levels] == [10]
+    assert levels[0]["first_order_optimality"] <= KKT_TOL
+    assert solved_16.f <= levels[0]["f"] * (1 + 1e-5)
+    assert solved_16.x.size == solved_16.problem.n_var == 37
+
+
+def test_refine_off_solves_only_the_given_n_ctrl():
+    problem = problem_from_config({"trajectory": {"n_ctrl": 12}})[0]
+    r = pp.minimize(problem, "slsqp", options={"refine": "off", "max_iter": 3}, budget=80)
+    assert "coarse_start" not in r.settings
+    assert r.x.size == problem.n_var

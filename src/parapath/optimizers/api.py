@@ -29,6 +29,7 @@ from .base import (
 from .front import takes_smoothing
 from .gaot import GaotSettings
 from .global_search import run_gaot, run_pymoo
+from .levels import carry, coarse_levels, coarse_start, level_record
 from .local import LocalSettings, kkt_residual, slsqp_refine
 
 __all__ = ["METHODS", "Method", "minimize", "one_blas_thread"]
@@ -190,7 +191,9 @@ def minimize(
                 )
                 stopped = counter.stop_requested
         except KeyboardInterrupt:
-            x = counter.best_x if counter.best_x is not None else problem.x_guess
+            best = counter.best_x
+            # The best so far may belong to another level (a coarser start, a finer level).
+            x = best if best is not None and best.size == problem.n_var else problem.x_guess
             settings, message, stopped, kkt = dict(opts), "interrupted", True, None
         finally:
             counter.switch_problem(problem)
@@ -308,7 +311,7 @@ def _refine(
     schedule = tuple(tuple(s) for s in opts.get("smoothing", SMOOTHING_SCHEDULE))
     final_stage = ((schedule[-1][0], 25),) if schedule else ((0.0, 25),)
     f_prev = float(problem.evaluate(np.atleast_2d(x)).f[0])
-    levels = [_level(problem, f_prev, kkt, counter)]
+    levels = [level_record(problem, f_prev, kkt, counter)]
     settings["refinement"] = {
         "rule": (
             f"span count doubled while f improves by more than {REFINE_RTOL:g} (relative)"
@@ -330,7 +333,7 @@ def _refine(
             counter, x_new, msg_new, kkt_new, level_settings, opts
         )
         f_new = float(fine.evaluate(np.atleast_2d(x_new)).f[0])
-        levels.append(_level(fine, f_new, kkt_new, counter))
+        levels.append(level_record(fine, f_new, kkt_new, counter))
         problem, x, message, kkt = fine, x_new, msg_new, kkt_new
         improved = f_new < f_prev - REFINE_RTOL * abs(f_prev)
         f_prev = min(f_prev, f_new)
@@ -340,16 +343,6 @@ def _refine(
         settings["local"] = base_settings
     message = f"{message}; refined to n_ctrl = {problem.n_ctrl}"  # type: ignore[attr-defined]
     return problem, x, message, kkt
-
-
-def _level(problem: Any, f: float, kkt: float | None, counter: EvaluationCounter) -> dict:
-    return {
-        "n_ctrl": int(problem.n_ctrl),
-        "n_var": int(problem.n_var),
-        "f": f,
-        "first_order_optimality": kkt,
-        "n_evaluations": counter.n_evaluations,
-    }
 
 
 def _local(
@@ -524,6 +517,10 @@ def _run(counter: EvaluationCounter, method: str, seed: int, opts: dict[str, Any
             n_evals=counter.budget,
         )
         return out.x, out.settings, out.message, out.stopped_early, None
+    given = counter.problem
+    levels = coarse_levels(given, opts)
+    if levels:
+        counter.switch_problem(given.at_n_ctrl(levels[0]))  # type: ignore[attr-defined]
     x0 = np.clip(counter.problem.x_guess, counter.problem.lower, counter.problem.upper)
     if method == "hybrid":
         out = run_pymoo(
@@ -537,9 +534,14 @@ def _run(counter: EvaluationCounter, method: str, seed: int, opts: dict[str, Any
         stopped = out.stopped_early
         x0 = out.x
         if stopped:
-            return x0, settings, out.message, True, None
+            return carry(counter, given, x0), settings, out.message, True, None
     elif "max_iter" in opts:
         schedule = tuple((s, int(opts["max_iter"])) for s, _ in schedule)
+    if levels:
+        x0, stopped = coarse_start(counter, given, x0, levels, schedule, settings, _local)
+        if stopped:
+            return x0, settings, "stopped by callback", True, None
+        schedule = ((schedule[-1][0], 25),) if schedule else ((0.0, 25),)
     x, message, kkt = _local(counter, x0, schedule, settings)
     return x, settings, message, counter.stop_requested or stopped, kkt
 
