@@ -16,6 +16,7 @@ from ..core.validation import (
     check_seed,
 )
 from .base import (
+    FEASIBILITY_TOL,
     BudgetExhausted,
     EvaluationCounter,
     OptimizationProblem,
@@ -28,6 +29,7 @@ from .base import (
 from .front import takes_smoothing
 from .gaot import GaotSettings
 from .global_search import run_gaot, run_pymoo
+from .levels import carry, coarse_levels, coarse_start, level_record
 from .local import LocalSettings, kkt_residual, slsqp_refine
 
 __all__ = ["METHODS", "Method", "minimize", "one_blas_thread"]
@@ -189,7 +191,9 @@ def minimize(
                 )
                 stopped = counter.stop_requested
         except KeyboardInterrupt:
-            x = counter.best_x if counter.best_x is not None else problem.x_guess
+            best = counter.best_x
+            # The best so far may belong to another level (a coarser start, a finer level).
+            x = best if best is not None and best.size == problem.n_var else problem.x_guess
             settings, message, stopped, kkt = dict(opts), "interrupted", True, None
         finally:
             counter.switch_problem(problem)
@@ -307,7 +311,7 @@ def _refine(
     schedule = tuple(tuple(s) for s in opts.get("smoothing", SMOOTHING_SCHEDULE))
     final_stage = ((schedule[-1][0], 25),) if schedule else ((0.0, 25),)
     f_prev = float(problem.evaluate(np.atleast_2d(x)).f[0])
-    levels = [_level(problem, f_prev, kkt, counter)]
+    levels = [level_record(problem, f_prev, kkt, counter)]
     settings["refinement"] = {
         "rule": (
             f"span count doubled while f improves by more than {REFINE_RTOL:g} (relative)"
@@ -329,7 +333,7 @@ def _refine(
             counter, x_new, msg_new, kkt_new, level_settings, opts
         )
         f_new = float(fine.evaluate(np.atleast_2d(x_new)).f[0])
-        levels.append(_level(fine, f_new, kkt_new, counter))
+        levels.append(level_record(fine, f_new, kkt_new, counter))
         problem, x, message, kkt = fine, x_new, msg_new, kkt_new
         improved = f_new < f_prev - REFINE_RTOL * abs(f_prev)
         f_prev = min(f_prev, f_new)
@@ -339,16 +343,6 @@ def _refine(
         settings["local"] = base_settings
     message = f"{message}; refined to n_ctrl = {problem.n_ctrl}"  # type: ignore[attr-defined]
     return problem, x, message, kkt
-
-
-def _level(problem: Any, f: float, kkt: float | None, counter: EvaluationCounter) -> dict:
-    return {
-        "n_ctrl": int(problem.n_ctrl),
-        "n_var": int(problem.n_var),
-        "f": f,
-        "first_order_optimality": kkt,
-        "n_evaluations": counter.n_evaluations,
-    }
 
 
 def _local(
@@ -371,16 +365,22 @@ def _local(
     polish = LocalSettings(
         max_iter=POLISH_ITER, fd_scheme="central", ftol=1e-14, stall_window=STALL_WINDOW
     )
+    f_after, cv = _stage_f(counter, x, last_smoothing)
+    restored = False
     while not (counter.stop_requested or counter.remaining <= 0):
         if kkt is not None and kkt <= KKT_TOL:
-            break
+            # Converged, unless the point violates a limit by more than FEASIBILITY_TOL
+            # (SLSQP's iteration-limit ends may, by ~1e-8): then one more run restores it.
+            if is_feasible(cv) or restored:
+                break
+            restored = True
         if extra >= MAX_EXTRA_ITER:
             stop_reason = f"polish iteration limit ({MAX_EXTRA_ITER}) reached"
             break
-        f_before = _stage_f(counter, x, last_smoothing)
+        f_before = f_after
         x, message, kkt, n_iter = _slsqp_stage(counter, x, last_smoothing, polish)
         extra += n_iter
-        f_after = _stage_f(counter, x, last_smoothing)
+        f_after, cv = _stage_f(counter, x, last_smoothing)
         if (
             kkt is not None
             and kkt > KKT_TOL
@@ -391,7 +391,6 @@ def _local(
                 "a polish run): the noise floor of the derivatives"
             )
             break
-    message = _stop_message(counter, message, kkt, stop_reason)
     exact = counter.exact_derivatives()
     settings["local"] = {
         "method": "SLSQP",
@@ -405,7 +404,15 @@ def _local(
         "kkt_tolerance": KKT_TOL,
         "extra_iterations": extra,
     }
-    return _choose_end(counter, x0, x, message, kkt, last_smoothing)
+    kkt_end = kkt
+    x, kkt, note = _choose_end(counter, x0, x, kkt, last_smoothing)
+    if note and kkt_end is not None:
+        note = f"{note} (the end point's first-order optimality: {kkt_end:.1e})"
+    if note and not stop_reason:
+        stop_reason, note = note, ""
+    # The message states the optimality of the point returned: one figure, computed once.
+    message = _stop_message(counter, message, kkt, stop_reason)
+    return x, f"{message}; {note}" if note else message, kkt
 
 
 def _slsqp_stage(counter: EvaluationCounter, x: np.ndarray, rel: float, st: LocalSettings):
@@ -418,13 +425,15 @@ def _slsqp_stage(counter: EvaluationCounter, x: np.ndarray, rel: float, st: Loca
     return out.x, out.message, out.first_order_optimality, out.n_iter
 
 
-def _stage_f(counter: EvaluationCounter, x: np.ndarray, rel: float) -> float:
-    """The cost SLSQP minimises (smoothed by ``rel``) at x (one evaluation, counted)."""
+def _stage_f(counter: EvaluationCounter, x: np.ndarray, rel: float) -> tuple[float, float]:
+    """The cost SLSQP minimises (smoothed by ``rel``) and the aggregate violation at x
+    (one evaluation, counted; NaN when the budget is spent)."""
     counter.smoothing = float(rel)
     try:
-        return float(counter.evaluate(x[None, :]).f[0])
+        ev = counter.evaluate(x[None, :])
+        return float(ev.f[0]), float(ev.cv[0])
     except BudgetExhausted:
-        return float("nan")
+        return float("nan"), float("nan")
     finally:
         counter.smoothing = 0.0
 
@@ -445,11 +454,11 @@ def _choose_end(
     counter: EvaluationCounter,
     x0: np.ndarray,
     x: np.ndarray,
-    message: str,
     kkt: float | None,
     last_smoothing: float,
-) -> tuple[np.ndarray, str, float | None]:
-    """The end point unless the start or the best exactly evaluated design beats it.
+) -> tuple[np.ndarray, float | None, str]:
+    """The end point unless the start or the best exactly evaluated design beats it:
+    (design, its first-order optimality, a note for the message, "" for the end point).
 
     Compared by an exact, feasibility-first evaluation (feasible within FEASIBILITY_TOL: an
     optimum on an active constraint violates it by round-off). The end point is kept unless
@@ -464,7 +473,7 @@ def _choose_end(
         ev.f[0]
     ) <= float(ev.f[i]) + END_MARGIN * abs(float(ev.f[i]))
     if keep_end or np.array_equal(cands[i], x):
-        return x, message, kkt
+        return x, kkt, ""
     counter.smoothing = last_smoothing
     try:
         kkt = kkt_residual(counter, cands[i])
@@ -472,8 +481,12 @@ def _choose_end(
         kkt = None
     finally:
         counter.smoothing = 0.0
-    note = "a design met on the way is better than the end point and is returned"
-    return cands[i], f"{message}; {note}", kkt
+    why = (
+        f"the end point violates a limit (cv {float(ev.cv[0]):.1e} > {FEASIBILITY_TOL:g})"
+        if not is_feasible(float(ev.cv[0]))
+        else f"a design met on the way is lower by more than {END_MARGIN:g} (relative)"
+    )
+    return cands[i], kkt, f"{why}: a design met on the way is returned"
 
 
 def _supports_smoothing(problem: Any) -> bool:
@@ -504,6 +517,10 @@ def _run(counter: EvaluationCounter, method: str, seed: int, opts: dict[str, Any
             n_evals=counter.budget,
         )
         return out.x, out.settings, out.message, out.stopped_early, None
+    given = counter.problem
+    levels = coarse_levels(given, opts)
+    if levels:
+        counter.switch_problem(given.at_n_ctrl(levels[0]))  # type: ignore[attr-defined]
     x0 = np.clip(counter.problem.x_guess, counter.problem.lower, counter.problem.upper)
     if method == "hybrid":
         out = run_pymoo(
@@ -517,9 +534,14 @@ def _run(counter: EvaluationCounter, method: str, seed: int, opts: dict[str, Any
         stopped = out.stopped_early
         x0 = out.x
         if stopped:
-            return x0, settings, out.message, True, None
+            return carry(counter, given, x0), settings, out.message, True, None
     elif "max_iter" in opts:
         schedule = tuple((s, int(opts["max_iter"])) for s, _ in schedule)
+    if levels:
+        x0, stopped = coarse_start(counter, given, x0, levels, schedule, settings, _local)
+        if stopped:
+            return x0, settings, "stopped by callback", True, None
+        schedule = ((schedule[-1][0], 25),) if schedule else ((0.0, 25),)
     x, message, kkt = _local(counter, x0, schedule, settings)
     return x, settings, message, counter.stop_requested or stopped, kkt
 
