@@ -63,7 +63,7 @@ def test_ideal_drive_is_mechanical_work(mode, mechanical):
     elec = with_drives(mech, ActuatorSet.ideal(3, mode))
     x = designs(mech, 12, seed=13)
     e_e = elec.evaluate(x).energy
-    # The identity itself: the drive rule (Simpson, graded end zones) applied to the crank
+    # The identity itself: the drive rule (Simpson, graded windows) applied to the crank
     # power gives the drawn energy to rounding, 1e-9 relative (issue 13's tolerance).
     d = dynamics(mech, x, mech.n_samples, singularity=False, extra=False, path=False)
     tau = d["tau"]
@@ -72,11 +72,13 @@ def test_ideal_drive_is_mechanical_work(mode, mechanical):
         p = t * qd
         return (np.maximum(p, 0.0) if mode == "none" else p).sum(axis=0)
 
-    e_rule = drive_integral(crank, tau, d["q_dot"], d["q_ddot"], x[:, -1])
+    kinks = elec.actuators.kink_values  # the same windows as the drive energy
+    e_rule = drive_integral(crank, tau, d["q_dot"], d["q_ddot"], x[:, -1], kinks)
     np.testing.assert_allclose(e_e, e_rule, rtol=1e-9, atol=1e-12)
     # Against the mechanical measure's plain Simpson: the two rules differ by the quadrature
-    # error of N = 101, measured <= 7e-6 relative (docs/problem.md, section 8); 2e-5 allowed.
-    np.testing.assert_allclose(e_e, mech.evaluate(x).energy, rtol=2e-5, atol=1e-12)
+    # error of N = 101, mostly plain Simpson's O(h^2) at the kinks of max(p, 0), which the
+    # drive rule resolves (issue 28): measured <= 1.1e-4 relative; 2e-4 allowed.
+    np.testing.assert_allclose(e_e, mech.evaluate(x).energy, rtol=2e-4, atol=1e-12)
 
 
 def test_ideal_bus_lies_between_full_and_none():

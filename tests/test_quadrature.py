@@ -1,5 +1,5 @@
-"""The drive energy's quadrature: the graded end zones (parapath.trajectory.quadrature) and the
-dense check's error estimate (issue 28)."""
+"""The drive energy's quadrature: the graded windows at the drive model's switches and kinks
+(parapath.trajectory.quadrature) and the dense check's error estimate (issue 28)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from parapath.config import problem_from_config
 from parapath.core.errors import ParapathInputError
 from parapath.problem.dynamics import dynamics
 from parapath.problem.energy import EnergyMeasure, joint_power, sampled_energy
-from parapath.trajectory.quadrature import drive_integral, zone_rule
+from parapath.trajectory.quadrature import drive_integral, lagrange_basis, sign_changes
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 CONFIGS = {"capaman": "electrical.toml", "delta": "delta_electrical.toml"}
@@ -48,15 +48,34 @@ def _designs(problem) -> list[np.ndarray]:
     return [problem.x_guess, x]
 
 
-def test_zone_rule_weights_and_interpolation():
-    """The weights sum to the zone length and the interpolation reproduces degree-k
-    polynomials (the speed is a cubic in a knot span): rounding only."""
+def test_lagrange_basis_reproduces_polynomials():
+    """The basis is 1 and 0 at the nodes and reproduces degree-k polynomials over [0, k]
+    (the speed is a cubic in a knot span): rounding only (1e-9 of values up to k^k)."""
     for k in (2, 4, 8):
-        z, w, lag = zone_rule(k)
-        assert w.sum() == pytest.approx(k, rel=1e-14)
-        assert z.min() > 0.0 and z.max() < k
         m = np.arange(k + 1.0)
-        np.testing.assert_allclose(lag @ (m**k - 3 * m), z**k - 3 * z, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(lagrange_basis(m, k), np.eye(k + 1), atol=1e-12)
+        u = np.linspace(0.0, k, 37)
+        np.testing.assert_allclose(
+            lagrange_basis(u, k) @ (m**k - 3 * m), u**k - 3 * u, rtol=1e-12, atol=1e-9
+        )
+
+
+def test_sign_changes_located():
+    """Sign changes between samples found and located to 1e-12 of the grid step (smooth
+    values, degree-8 interpolant: exact for the cubic); two changes inside one interval and
+    rounding at rest are no sign change."""
+    t = np.linspace(0.0, 1.0, 101)
+    moving = np.stack(  # the first row of designs 0, 1, 2
+        [
+            np.sin(7.0 * t) * t * (1.0 - t),  # roots pi / 7 and 2 pi / 7
+            (t - 0.3337) ** 3 + 0.01 * (t - 0.3337),
+            np.abs(t - 0.61234) - 1e-4,  # two roots 2e-4 apart, no sign change on the grid
+        ]
+    )
+    at_rest = 1e-18 * np.cos(40.0 * t) + 0.0 * moving  # the second row: rounding at rest
+    design, pos = sign_changes(np.stack([moving, at_rest]), 8)
+    np.testing.assert_array_equal(design, [0, 0, 1])
+    np.testing.assert_allclose(pos / 100.0, [np.pi / 7, 2 * np.pi / 7, 0.3337], atol=1e-12)
 
 
 @pytest.mark.parametrize("t_s", [1e-7, 1e-4, 3e-3, 3e-2])
@@ -86,16 +105,72 @@ def test_switch_at_rest_end_integrated(t_s):
     assert got == pytest.approx(ref, abs=5e-7 * T)
 
 
+@pytest.mark.parametrize("t0", [0.037, 0.4567, 0.9071])
+@pytest.mark.parametrize("t_s", [1e-7, 1e-4, 3e-3])
+def test_switch_mid_move_integrated(t0, t_s):
+    """A speed that reverses at t0 (inside an end zone, mid-move, near the end) and a second
+    joint reversing 1e-5 T later (a window shared by two switches), sgn regularised as above
+    with switch time t_s at t0, on 101 samples over T = 1 s: against adaptive quadrature
+    within 5e-7 T (measured <= 1.2e-7); plain Simpson misses each switch by up to h / 3."""
+    T, n = 1.0, 101
+    t = np.linspace(0.0, T, n)
+
+    def speed(s, c):
+        return s * (T - s) * (s - c) / T**3
+
+    slope = abs(t0 * (T - t0)) / T**3  # |d speed / dt| at t0
+    v_s = slope * t_s
+    t1 = t0 + 1e-5 * T
+
+    def f(tau, q_dot, q_ddot):
+        return (q_dot / np.sqrt(q_dot * q_dot + v_s * v_s)).sum(axis=0)
+
+    v = np.stack([speed(t, t0), speed(t, t1)])[:, None, :]
+    got = drive_integral(f, np.zeros_like(v), v, np.zeros_like(v), np.array([T]))[0]
+    grade = t_s * np.logspace(-1, 3, 9)
+    pts = np.concatenate([grade, T - grade, *(c + s * grade for c in (t0, t1) for s in (-1, 1))])
+    ref = quad(
+        lambda s: float(f(0, np.array([[speed(s, t0)], [speed(s, t1)]]), 0)[0]),
+        0.0,
+        T,
+        points=np.sort(np.clip(pts, 1e-9, T - 1e-9)),
+        limit=4000,
+        epsabs=1e-14,
+    )[0]
+    assert got == pytest.approx(ref, abs=5e-7 * T)
+
+
+def test_kinks_integrated():
+    """max(p, 0) of a power p that changes sign four times, on 101 samples with the kinks
+    given (the sign changes of p): against adaptive quadrature within 5e-8 (measured 1.7e-8:
+    Simpson's h^4 error of the smooth parts); plain Simpson misses the kinks by O(h^2)
+    (measured 8.2e-6)."""
+    T, n = 1.0, 101
+    t = np.linspace(0.0, T, n)
+
+    def power(s):
+        return np.sin(2.0 * np.pi * 1.13 * s) * s * (T - s) + 0.01 * s
+
+    def f(tau, q_dot, q_ddot):
+        return np.maximum(tau, 0.0).sum(axis=0)
+
+    p = power(t)[None, None, :]
+    v = np.zeros_like(p)
+    got = drive_integral(f, p, v, v, np.array([T]), kinks=lambda a, b, c: (a,))[0]
+    plain = drive_integral(f, p, v, v, np.array([T]))[0]
+    ref = quad(lambda s: max(power(s), 0.0), 0.0, T, limit=400, epsabs=1e-14)[0]
+    assert got == pytest.approx(ref, abs=5e-8)
+    assert abs(plain - ref) > 20.0 * abs(got - ref)  # without the kinks: O(h^2)
+
+
 @pytest.mark.parametrize("kind", ["capaman", "delta"])
 def test_electrical_energy_converged(kind):
     """The electrical energy on the dense grid within 1e-6 of a 16x finer grid, and on the
-    optimiser's grid within 1e-4 (issue 28; before: 4.8e-4 and 7.7e-3 at the CaPaMan
-    optimum). Measured here: <= 2e-7 (dense) and 6e-6 (grid)."""
+    optimiser's grid within 1e-4 (issue 28; plain Simpson: 4.8e-4 and 7.7e-3 at the CaPaMan
+    optimum). Measured here: <= 8.3e-8 (dense) and 1.3e-6 (grid)."""
     problem = problem_from_config(_config(kind, "electrical"))[0]
-    # The perturbed Delta design reverses its arms mid-move, where the switches are still
-    # integrated by plain Simpson (5.7e-5 on the dense grid): not yet resolved (issue 28).
-    designs = _designs(problem)[: 2 if kind == "capaman" else 1]
-    for x in designs:
+    # The perturbed Delta design reverses two arms in the first 7 grid intervals.
+    for x in _designs(problem):
         nd = problem.dense_samples(float(x[-1]))
         ref = _energy(problem, x, (nd - 1) * 16 + 1)
         assert _energy(problem, x, nd) == pytest.approx(ref, rel=1e-6)

@@ -343,14 +343,30 @@ class ActuatorSet:
 
         ``smoothing`` (W) > 0 replaces max(p, 0) by (p + sqrt(p^2 + eps^2) - eps) / 2.
         """
-        eta_r = self.regeneration_efficiency
-        pos = _positive(p_e, smoothing)
         if self.regeneration is Regeneration.NONE:
-            return pos.sum(axis=0)
-        net = (pos + eta_r * (p_e - pos)).sum(axis=0)  # p^+ + eta_r p^-
+            return _positive(p_e, smoothing).sum(axis=0)
+        net = self._net_power(p_e, smoothing)
         if self.regeneration is Regeneration.FULL:
             return net
         return _positive(net, smoothing)
+
+    def _net_power(self, p_e: np.ndarray, smoothing: float) -> np.ndarray:
+        """sum_k p_e,k^+ + eta_r p_e,k^- (P, N), W: the bus power (``bus``, ``full``)."""
+        pos = _positive(p_e, smoothing)
+        return (pos + self.regeneration_efficiency * (p_e - pos)).sum(axis=0)
+
+    def kink_values(
+        self, tau: np.ndarray, q_dot: np.ndarray, q_ddot: np.ndarray
+    ) -> tuple[np.ndarray, ...]:
+        """Values whose sign changes are the kinks of the drawn power and of the breakdown's
+        terms (a jump of their slope), for the quadrature
+        (:func:`parapath.trajectory.quadrature.drive_integral`): the efforts (the gearbox
+        factor by power-flow direction), the drives' powers p_e (max(p_e, 0), regeneration)
+        and, with ``bus``, the bus power; (n, P, N), (n, P, N) [, (1, P, N)]."""
+        p_e = self.electrical_power(tau, q_dot, q_ddot)
+        if self.regeneration is Regeneration.BUS:
+            return tau, p_e, self._net_power(p_e, 0.0)[None]
+        return tau, p_e
 
     def supply_power(
         self,
@@ -388,7 +404,8 @@ class ActuatorSet:
             ``electrical_mean_power`` (W).
         """
         names = (*BREAKDOWN_TERMS, "electrical", "regenerated")
-        stacked = drive_integral(self._breakdown_terms, tau, q_dot, q_ddot, duration)
+        terms = self._breakdown_terms
+        stacked = drive_integral(terms, tau, q_dot, q_ddot, duration, self.kink_values)
         out = dict(zip(names, stacked, strict=True))
         out["recovered"] = out["regenerated"] - out["braking_loss"]
         out["electrical_mean_power"] = out["electrical"] / duration

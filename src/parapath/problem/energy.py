@@ -10,6 +10,7 @@ compiled kernel, in ``compiled.MeasureCode``).
 from __future__ import annotations
 
 from enum import StrEnum
+from functools import partial
 
 import numpy as np
 
@@ -127,9 +128,8 @@ def energy_from_power(
             )
         act = actuators
         t, qd, qdd = (np.moveaxis(a, -1, 0) for a in (tau, q_dot, q_ddot))
-        energy = drive_integral(
-            lambda a, b, c: act.supply_power(a, b, c, eps), t, qd, qdd, duration
-        )
+        power = partial(act.supply_power, smoothing=eps)
+        energy = drive_integral(power, t, qd, qdd, duration, act.kink_values)
         if measure is EnergyMeasure.MEAN_ELECTRICAL_POWER:
             energy = energy / duration
         return energy
@@ -178,9 +178,9 @@ def sampled_energy(
         act = actuators
         if act is None:
             raise ParapathInputError(f"energy_measure = '{measure.value}' needs actuators")
-        energy = drive_integral(
-            lambda a, b, c: act.supply_power(a, b, c, eps), tau, motion[0], motion[1], T
-        )
+        qd, qdd = motion
+        power = partial(act.supply_power, smoothing=eps)
+        energy = drive_integral(power, tau, qd, qdd, T, act.kink_values)
         if measure is EnergyMeasure.MEAN_ELECTRICAL_POWER:
             energy = energy / T
         return energy

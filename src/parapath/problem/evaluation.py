@@ -20,7 +20,7 @@ import numpy as np
 
 from ..core.errors import ParapathInputError
 from ..core.validation import check_n_samples
-from ..trajectory.quadrature import drive_integral, zone_correction, zone_indices
+from ..trajectory.quadrature import drive_integral, resolved_windows
 from .compiled_eval import CompiledKernel, run_compiled
 from .constraints import compiled_violations, sample_g, violations
 from .dynamics import dynamics
@@ -201,22 +201,23 @@ def _evaluate_compiled(
 
 
 def _zone_correction(problem: TrajectoryProblem, x: np.ndarray, n: int, eps: float) -> np.ndarray:
-    """What the graded end zones of the drive quadrature add to the compiled kernel's
-    composite Simpson on n samples (P,), in the unit of the measure: the states at the
-    2 (k + 1) zone samples by the numpy dynamics
-    (:func:`parapath.trajectory.quadrature.zone_correction`)."""
-    act = problem.actuators
-    if act is None:
+    """What the graded windows of the drive quadrature (the rest ends, the sign changes of
+    the joint speeds, the drive model's kinks) add to the compiled kernel's composite Simpson
+    on n samples (P,), in the unit of the measure: the grid states by the spline and the
+    kernel's inverse dynamics (:func:`parapath.trajectory.quadrature.resolved_windows`)."""
+    act, kernel = problem.actuators, problem.compiled_kernel
+    if act is None or kernel is None:
         raise ParapathInputError("the electrical energy needs the drive model (actuators)")
-    u = zone_indices(n) / (n - 1.0)
-    d = dynamics(problem, x, 0, singularity=False, extra=False, path=False, u=u)
-    _, tau, _ = joint_power(d)
-    T = x[:, -1]
-    corr = zone_correction(
-        lambda a, b, c: act.supply_power(a, b, c, eps), tau, d["q_dot"], d["q_ddot"], T, n
-    )
+    q, q_dot, q_ddot, _ = problem.sampling.states(x, n, extra=False)
+    shape = q.shape
+    with np.errstate(all="ignore"):
+        mo = kernel.inverse_dynamics(*(a.reshape(shape[0], -1) for a in (q, q_dot, q_ddot)))
+    tau = np.where(mo["ok"][None], mo["tau"], 0.0).reshape(shape)
+    win = resolved_windows(tau, q_dot, q_ddot, act.kink_values)
+    states = (win.gather(a) for a in (tau, q_dot, q_ddot))
+    corr = win.correction(partial(act.supply_power, smoothing=eps), *states, x[:, -1])
     if problem.energy_measure is EnergyMeasure.MEAN_ELECTRICAL_POWER:
-        corr = corr / T
+        corr = corr / x[:, -1]
     return corr
 
 
@@ -269,10 +270,12 @@ def energy_breakdown(
     for k, unit in (("torque", "nm"), ("current", "a"), ("speed", "rad_s")):
         v = np.where(ok[None], d[f"motor_{k}"], 0.0)
         out[f"peak_motor_{k}_{unit}"] = np.abs(v).max(axis=-1)[:, 0].tolist()
-    # The crank work by the same rule as the drive terms (Simpson, graded end zones), so that
+    # The crank work by the same rule as the drive terms (Simpson, graded windows), so that
     # the record is consistent to rounding (mechanical_net == mechanical_work).
+    motion = (d["q_dot"], d["q_ddot"])
+    kinks = actuators.kink_values
     for m in (EnergyMeasure.ABSOLUTE, EnergyMeasure.POSITIVE, EnergyMeasure.NET):
-        integral = drive_integral(partial(_crank_power, m), tau, d["q_dot"], d["q_ddot"], T)
+        integral = drive_integral(partial(_crank_power, m), tau, *motion, T, kinks)
         out[f"mechanical_{m.value}"] = float(integral[0])
     out["regeneration"] = actuators.regeneration.value
     return out

@@ -1,91 +1,101 @@
-"""The time integral of drive quantities: Simpson, with the switch at the rest ends resolved.
+"""The time integral of drive quantities: Simpson, with the drive model's switches resolved.
 
 The drive model (:mod:`parapath.actuators`) regularises sgn(omega) over the motor speed
-omega_s (1 rpm). A move starts and ends at rest with q_ddot != 0, so each drive's switch
-(the gearbox's power-flow direction and the Coulomb friction) crosses over within
-t_s = omega_s / (r |q_ddot|) of the ends: 0.05 to 3 ms on the shipped robots, below the 1 kHz
-dense grid and far below the optimiser's. Composite Simpson sees that step as a jump and
-misses its integral (mostly copper loss) by O(h): 5e-4 relative on the dense grid and 8e-3
-on the optimiser's (CaPaMan, docs/actuators.md, "Quadrature").
+omega_s (1 rpm): the gearbox's power-flow direction and the Coulomb friction switch within
+t_s = omega_s / (r |q_ddot|) of every instant where a joint's speed q_dot changes sign. A move
+starts and ends at rest with q_ddot != 0, so every drive switches at both rest ends, and a
+drive that reverses mid-move switches there too. t_s is 0.05 to 3 ms on the shipped robots,
+below the 1 kHz dense grid and far below the optimiser's; composite Simpson sees each switch
+as a jump and misses its integral (mostly copper loss) by O(h): 5e-4 relative on the dense
+grid and 8e-3 on the optimiser's (CaPaMan, docs/actuators.md, "Quadrature"). The model also
+has *kinks* (a jump of the slope: max(p, 0) of the regeneration modes, the gearbox factor
+where the effort changes sign), which Simpson misses by O(h^2): 1e-5 on the Delta's dense
+grid.
 
 The joint states (effort, speed, acceleration) are smooth there; only the drive model is
-sharp. So :func:`drive_integral` integrates by composite Simpson over the interior and, over
-the first and last :data:`ZONE_INTERVALS` grid intervals (which lie inside the first and
-last knot span, where q_dot is a polynomial), evaluates the drive model on a sub-grid graded
-geometrically towards the rest end (:func:`zone_rule`), with the states interpolated from
-the grid samples of the zone (Lagrange, degree ``ZONE_INTERVALS``). The rule needs no extra
-dynamics; it is exact for the states' polynomial part and resolves any t_s down to
-1e-7 of the grid step (``docs/actuators.md``, "Quadrature").
+sharp. So :func:`drive_integral` integrates by composite Simpson and corrects it over
+*windows* of whole Simpson panels (:func:`drive_windows`): the first and last
+:data:`ZONE_INTERVALS` grid intervals (the rest ends), :data:`WINDOW_PANELS` panels on each
+side of the panel where a joint's q_dot changes sign, and the panel of every kink; windows
+that touch are merged. A window's sub-grid has its grid points as edges, and the edges
+:data:`SWITCH_OFFSETS` (graded geometrically from both sides, down to 2^-24 of the grid step)
+around every switch and one edge at every kink, each located by regula falsi on the interpolant
+of its grid samples; :data:`GAUSS_POINTS` Gauss-Legendre points per sub-interval. The states
+at the nodes are interpolated from the nearest grid samples (Lagrange, degree
+``ZONE_INTERVALS``): no extra dynamics. The correction is that rule minus Simpson over the
+window.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+from scipy import sparse
 
 from ..core.errors import ParapathInputError
 
 __all__ = [
     "GAUSS_POINTS",
     "GEOMETRIC_LEVELS",
+    "INTERPOLATION_DEGREE",
+    "SWITCH_OFFSETS",
+    "ZONE_FRACTION",
     "ZONE_INTERVALS",
+    "DriveWindows",
+    "KinkValues",
     "drive_integral",
+    "drive_windows",
+    "lagrange_basis",
+    "node_kinks",
+    "resolved_windows",
+    "sign_changes",
     "simpson_weights",
-    "zone_correction",
-    "zone_indices",
-    "zone_rule",
 ]
 
-#: Grid intervals at each end integrated on the graded sub-grid (even: whole Simpson panels;
-#: at most the minimum samples per knot span, 8, so that the zone lies in one span).
-ZONE_INTERVALS = 8
-#: Halvings of the first interval towards the rest end (down to 2^-24 of the grid step).
+#: ``kinks(tau, q_dot, q_ddot)``: the values whose sign changes are kinks of an integrand.
+KinkValues = Callable[[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, ...]]
+
+#: Fewest grid intervals at each end integrated on the graded sub-grid (even: whole Simpson
+#: panels), and reached on each side of a mid-move switch. Beyond, Simpson integrates the
+#: rest of the switch (1 - |sgn| ~ (t_s / t)^2 / 2 away from it).
+ZONE_INTERVALS = 16
+#: ... and at least this fraction of the move: on fine grids the zone keeps its length in
+#: time, so that what Simpson integrates beyond it, and its error, is the same function on
+#: a grid and on one twice as fine (the dense check's error estimate holds).
+ZONE_FRACTION = 1.0 / 64.0
+#: Degree of the interpolation of the states at the sub-grid's nodes (the k + 1 nearest
+#: samples).
+INTERPOLATION_DEGREE = 8
+#: Halvings of the grid step towards a switch (down to 2^-24 of the grid step).
 GEOMETRIC_LEVELS = 24
 #: Gauss-Legendre points per sub-interval.
 GAUSS_POINTS = 3
+_SIDE = np.concatenate([2.0 ** -np.arange(GEOMETRIC_LEVELS, 0, -1), [1.0, 1.5, 2.0]])
+#: Sub-grid edges around a switch at c, in grid steps from c: 0, +-2^-l (l = 1 ..
+#: GEOMETRIC_LEVELS), +-1, +-1.5, +-2 (the window's grid points are edges as well).
+SWITCH_OFFSETS = np.concatenate([-_SIDE[::-1], [0.0], _SIDE])
+SWITCH_OFFSETS.setflags(write=False)
+#: Regula falsi steps locating a switch or kink in its grid interval.
+_FALSI_STEPS = 12
+#: Samples below this fraction of the largest magnitude (of the array, per design) have no
+#: sign: rounding (a joint at rest), not a switch.
+_ROUNDING = 1e-9
+
+
+def _degree(n_samples: int) -> int:
+    """The interpolation degree on a grid of n_samples: INTERPOLATION_DEGREE, or fewer."""
+    return min(INTERPOLATION_DEGREE, n_samples - 1)
 
 
 def _zone_size(n_samples: int) -> int:
-    """Intervals per end zone on a grid of n_samples: ZONE_INTERVALS, or fewer (even) on a
-    grid too short for two zones."""
-    k = min(ZONE_INTERVALS, (n_samples - 1) // 2)
+    """Intervals per end zone on a grid of n_samples: ZONE_INTERVALS or ZONE_FRACTION of the
+    grid, whichever is more, or fewer (even) on a grid too short for two zones."""
+    k = max(ZONE_INTERVALS, int(ZONE_FRACTION * (n_samples - 1)))
+    k = min(k, (n_samples - 1) // 2)
     return k - (k % 2)
-
-
-@lru_cache(maxsize=16)
-def zone_rule(k: int = ZONE_INTERVALS) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The graded sub-grid of an end zone of k grid intervals (units of the grid step h).
-
-    Sub-intervals of h / 2 from h to 2 h and of h from 2 h to k h, and [h 2^-(l+1), h 2^-l]
-    for l = 0 .. GEOMETRIC_LEVELS - 1 towards 0 (the rest end), and [0, h 2^-GEOMETRIC_LEVELS],
-    each with GAUSS_POINTS Gauss-Legendre points (exact to degree 2 GAUSS_POINTS - 1).
-
-    Returns
-    -------
-    z : ndarray (M,)
-        Nodes in [0, k], distance from the rest end in grid steps.
-    w : ndarray (M,)
-        Weights (sum k): the integral over the zone is h * sum w f(z).
-    lagrange : ndarray (M, k + 1)
-        Interpolation of samples at z = 0 .. k to the nodes (degree k).
-    """
-    edges = np.concatenate(
-        [[0.0], 2.0 ** -np.arange(GEOMETRIC_LEVELS, 0, -1), [1.0, 1.5], np.arange(2.0, k + 0.5)]
-    )
-    x, wx = np.polynomial.legendre.leggauss(GAUSS_POINTS)
-    a, b = edges[:-1, None], edges[1:, None]
-    z = (0.5 * (a + b) + 0.5 * (b - a) * x[None, :]).ravel()
-    w = (0.5 * (b - a) * wx[None, :]).ravel()
-    m = np.arange(k + 1, dtype=float)
-    diff = z[:, None, None] - m[None, None, :]  # (M, 1, k + 1): z - m
-    denom = m[:, None] - m[None, :] + np.eye(k + 1)  # j - m, 1 on the diagonal
-    factors = np.where(np.eye(k + 1, dtype=bool)[None], 1.0, diff / denom[None])
-    lagrange = factors.prod(axis=-1)  # (M, k + 1): prod over m != j of (z - m) / (j - m)
-    for arr in (z, w, lagrange):
-        arr.setflags(write=False)
-    return z, w, lagrange
 
 
 @lru_cache(maxsize=32)
@@ -105,50 +115,327 @@ def simpson_weights(n_samples: int) -> np.ndarray:
     return w
 
 
-def zone_indices(n_samples: int) -> np.ndarray:
-    """Grid indices of the two end zones of a grid of n_samples: the first zone from the
-    start (0 .. k), then the last from the end (N - 1 .. N - 1 - k), (2 (k + 1),)."""
-    k = _zone_size(n_samples)
-    return np.concatenate([np.arange(k + 1), np.arange(n_samples - 1, n_samples - k - 2, -1)])
+def lagrange_basis(u: np.ndarray, k: int) -> np.ndarray:
+    """The Lagrange basis of the nodes 0 .. k at the points u (...,): (..., k + 1), so that
+    ``lagrange_basis(u, k) @ samples`` is the degree-k interpolant of the samples at u
+    (exactly 0 and 1 at the nodes)."""
+    d = np.asarray(u, dtype=float)[..., None] - np.arange(k + 1.0)  # (..., k + 1): u - m
+    ones = np.ones((*d.shape[:-1], 1))
+    before = np.cumprod(np.concatenate([ones, d[..., :-1]], axis=-1), axis=-1)
+    after = np.cumprod(np.concatenate([ones, d[..., :0:-1]], axis=-1), axis=-1)[..., ::-1]
+    return before * after * _inverse_denominators(k)  # prod over m != j of (u - m) / (j - m)
 
 
-def zone_correction(
-    integrand: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
-    tau: np.ndarray,
+@lru_cache(maxsize=8)
+def _inverse_denominators(k: int) -> np.ndarray:
+    """1 / prod over m != j of (j - m), j = 0 .. k: (k + 1,)."""
+    j = np.arange(k + 1.0)
+    return np.array([1.0 / np.prod(np.delete(j[i] - j, i)) for i in range(k + 1)])
+
+
+def _horner(poly: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Polynomials (C, k + 1) (coefficients of t^0 .. t^k) at the points t (C,)."""
+    out = poly[:, -1]
+    for p in range(poly.shape[1] - 2, -1, -1):
+        out = out * t + poly[:, p]
+    return out
+
+
+@lru_cache(maxsize=8)
+def _lagrange_coefficients(k: int) -> np.ndarray:
+    """Monomial coefficients (k + 1 powers, k + 1 basis polynomials) of the Lagrange basis
+    of the nodes 0 .. k in the variable u - k / 2 (for the root search: one Horner pass per
+    step)."""
+    nodes = np.arange(k + 1.0) - 0.5 * k
+    coef = np.empty((k + 1, k + 1))
+    for j in range(k + 1):
+        others = np.delete(nodes, j)
+        coef[:, j] = np.polynomial.polynomial.polyfromroots(others) / np.prod(nodes[j] - others)
+    coef.setflags(write=False)
+    return coef
+
+
+def sign_changes(
+    values: np.ndarray, k: int, rounding: float = _ROUNDING
+) -> tuple[np.ndarray, np.ndarray]:
+    """Where sampled values (S, P, N) change sign between the samples 1 and N - 2 (the first
+    and last intervals hold the rest ends): the design (C,) of each change and its position
+    (C,) in grid steps, by regula falsi on the degree-k interpolant of the k + 1 nearest samples.
+    Samples within ``rounding`` times the largest |value| of the design count as 0, so a
+    joint at rest has no sign change, nor has a value that only touches 0 at a sample."""
+    n_t = values.shape[-1]
+    if n_t < 4 or k < 1:
+        return np.zeros(0, dtype=int), np.zeros(0)
+    scale = np.abs(values).max(axis=(0, 2))  # (P,)
+    # Values within rounding of 0 count as 0 (no sign): a change needs two clear signs, so
+    # that last-bit differences (numpy and compiled kernels) do not move a window.
+    clear = np.abs(values) > rounding * scale[None, :, None]
+    pos, neg = clear & (values > 0.0), clear & (values < 0.0)
+    a, b = slice(1, -2), slice(2, -1)  # intervals 1 .. N - 3
+    change = (pos[..., a] & neg[..., b]) | (neg[..., a] & pos[..., b])
+    row, design, i = np.nonzero(change)
+    i = i + 1
+    start = np.clip(i - k // 2, 0, n_t - 1 - k)
+    samples = values[row[:, None], design[:, None], start[:, None] + np.arange(k + 1)]
+    poly = np.einsum("pj,cj->cp", _lagrange_coefficients(k), samples)  # in u - k / 2
+    # Regula falsi, Illinois variant: bracketing, superlinear (converged in 5 to 8 steps).
+    a, b = i.astype(float), i + 1.0
+    fa, fb = values[row, design, i], values[row, design, i + 1]
+    last = np.zeros(i.size, dtype=np.int8)  # which end moved last: -1 a, +1 b
+    for _ in range(_FALSI_STEPS):
+        c = np.clip((a * fb - b * fa) / (fb - fa), a, b)
+        fc = _horner(poly, c - start - 0.5 * k)
+        move_a = (fc > 0.0) == (fa > 0.0)
+        fb = np.where(move_a & (last == -1), 0.5 * fb, fb)
+        fa = np.where(~move_a & (last == 1), 0.5 * fa, fa)
+        a, fa = np.where(move_a, c, a), np.where(move_a, fc, fa)
+        b, fb = np.where(move_a, b, c), np.where(move_a, fb, fc)
+        last = np.where(move_a, -1, 1).astype(np.int8)
+    return design, np.where(np.abs(fa) < np.abs(fb), a, b)
+
+
+@dataclass(frozen=True, eq=False)
+class DriveWindows:
+    """The graded windows of the drive quadrature of P sampled moves on one grid
+    (:func:`drive_windows`), over every window of every design at once.
+
+    Attributes
+    ----------
+    n_samples : int
+        The grid (N odd).
+    n_designs : int
+        P.
+    design, sample : ndarray (Q,) of int
+        Design and grid index of the samples the windows use (their own and those their
+        nodes are interpolated from): the states :meth:`correction` takes.
+    simpson : ndarray (Q,)
+        Composite Simpson weights of those samples within their windows (unit spacing;
+        0 outside).
+    node_design : ndarray (K,) of int
+        The design of every node of the graded sub-grids.
+    node_weight : ndarray (K,)
+        Its weight (unit spacing: the integral is h sum w f).
+    interpolation : scipy.sparse.csr_matrix (K, Q)
+        The states at the nodes from those at the Q samples (degree k rows).
+    positions : ndarray (C, 2)
+        The mid-move switches and kinks found: design and position (grid steps).
+    node_position, node_window : ndarray (K,)
+        Every node's position (grid steps) and window, in increasing order within a window.
+    """
+
+    n_samples: int
+    n_designs: int
+    design: np.ndarray
+    sample: np.ndarray
+    simpson: np.ndarray
+    node_design: np.ndarray
+    node_weight: np.ndarray
+    interpolation: sparse.csr_matrix
+    positions: np.ndarray
+    node_position: np.ndarray
+    node_window: np.ndarray
+
+    def gather(self, a: np.ndarray) -> np.ndarray:
+        """The window samples (n, Q) of grid states a (n, P, N)."""
+        return a[:, self.design, self.sample]
+
+    def node_states(
+        self, tau: np.ndarray, q_dot: np.ndarray, q_ddot: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The states (n, K) at the nodes from those (n, Q) at the window samples."""
+        n = tau.shape[0]
+        stacked = np.concatenate([tau, q_dot, q_ddot], axis=0)  # (3 n, Q)
+        at_nodes = np.asarray(self.interpolation @ stacked.T).T  # (3 n, K)
+        return at_nodes[:n], at_nodes[n : 2 * n], at_nodes[2 * n :]
+
+    def correction(
+        self,
+        integrand: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
+        tau: np.ndarray,
+        q_dot: np.ndarray,
+        q_ddot: np.ndarray,
+        duration: np.ndarray,
+    ) -> np.ndarray:
+        """What the graded windows add to composite Simpson, (..., P).
+
+        Parameters
+        ----------
+        integrand : callable
+            As in :func:`drive_integral` (pointwise in the samples).
+        tau, q_dot, q_ddot : ndarray (n, Q)
+            The joint states at the window samples (:meth:`gather`).
+        duration : ndarray (P,), s
+
+        Returns
+        -------
+        ndarray (..., P)
+            h (graded rule - Simpson) summed over each design's windows, in the integrand's
+            unit times s.
+        """
+        h = np.asarray(duration, dtype=float) / (self.n_samples - 1)
+        f_samples = integrand(tau[:, None], q_dot[:, None], q_ddot[:, None])[..., 0, :]
+        nodes = self.node_states(tau, q_dot, q_ddot)
+        f_nodes = integrand(*(a[:, None] for a in nodes))[..., 0, :]
+        graded = _sum_by(self.node_design, f_nodes * self.node_weight, self.n_designs)
+        simpson = _sum_by(self.design, f_samples * self.simpson, self.n_designs)
+        return (graded - simpson) * h
+
+
+def _sum_by(ids: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
+    """Sums of values (..., K) over the groups ids (K,) in [0, n): (..., n)."""
+    lead = values.shape[:-1]
+    flat = values.reshape(int(np.prod(lead, dtype=int)), ids.size)
+    out = [np.bincount(ids, weights=row, minlength=n) for row in flat]  # the leading terms
+    return np.array(out).reshape(*lead, n)
+
+
+def _runs(flag: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The runs of True panels of flag (P, n_panels): design, first and last + 1 panel, in
+    design order."""
+    step = np.diff(np.pad(flag, ((0, 0), (1, 1))).astype(np.int8), axis=1)
+    design, first = np.nonzero(step == 1)
+    return design, first, np.nonzero(step == -1)[1]
+
+
+def drive_windows(
     q_dot: np.ndarray,
-    q_ddot: np.ndarray,
-    duration: np.ndarray,
-    n_samples: int,
-) -> np.ndarray:
-    """What the graded end-zone rule adds to composite Simpson on the grid of n_samples.
+    kinks: tuple[np.ndarray, ...] = (),
+    extra: tuple[np.ndarray, np.ndarray] | None = None,
+) -> DriveWindows:
+    """The graded windows of :func:`drive_integral` for sampled moves.
 
     Parameters
     ----------
-    integrand : callable
-        As in :func:`drive_integral`.
-    tau, q_dot, q_ddot : ndarray (n, P, 2 (k + 1))
-        The states at the grid samples :func:`zone_indices` (both zones).
-    duration : ndarray (P,), s
-    n_samples : int
-        The grid (N odd).
+    q_dot : ndarray (n, P, N)
+        Joint speeds on the grid: the drive model's switches are at its sign changes (and
+        at the rest ends).
+    kinks : tuple of ndarray (S, P, N)
+        Sampled values whose sign changes are kinks of the integrand
+        (:meth:`parapath.actuators.ActuatorSet.kink_values`).
+    extra : (ndarray (E,) of int, ndarray (E,)), optional
+        More kinks, design and position in grid steps, inside the windows (those
+        :func:`node_kinks` finds between the nodes of a first pass).
 
     Returns
     -------
-    ndarray (..., P)
-        h (graded rule - Simpson) over both zones, in the integrand's unit times s (0 on a
-        grid too short for zones).
+    DriveWindows
+        The end zones' panels, :data:`WINDOW_PANELS` panels on each side of every switch's
+        panel, and the panel of every kink, merged into windows (module docstring).
     """
-    k = _zone_size(n_samples)
-    h = np.asarray(duration, dtype=float) / (n_samples - 1)
-    if k < 2:
-        return np.zeros(np.shape(integrand(tau, q_dot, q_ddot))[:-1])
-    _, w, lag = zone_rule(k)
-    out = 0.0
-    for part in (slice(0, k + 1), slice(k + 1, 2 * k + 2)):
-        st = [a[..., part] for a in (tau, q_dot, q_ddot)]
-        fine = [np.einsum("mj,npj->npm", lag, a, optimize=False) for a in st]
-        out = out + integrand(*fine) @ w - integrand(*st) @ simpson_weights(k + 1)
-    return out * h
+    _, n_pop, n_t = q_dot.shape
+    zone, k = _zone_size(n_t), _degree(n_t)
+    reach = max(1, zone // 2)  # panels on each side of a switch's panel
+    sw_design, sw_pos = sign_changes(q_dot, k)
+    found = [sign_changes(a, k) for a in kinks]
+    if extra is not None:
+        found.append(extra)
+    kn_design = np.concatenate([np.zeros(0, dtype=int), *(f[0] for f in found)])
+    kn_pos = np.concatenate([np.zeros(0), *(f[1] for f in found)])
+    n_pan = (n_t - 1) // 2
+    flag = np.zeros((n_pop, n_pan), dtype=bool)
+    if zone >= 2:
+        flag[:, : zone // 2] = True
+        flag[:, n_pan - zone // 2 :] = True
+        for d in range(-reach, reach + 1):
+            flag[sw_design, np.clip((sw_pos // 2).astype(int) + d, 0, n_pan - 1)] = True
+        flag[kn_design, np.clip((kn_pos // 2).astype(int), 0, n_pan - 1)] = True
+    w_design, first, last = _runs(flag)
+    lo_w, hi_w = 2 * first, 2 * last  # grid indices of the window ends
+    # The samples of each window, and those its nodes are interpolated from (k / 2 beyond).
+    lo_s, hi_s = np.maximum(lo_w - k // 2, 0), np.minimum(hi_w + k // 2, n_t - 1)
+    count = hi_s - lo_s + 1
+    offset = np.concatenate([[0], np.cumsum(count)[:-1]]).astype(int)
+    sample_win = np.repeat(np.arange(count.size), count)
+    sample = lo_s[sample_win] + np.arange(sample_win.size) - offset[sample_win]
+    local = sample - lo_w[sample_win]
+    simpson = np.where(local % 2 == 1, 4.0, 2.0) / 3.0
+    simpson[(local == 0) | (local == (hi_w - lo_w)[sample_win])] = 1.0 / 3.0
+    simpson[(local < 0) | (sample > hi_w[sample_win])] = 0.0
+    # Edges: the window's grid points, SWITCH_OFFSETS around every switch (the rest ends and
+    # the sign changes of q_dot), the kinks; clipped to the window, sorted, Gauss points.
+    designs = np.arange(n_pop) if zone >= 2 else np.zeros(0, dtype=int)
+    at_design = np.concatenate([designs, designs, sw_design])
+    at_pos = np.concatenate([0.0 * designs, 0.0 * designs + n_t - 1.0, sw_pos])
+    key = w_design * (n_t + 1.0) + lo_w
+    at_win = np.searchsorted(key, at_design * (n_t + 1.0) + at_pos, side="right") - 1
+    kn_win = np.searchsorted(key, kn_design * (n_t + 1.0) + kn_pos, side="right") - 1
+    inside = simpson > 0.0
+    edges = np.concatenate(
+        [sample[inside].astype(float), (at_pos[:, None] + SWITCH_OFFSETS).ravel(), kn_pos]
+    )
+    edge_win = np.concatenate([sample_win[inside], np.repeat(at_win, SWITCH_OFFSETS.size), kn_win])
+    edges = np.clip(edges, lo_w[edge_win], hi_w[edge_win])
+    order = np.lexsort((edges, edge_win))
+    edges, edge_win = edges[order], edge_win[order]
+    a, b = edges[:-1], edges[1:]
+    keep = (edge_win[:-1] == edge_win[1:]) & (b > a)
+    a, b, sub_win = a[keep, None], b[keep, None], edge_win[:-1][keep]
+    x, wx = np.polynomial.legendre.leggauss(GAUSS_POINTS)
+    z = (0.5 * (a + b) + 0.5 * (b - a) * x).ravel()
+    node_weight = (0.5 * (b - a) * wx).ravel()
+    node_win = np.repeat(sub_win, GAUSS_POINTS)
+    # Each node from the k + 1 samples nearest to it (as sign_changes locates the switches).
+    start = np.clip(np.floor(z).astype(int) - k // 2, 0, n_t - 1 - k)
+    cols = (offset[node_win] + start - lo_s[node_win])[:, None] + np.arange(k + 1)
+    interp = sparse.csr_matrix(
+        (
+            lagrange_basis(z - start, k).ravel(),
+            cols.ravel(),
+            np.arange(0, cols.size + 1, k + 1),
+        ),
+        shape=(z.size, sample.size),
+    )
+    return DriveWindows(
+        n_samples=n_t,
+        n_designs=n_pop,
+        design=w_design[sample_win],
+        sample=sample,
+        simpson=simpson,
+        node_design=w_design[node_win],
+        node_weight=node_weight,
+        interpolation=interp,
+        positions=np.stack(
+            [np.concatenate([sw_design, kn_design]), np.concatenate([sw_pos, kn_pos])], axis=-1
+        ),
+        node_position=z,
+        node_window=node_win,
+    )
+
+
+def node_kinks(
+    windows: DriveWindows,
+    kinks: Callable[[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, ...]],
+    tau: np.ndarray,
+    q_dot: np.ndarray,
+    q_ddot: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The kinks between the nodes of the windows that the grid samples do not show (a sign
+    change and back within one grid interval, as a drive's power can inside a switch):
+    design (E,) and position (E,) in grid steps, linear between the two nodes.
+
+    Parameters
+    ----------
+    windows : DriveWindows
+    kinks : callable
+        ``kinks(tau, q_dot, q_ddot)`` of joint-first states (n, P, M) returns the values
+        whose sign changes are kinks, each (S, P, M)
+        (:meth:`parapath.actuators.ActuatorSet.kink_values`).
+    tau, q_dot, q_ddot : ndarray (n, Q)
+        The states at the window samples (:meth:`DriveWindows.gather`).
+    """
+    nodes = windows.node_states(tau, q_dot, q_ddot)
+    z, win, design = windows.node_position, windows.node_window, windows.node_design
+    arrays = [v[:, 0] for v in kinks(*(a[:, None] for a in nodes))]
+    signs = []
+    for v in arrays:  # values within rounding of 0 have no sign (as in sign_changes)
+        scale = np.zeros(windows.n_designs)
+        np.maximum.at(scale, design, np.abs(v).max(axis=0))
+        signs.append(np.where(np.abs(v) > _ROUNDING * scale[design], np.sign(v), 0.0))
+    values, sign = np.concatenate(arrays, axis=0), np.concatenate(signs, axis=0)
+    row, i = np.nonzero((sign[:, 1:] * sign[:, :-1] < 0.0) & (win[1:] == win[:-1])[None])
+    f0, f1 = values[row, i], values[row, i + 1]
+    root = z[i] + (z[i + 1] - z[i]) * f0 / (f0 - f1)
+    return design[i], root
 
 
 def drive_integral(
@@ -157,6 +444,7 @@ def drive_integral(
     q_dot: np.ndarray,
     q_ddot: np.ndarray,
     duration: np.ndarray,
+    kinks: KinkValues | None = None,
 ) -> np.ndarray:
     """Integral over [0, T] of a drive quantity of sampled rest-to-rest moves.
 
@@ -164,21 +452,41 @@ def drive_integral(
     ----------
     integrand : callable
         ``integrand(tau, q_dot, q_ddot)`` of joint-first arrays (n, P, M) returns
-        (..., P, M) (e.g. :meth:`parapath.actuators.ActuatorSet.supply_power`, W).
+        (..., P, M), pointwise in the samples (e.g.
+        :meth:`parapath.actuators.ActuatorSet.supply_power`, W).
     tau, q_dot, q_ddot : ndarray (n, P, N)
         Joint effort, speed and acceleration (SI) at N uniform samples over [0, T], N odd,
         at rest at both ends.
     duration : ndarray (P,), s
+    kinks : callable, optional
+        ``kinks(tau, q_dot, q_ddot)`` returns the values whose sign changes are kinks of the
+        integrand, each (S, P, M) (:meth:`parapath.actuators.ActuatorSet.kink_values`):
+        found on the grid and between the nodes of the windows (:func:`resolved_windows`).
 
     Returns
     -------
     ndarray (..., P)
-        Composite Simpson plus :func:`zone_correction`: Simpson over the interior and the
-        graded rule of :func:`zone_rule` over each end zone (the integrand's unit times s).
+        Composite Simpson plus :meth:`DriveWindows.correction` of :func:`drive_windows`
+        (the integrand's unit times s).
     """
     n_t = tau.shape[-1]
     h = np.asarray(duration, dtype=float) / (n_t - 1)
     simpson = (integrand(tau, q_dot, q_ddot) @ simpson_weights(n_t)) * h
-    idx = zone_indices(n_t)
-    zt, zqd, zqdd = (a[..., idx] for a in (tau, q_dot, q_ddot))
-    return simpson + zone_correction(integrand, zt, zqd, zqdd, duration, n_t)
+    win = resolved_windows(tau, q_dot, q_ddot, kinks)
+    states = (win.gather(a) for a in (tau, q_dot, q_ddot))
+    return simpson + win.correction(integrand, *states, duration)
+
+
+def resolved_windows(
+    tau: np.ndarray, q_dot: np.ndarray, q_ddot: np.ndarray, kinks: KinkValues | None
+) -> DriveWindows:
+    """:func:`drive_windows` of grid states (n, P, N) with the kinks of ``kinks`` on the grid
+    and, in a second pass, those between the nodes of the first (:func:`node_kinks`)."""
+    if kinks is None:
+        return drive_windows(q_dot)
+    on_grid = kinks(tau, q_dot, q_ddot)
+    win = drive_windows(q_dot, on_grid)
+    found = node_kinks(win, kinks, *(win.gather(a) for a in (tau, q_dot, q_ddot)))
+    if found[0].size == 0:
+        return win
+    return drive_windows(q_dot, on_grid, found)
