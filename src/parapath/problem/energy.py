@@ -128,8 +128,8 @@ def energy_from_power(
             )
         act = actuators
         t, qd, qdd = (np.moveaxis(a, -1, 0) for a in (tau, q_dot, q_ddot))
-        power = partial(act.supply_power, smoothing=eps)
-        energy = drive_integral(power, t, qd, qdd, duration, act.kink_values)
+        drawn = partial(act.supply_power, smoothing=eps)
+        energy = drive_integral(drawn, t, qd, qdd, duration, act.kink_values)
         if measure is EnergyMeasure.MEAN_ELECTRICAL_POWER:
             energy = energy / duration
         return energy
@@ -179,8 +179,8 @@ def sampled_energy(
         if act is None:
             raise ParapathInputError(f"energy_measure = '{measure.value}' needs actuators")
         qd, qdd = motion
-        power = partial(act.supply_power, smoothing=eps)
-        energy = drive_integral(power, tau, qd, qdd, T, act.kink_values)
+        drawn = partial(act.supply_power, smoothing=eps)
+        energy = drive_integral(drawn, tau, qd, qdd, T, act.kink_values)
         if measure is EnergyMeasure.MEAN_ELECTRICAL_POWER:
             energy = energy / T
         return energy

@@ -214,8 +214,8 @@ def _zone_correction(problem: TrajectoryProblem, x: np.ndarray, n: int, eps: flo
         mo = kernel.inverse_dynamics(*(a.reshape(shape[0], -1) for a in (q, q_dot, q_ddot)))
     tau = np.where(mo["ok"][None], mo["tau"], 0.0).reshape(shape)
     win = resolved_windows(tau, q_dot, q_ddot, act.kink_values)
-    states = (win.gather(a) for a in (tau, q_dot, q_ddot))
-    corr = win.correction(partial(act.supply_power, smoothing=eps), *states, x[:, -1])
+    ts, qds, qdds = (win.gather(a) for a in (tau, q_dot, q_ddot))
+    corr = win.correction(partial(act.supply_power, smoothing=eps), ts, qds, qdds, x[:, -1])
     if problem.energy_measure is EnergyMeasure.MEAN_ELECTRICAL_POWER:
         corr = corr / x[:, -1]
     return corr

@@ -171,8 +171,8 @@ def sign_changes(
     # that last-bit differences (numpy and compiled kernels) do not move a window.
     clear = np.abs(values) > rounding * scale[None, :, None]
     pos, neg = clear & (values > 0.0), clear & (values < 0.0)
-    a, b = slice(1, -2), slice(2, -1)  # intervals 1 .. N - 3
-    change = (pos[..., a] & neg[..., b]) | (neg[..., a] & pos[..., b])
+    left, right = slice(1, -2), slice(2, -1)  # intervals 1 .. N - 3
+    change = (pos[..., left] & neg[..., right]) | (neg[..., left] & pos[..., right])
     row, design, i = np.nonzero(change)
     i = i + 1
     start = np.clip(i - k // 2, 0, n_t - 1 - k)
@@ -473,8 +473,8 @@ def drive_integral(
     h = np.asarray(duration, dtype=float) / (n_t - 1)
     simpson = (integrand(tau, q_dot, q_ddot) @ simpson_weights(n_t)) * h
     win = resolved_windows(tau, q_dot, q_ddot, kinks)
-    states = (win.gather(a) for a in (tau, q_dot, q_ddot))
-    return simpson + win.correction(integrand, *states, duration)
+    ts, qds, qdds = (win.gather(a) for a in (tau, q_dot, q_ddot))
+    return simpson + win.correction(integrand, ts, qds, qdds, duration)
 
 
 def resolved_windows(
