@@ -20,7 +20,7 @@ import numpy as np
 
 from ..core.errors import ParapathInputError
 from ..core.validation import check_n_samples
-from ..trajectory.quadrature import drive_integral, resolved_windows
+from ..trajectory.quadrature import drive_integral, drive_windows
 from .compiled_eval import CompiledKernel, run_compiled
 from .constraints import compiled_violations, sample_g, violations
 from .dynamics import dynamics
@@ -204,7 +204,7 @@ def _zone_correction(problem: TrajectoryProblem, x: np.ndarray, n: int, eps: flo
     """What the graded windows of the drive quadrature (the rest ends, the sign changes of
     the joint speeds, the drive model's kinks) add to the compiled kernel's composite Simpson
     on n samples (P,), in the unit of the measure: the grid states by the spline and the
-    kernel's inverse dynamics (:func:`parapath.trajectory.quadrature.resolved_windows`)."""
+    kernel's inverse dynamics (:func:`parapath.trajectory.quadrature.drive_windows`)."""
     act, kernel = problem.actuators, problem.compiled_kernel
     if act is None or kernel is None:
         raise ParapathInputError("the electrical energy needs the drive model (actuators)")
@@ -213,7 +213,7 @@ def _zone_correction(problem: TrajectoryProblem, x: np.ndarray, n: int, eps: flo
     with np.errstate(all="ignore"):
         mo = kernel.inverse_dynamics(*(a.reshape(shape[0], -1) for a in (q, q_dot, q_ddot)))
     tau = np.where(mo["ok"][None], mo["tau"], 0.0).reshape(shape)
-    win = resolved_windows(tau, q_dot, q_ddot, act.kink_values)
+    win = drive_windows(q_dot, act.kink_values(tau, q_dot, q_ddot))
     ts, qds, qdds = (win.gather(a) for a in (tau, q_dot, q_ddot))
     corr = win.correction(partial(act.supply_power, smoothing=eps), ts, qds, qdds, x[:, -1])
     if problem.energy_measure is EnergyMeasure.MEAN_ELECTRICAL_POWER:

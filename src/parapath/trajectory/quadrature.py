@@ -49,8 +49,6 @@ __all__ = [
     "drive_integral",
     "drive_windows",
     "lagrange_basis",
-    "node_kinks",
-    "resolved_windows",
     "sign_changes",
     "simpson_weights",
 ]
@@ -219,8 +217,6 @@ class DriveWindows:
         The states at the nodes from those at the Q samples (degree k rows).
     positions : ndarray (C, 2)
         The mid-move switches and kinks found: design and position (grid steps).
-    node_position, node_window : ndarray (K,)
-        Every node's position (grid steps) and window, in increasing order within a window.
     """
 
     n_samples: int
@@ -232,8 +228,6 @@ class DriveWindows:
     node_weight: np.ndarray
     interpolation: sparse.csr_matrix
     positions: np.ndarray
-    node_position: np.ndarray
-    node_window: np.ndarray
 
     def gather(self, a: np.ndarray) -> np.ndarray:
         """The window samples (n, Q) of grid states a (n, P, N)."""
@@ -300,7 +294,6 @@ def _runs(flag: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def drive_windows(
     q_dot: np.ndarray,
     kinks: tuple[np.ndarray, ...] = (),
-    extra: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> DriveWindows:
     """The graded windows of :func:`drive_integral` for sampled moves.
 
@@ -312,9 +305,6 @@ def drive_windows(
     kinks : tuple of ndarray (S, P, N)
         Sampled values whose sign changes are kinks of the integrand
         (:meth:`parapath.actuators.ActuatorSet.kink_values`).
-    extra : (ndarray (E,) of int, ndarray (E,)), optional
-        More kinks, design and position in grid steps, inside the windows (those
-        :func:`node_kinks` finds between the nodes of a first pass).
 
     Returns
     -------
@@ -327,8 +317,6 @@ def drive_windows(
     reach = max(1, zone // 2)  # panels on each side of a switch's panel
     sw_design, sw_pos = sign_changes(q_dot, k)
     found = [sign_changes(a, k) for a in kinks]
-    if extra is not None:
-        found.append(extra)
     kn_design = np.concatenate([np.zeros(0, dtype=int), *(f[0] for f in found)])
     kn_pos = np.concatenate([np.zeros(0), *(f[1] for f in found)])
     n_pan = (n_t - 1) // 2
@@ -397,45 +385,7 @@ def drive_windows(
         positions=np.stack(
             [np.concatenate([sw_design, kn_design]), np.concatenate([sw_pos, kn_pos])], axis=-1
         ),
-        node_position=z,
-        node_window=node_win,
     )
-
-
-def node_kinks(
-    windows: DriveWindows,
-    kinks: Callable[[np.ndarray, np.ndarray, np.ndarray], tuple[np.ndarray, ...]],
-    tau: np.ndarray,
-    q_dot: np.ndarray,
-    q_ddot: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray]:
-    """The kinks between the nodes of the windows that the grid samples do not show (a sign
-    change and back within one grid interval, as a drive's power can inside a switch):
-    design (E,) and position (E,) in grid steps, linear between the two nodes.
-
-    Parameters
-    ----------
-    windows : DriveWindows
-    kinks : callable
-        ``kinks(tau, q_dot, q_ddot)`` of joint-first states (n, P, M) returns the values
-        whose sign changes are kinks, each (S, P, M)
-        (:meth:`parapath.actuators.ActuatorSet.kink_values`).
-    tau, q_dot, q_ddot : ndarray (n, Q)
-        The states at the window samples (:meth:`DriveWindows.gather`).
-    """
-    nodes = windows.node_states(tau, q_dot, q_ddot)
-    z, win, design = windows.node_position, windows.node_window, windows.node_design
-    arrays = [v[:, 0] for v in kinks(*(a[:, None] for a in nodes))]
-    signs = []
-    for v in arrays:  # values within rounding of 0 have no sign (as in sign_changes)
-        scale = np.zeros(windows.n_designs)
-        np.maximum.at(scale, design, np.abs(v).max(axis=0))
-        signs.append(np.where(np.abs(v) > _ROUNDING * scale[design], np.sign(v), 0.0))
-    values, sign = np.concatenate(arrays, axis=0), np.concatenate(signs, axis=0)
-    row, i = np.nonzero((sign[:, 1:] * sign[:, :-1] < 0.0) & (win[1:] == win[:-1])[None])
-    f0, f1 = values[row, i], values[row, i + 1]
-    root = z[i] + (z[i + 1] - z[i]) * f0 / (f0 - f1)
-    return design[i], root
 
 
 def drive_integral(
@@ -460,8 +410,8 @@ def drive_integral(
     duration : ndarray (P,), s
     kinks : callable, optional
         ``kinks(tau, q_dot, q_ddot)`` returns the values whose sign changes are kinks of the
-        integrand, each (S, P, M) (:meth:`parapath.actuators.ActuatorSet.kink_values`):
-        found on the grid and between the nodes of the windows (:func:`resolved_windows`).
+        integrand, each (S, P, M) (:meth:`parapath.actuators.ActuatorSet.kink_values`),
+        found on the grid (:func:`drive_windows`).
 
     Returns
     -------
@@ -472,21 +422,6 @@ def drive_integral(
     n_t = tau.shape[-1]
     h = np.asarray(duration, dtype=float) / (n_t - 1)
     simpson = (integrand(tau, q_dot, q_ddot) @ simpson_weights(n_t)) * h
-    win = resolved_windows(tau, q_dot, q_ddot, kinks)
+    win = drive_windows(q_dot, () if kinks is None else kinks(tau, q_dot, q_ddot))
     ts, qds, qdds = (win.gather(a) for a in (tau, q_dot, q_ddot))
     return simpson + win.correction(integrand, ts, qds, qdds, duration)
-
-
-def resolved_windows(
-    tau: np.ndarray, q_dot: np.ndarray, q_ddot: np.ndarray, kinks: KinkValues | None
-) -> DriveWindows:
-    """:func:`drive_windows` of grid states (n, P, N) with the kinks of ``kinks`` on the grid
-    and, in a second pass, those between the nodes of the first (:func:`node_kinks`)."""
-    if kinks is None:
-        return drive_windows(q_dot)
-    on_grid = kinks(tau, q_dot, q_ddot)
-    win = drive_windows(q_dot, on_grid)
-    found = node_kinks(win, kinks, *(win.gather(a) for a in (tau, q_dot, q_ddot)))
-    if found[0].size == 0:
-        return win
-    return drive_windows(q_dot, on_grid, found)
