@@ -117,11 +117,17 @@ def lagrange_basis(u: np.ndarray, k: int) -> np.ndarray:
     """The Lagrange basis of the nodes 0 .. k at the points u (...,): (..., k + 1), so that
     ``lagrange_basis(u, k) @ samples`` is the degree-k interpolant of the samples at u
     (exactly 0 and 1 at the nodes)."""
-    d = np.asarray(u, dtype=float)[..., None] - np.arange(k + 1.0)  # (..., k + 1): u - m
-    ones = np.ones((*d.shape[:-1], 1))
-    before = np.cumprod(np.concatenate([ones, d[..., :-1]], axis=-1), axis=-1)
-    after = np.cumprod(np.concatenate([ones, d[..., :0:-1]], axis=-1), axis=-1)[..., ::-1]
-    return before * after * _inverse_denominators(k)  # prod over m != j of (u - m) / (j - m)
+    u = np.asarray(u, dtype=float)
+    out = np.empty((k + 1, *u.shape))
+    out[0] = 1.0
+    for j in range(1, k + 1):  # prod over m < j of (u - m)
+        out[j] = out[j - 1] * (u - (j - 1))
+    after = np.ones_like(u)
+    for j in range(k - 1, -1, -1):  # times prod over m > j of (u - m)
+        after = after * (u - (j + 1))
+        out[j] *= after
+    out = np.moveaxis(out, 0, -1)
+    return out * _inverse_denominators(k)  # prod over m != j of (u - m) / (j - m)
 
 
 @lru_cache(maxsize=8)
