@@ -1,8 +1,9 @@
 """Convergence of the reported energy: the dense grid and 2x .. 64x finer (issue 28).
 
-Prints, for a design of the CaPaMan electrical example (:func:`design`, T = 1.2 s) under a
-mechanical (``absolute``) and the electrical measure, the energy on the optimiser's grid, the dense
-grid (``DenseCheck``) and grids 2, 4, ..., 64 times finer, relative to the 64x one.
+Prints, for a design of the CaPaMan and of the Delta electrical example (:func:`design`: the
+guess perturbed and sped up, T = 1.2 s and 0.3 s; the Delta's reverses two arms near the start)
+under a mechanical (``absolute``) and the electrical measure, the energy on the optimiser's grid,
+the dense grid (``DenseCheck``) and grids 2, 4, ..., 32 times finer, relative to the 64x one.
 
     PYTHONPATH=src python benchmarks/bench_quadrature.py
 """
@@ -19,7 +20,8 @@ from parapath.config import problem_from_config
 from parapath.problem.dynamics import dynamics
 from parapath.problem.energy import joint_power, sampled_energy
 
-CONFIG = Path(__file__).resolve().parents[1] / "examples" / "electrical.toml"
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+CONFIGS = {"CaPaMan": EXAMPLES / "electrical.toml", "Delta": EXAMPLES / "delta_electrical.toml"}
 
 
 def energy(problem, x: np.ndarray, n: int) -> float:
@@ -41,8 +43,9 @@ def design(problem) -> np.ndarray:
     return x
 
 
-def main() -> None:
-    base = tomllib.loads(CONFIG.read_text("utf-8"))
+def table(config: Path) -> None:
+    """The convergence table of one example."""
+    base = tomllib.loads(config.read_text("utf-8"))
     print("grid      N        " + "  ".join(f"{m:>22s}" for m in ("absolute", "electrical")))
     rows: dict[str, list[str]] = {}
     for measure in ("absolute", "electrical"):
@@ -61,6 +64,12 @@ def main() -> None:
             rows.setdefault(f"{name:10s}{n:6d}", []).append(f"{rel:+22.2e}")
     for key, vals in rows.items():
         print(key + "   " + "  ".join(vals))
+
+
+def main() -> None:
+    for name, config in CONFIGS.items():
+        print(f"{name} ({config.name}):")
+        table(config)
 
 
 if __name__ == "__main__":

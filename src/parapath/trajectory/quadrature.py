@@ -14,16 +14,16 @@ grid.
 
 The joint states (effort, speed, acceleration) are smooth there; only the drive model is
 sharp. So :func:`drive_integral` integrates by composite Simpson and corrects it over
-*windows* of whole Simpson panels (:func:`drive_windows`): the first and last
-:data:`ZONE_INTERVALS` grid intervals (the rest ends), :data:`WINDOW_PANELS` panels on each
-side of the panel where a joint's q_dot changes sign, and the panel of every kink; windows
-that touch are merged. A window's sub-grid has its grid points as edges, and the edges
-:data:`SWITCH_OFFSETS` (graded geometrically from both sides, down to 2^-24 of the grid step)
-around every switch and one edge at every kink, each located by regula falsi on the interpolant
-of its grid samples; :data:`GAUSS_POINTS` Gauss-Legendre points per sub-interval. The states
-at the nodes are interpolated from the nearest grid samples (Lagrange, degree
-``ZONE_INTERVALS``): no extra dynamics. The correction is that rule minus Simpson over the
-window.
+*windows* of whole Simpson panels (:func:`drive_windows`): the first and last zone of
+:data:`ZONE_INTERVALS` grid intervals (or :data:`ZONE_FRACTION` of the move, whichever is
+more) at the rest ends, as far on each side of every panel where a joint's q_dot changes sign,
+and the panel of every kink; windows that touch are merged. A window's sub-grid has its grid
+points as edges, the edges :data:`SWITCH_OFFSETS` around every switch (graded geometrically
+from both sides, down to 2^-24 of the grid step) and one edge at every kink, each located by
+regula falsi on the interpolant of its grid samples; :data:`GAUSS_POINTS` Gauss-Legendre
+points per sub-interval. The states at the nodes are interpolated from the nearest grid
+samples (Lagrange, degree :data:`INTERPOLATION_DEGREE`): no extra dynamics. The correction is
+that rule minus Simpson over the window (docs/actuators.md, "Quadrature").
 """
 
 from __future__ import annotations
@@ -63,7 +63,7 @@ ZONE_INTERVALS = 16
 #: ... and at least this fraction of the move: on fine grids the zone keeps its length in
 #: time, so that what Simpson integrates beyond it, and its error, is the same function on
 #: a grid and on one twice as fine (the dense check's error estimate holds).
-ZONE_FRACTION = 1.0 / 64.0
+ZONE_FRACTION = 1.0 / 32.0
 #: Degree of the interpolation of the states at the sub-grid's nodes (the k + 1 nearest
 #: samples).
 INTERPOLATION_DEGREE = 8
