@@ -17,11 +17,12 @@ import numpy as np
 from ..actuators import ActuatorSet
 from ..core.errors import ParapathInputError
 from ..robots.base import JointKind, RobotModel
-from ..trajectory.quadrature import drive_integral, simpson_weights
+from ..trajectory.quadrature import KinkValues, drive_integral, simpson_weights
 
 __all__ = [
     "ENERGY_UNITS",
     "EnergyMeasure",
+    "drive_kinks",
     "energy_from_power",
     "energy_unit",
     "joint_power",
@@ -129,7 +130,7 @@ def energy_from_power(
         act = actuators
         t, qd, qdd = (np.moveaxis(a, -1, 0) for a in (tau, q_dot, q_ddot))
         drawn = partial(act.supply_power, smoothing=eps)
-        energy = drive_integral(drawn, t, qd, qdd, duration, act.kink_values)
+        energy = drive_integral(drawn, t, qd, qdd, duration, drive_kinks(act, eps))
         if measure is EnergyMeasure.MEAN_ELECTRICAL_POWER:
             energy = energy / duration
         return energy
@@ -150,6 +151,16 @@ def energy_from_power(
     if measure in (EnergyMeasure.MEAN_ABSOLUTE_POWER, EnergyMeasure.MEAN_ELECTRICAL_POWER):
         energy = energy / duration
     return energy
+
+
+def drive_kinks(act: ActuatorSet, smoothing: float) -> KinkValues:
+    """The kinks of the drawn power with smoothing (W) for the drive quadrature: all of
+    :meth:`ActuatorSet.kink_values` when exact; with smoothing > 0 max(p, 0) is smooth and
+    only the efforts' sign changes (the gear factor) remain, so that the rule's edges do not
+    follow a smoothed corner (whose derivative the exact gradients leave out)."""
+    if smoothing > 0.0:
+        return lambda tau, q_dot, q_ddot: (tau,)
+    return act.kink_values
 
 
 def joint_power(d: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -180,7 +191,7 @@ def sampled_energy(
             raise ParapathInputError(f"energy_measure = '{measure.value}' needs actuators")
         qd, qdd = motion
         drawn = partial(act.supply_power, smoothing=eps)
-        energy = drive_integral(drawn, tau, qd, qdd, T, act.kink_values)
+        energy = drive_integral(drawn, tau, qd, qdd, T, drive_kinks(act, eps))
         if measure is EnergyMeasure.MEAN_ELECTRICAL_POWER:
             energy = energy / T
         return energy

@@ -20,11 +20,11 @@ import numpy as np
 
 from ..core.errors import ParapathInputError
 from ..core.validation import check_n_samples
-from ..trajectory.quadrature import drive_integral, drive_windows
+from ..trajectory.quadrature import drive_integral, drive_windows, kink_locator
 from .compiled_eval import CompiledKernel, run_compiled
 from .constraints import compiled_violations, sample_g, violations
 from .dynamics import dynamics
-from .energy import EnergyMeasure, energy_unit, joint_power, sampled_energy
+from .energy import EnergyMeasure, drive_kinks, energy_unit, joint_power, sampled_energy
 from .limits import CONSTRAINT_NAMES
 
 if TYPE_CHECKING:
@@ -213,7 +213,8 @@ def _zone_correction(problem: TrajectoryProblem, x: np.ndarray, n: int, eps: flo
     with np.errstate(all="ignore"):
         mo = kernel.inverse_dynamics(*(a.reshape(shape[0], -1) for a in (q, q_dot, q_ddot)))
     tau = np.where(mo["ok"][None], mo["tau"], 0.0).reshape(shape)
-    win = drive_windows(q_dot, act.kink_values(tau, q_dot, q_ddot))
+    kinks = drive_kinks(act, eps)
+    win = drive_windows(q_dot, kinks(tau, q_dot, q_ddot), kink_locator(tau, q_dot, q_ddot, kinks))
     ts, qds, qdds = (win.gather(a) for a in (tau, q_dot, q_ddot))
     corr = win.correction(partial(act.supply_power, smoothing=eps), ts, qds, qdds, x[:, -1])
     if problem.energy_measure is EnergyMeasure.MEAN_ELECTRICAL_POWER:

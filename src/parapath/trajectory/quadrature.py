@@ -30,7 +30,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import lru_cache, partial
 
 import numpy as np
 from scipy import sparse
@@ -48,6 +48,7 @@ __all__ = [
     "KinkValues",
     "drive_integral",
     "drive_windows",
+    "kink_locator",
     "lagrange_basis",
     "sign_changes",
     "simpson_weights",
@@ -160,13 +161,18 @@ def _lagrange_coefficients(k: int) -> np.ndarray:
 
 
 def sign_changes(
-    values: np.ndarray, k: int, rounding: float = _ROUNDING
+    values: np.ndarray,
+    k: int,
+    rounding: float = _ROUNDING,
+    at: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Where sampled values (S, P, N) change sign between the samples 1 and N - 2 (the first
     and last intervals hold the rest ends): the design (C,) of each change and its position
     (C,) in grid steps, by regula falsi on the degree-k interpolant of the k + 1 nearest samples.
     Samples within ``rounding`` times the largest |value| of the design count as 0, so a
-    joint at rest has no sign change, nor has a value that only touches 0 at a sample."""
+    joint at rest has no sign change, nor has a value that only touches 0 at a sample.
+    ``at(row, design, position)`` (C,) each, when given, is the function itself between the
+    samples (instead of the interpolant of its samples)."""
     n_t = values.shape[-1]
     if n_t < 4 or k < 1:
         return np.zeros(0, dtype=int), np.zeros(0)
@@ -188,7 +194,7 @@ def sign_changes(
     last = np.zeros(i.size, dtype=np.int8)  # which end moved last: -1 a, +1 b
     for _ in range(_FALSI_STEPS):
         c = np.clip((a * fb - b * fa) / (fb - fa), a, b)
-        fc = _horner(poly, c - start - 0.5 * k)
+        fc = _horner(poly, c - start - 0.5 * k) if at is None else at(row, design, c)
         move_a = (fc > 0.0) == (fa > 0.0)
         fb = np.where(move_a & (last == -1), 0.5 * fb, fb)
         fa = np.where(~move_a & (last == 1), 0.5 * fa, fa)
@@ -280,6 +286,42 @@ class DriveWindows:
         simpson = _sum_by(self.design, f_samples * self.simpson, self.n_designs)
         return (graded - simpson) * h
 
+    def correction_partials(
+        self,
+        partials: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray],
+        tau: np.ndarray,
+        q_dot: np.ndarray,
+        q_ddot: np.ndarray,
+    ) -> np.ndarray:
+        """The derivative of :meth:`correction` / h with respect to the window samples'
+        states (the windows held fixed: moving a switch's edges changes the rule's error
+        only).
+
+        The nodes' states are linear in the samples' (``interpolation``), so the derivative
+        with respect to sample q is sum_m w_m f'(z_m) L_mq - s_q f'(q).
+
+        Parameters
+        ----------
+        partials : callable
+            ``partials(tau, q_dot, q_ddot)`` of joint-first arrays (n, P, M) returns the
+            integrand's partial derivatives (3, n, P, M) with respect to each joint's tau,
+            q_dot and q_ddot (pointwise in the samples).
+        tau, q_dot, q_ddot : ndarray (n, Q)
+            The states at the window samples (:meth:`gather`).
+
+        Returns
+        -------
+        ndarray (3, n, Q)
+            Multiply by h = T / (N - 1) of the sample's design for the derivative of the
+            correction itself.
+        """
+        at_samples = partials(tau[:, None], q_dot[:, None], q_ddot[:, None])[:, :, 0]
+        nodes = self.node_states(tau, q_dot, q_ddot)
+        at_nodes = partials(*(a[:, None] for a in nodes))[:, :, 0]  # (3, n, K)
+        weighted = (at_nodes * self.node_weight).reshape(-1, self.node_weight.size)
+        graded = np.asarray(self.interpolation.T @ weighted.T).T.reshape(at_samples.shape)
+        return graded - at_samples * self.simpson
+
 
 def _sum_by(ids: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
     """Sums of values (..., K) over the groups ids (K,) in [0, n): (..., n)."""
@@ -300,6 +342,7 @@ def _runs(flag: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def drive_windows(
     q_dot: np.ndarray,
     kinks: tuple[np.ndarray, ...] = (),
+    at: Callable[[int, np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None,
 ) -> DriveWindows:
     """The graded windows of :func:`drive_integral` for sampled moves.
 
@@ -311,6 +354,9 @@ def drive_windows(
     kinks : tuple of ndarray (S, P, N)
         Sampled values whose sign changes are kinks of the integrand
         (:meth:`parapath.actuators.ActuatorSet.kink_values`).
+    at : callable, optional
+        ``at(j, row, design, position)``: the values of ``kinks[j]`` between the samples
+        (:func:`kink_locator`), so that each kink is located where the integrand has it.
 
     Returns
     -------
@@ -322,7 +368,9 @@ def drive_windows(
     zone, k = _zone_size(n_t), _degree(n_t)
     reach = max(1, zone // 2)  # panels on each side of a switch's panel
     sw_design, sw_pos = sign_changes(q_dot, k)
-    found = [sign_changes(a, k) for a in kinks]
+    found = [
+        sign_changes(a, k, at=None if at is None else partial(at, j)) for j, a in enumerate(kinks)
+    ]
     kn_design = np.concatenate([np.zeros(0, dtype=int), *(f[0] for f in found)])
     kn_pos = np.concatenate([np.zeros(0), *(f[1] for f in found)])
     n_pan = (n_t - 1) // 2
@@ -428,6 +476,33 @@ def drive_integral(
     n_t = tau.shape[-1]
     h = np.asarray(duration, dtype=float) / (n_t - 1)
     simpson = (integrand(tau, q_dot, q_ddot) @ simpson_weights(n_t)) * h
-    win = drive_windows(q_dot, () if kinks is None else kinks(tau, q_dot, q_ddot))
+    if kinks is None:
+        win = drive_windows(q_dot)
+    else:
+        at = kink_locator(tau, q_dot, q_ddot, kinks)
+        win = drive_windows(q_dot, kinks(tau, q_dot, q_ddot), at)
     ts, qds, qdds = (win.gather(a) for a in (tau, q_dot, q_ddot))
     return simpson + win.correction(integrand, ts, qds, qdds, duration)
+
+
+def kink_locator(
+    tau: np.ndarray, q_dot: np.ndarray, q_ddot: np.ndarray, kinks: KinkValues
+) -> Callable[[int, np.ndarray, np.ndarray, np.ndarray], np.ndarray]:
+    """``at(j, row, design, position)`` for :func:`drive_windows`: the kink values
+    ``kinks(...)[j][row]`` of the states (n, P, N) interpolated at the positions (C,) as the
+    nodes are (the k + 1 nearest samples), so that a kink's edge is where the integrand at
+    the nodes has its kink."""
+    n_t = tau.shape[-1]
+    k = _degree(n_t)
+
+    def at(j: int, row: np.ndarray, design: np.ndarray, position: np.ndarray) -> np.ndarray:
+        start = np.clip(np.floor(position).astype(int) - k // 2, 0, n_t - 1 - k)
+        lag = lagrange_basis(position - start, k)  # (C, k + 1)
+        cols = start[:, None] + np.arange(k + 1)
+        states = [
+            np.einsum("ncj,cj->nc", a[:, design[:, None], cols], lag, optimize=False)[:, None]
+            for a in (tau, q_dot, q_ddot)
+        ]
+        return kinks(*states)[j][row, 0, np.arange(position.size)]
+
+    return at
