@@ -16,8 +16,8 @@ q_ddot and quadratic in q_dot, so the central differences in those are exact for
 in q they are accurate to O(h^2). The drive model's partials are analytic
 (:meth:`parapath.actuators.ActuatorSet.motor_partials`). The exact |x| and max(x, 0) of the
 energy measures get their derivative almost everywhere (sign(x), x > 0); the electrical
-measures add the graded end zones of the drive quadrature
-(:func:`parapath.trajectory.quadrature.zone_correction_partials`).
+measures add the graded windows of the drive quadrature
+(:meth:`parapath.trajectory.quadrature.DriveWindows.correction_partials`).
 
 Cost (docs/optimizers.md, section 2.2): one linearisation and one evaluation per design,
 kept for the gradient and the Jacobian at the same x (:func:`linearised`); where the
@@ -37,8 +37,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..trajectory import banded_basis
-from ..trajectory.quadrature import zone_correction_partials, zone_indices
-from .energy import EnergyMeasure, simpson_weights
+from ..trajectory.quadrature import drive_windows, kink_locator
+from .energy import EnergyMeasure, drive_kinks, simpson_weights
 from .limits import Constraint
 from .linearisation import (
     STEP_Q,
@@ -99,17 +99,17 @@ def _energy_partials(problem: TrajectoryProblem, lin: Linearised, eps: float) ->
                 a = power / np.sqrt(power * power + eps * eps) if eps > 0.0 else np.sign(power)
             phi_tau, phi_qd = a * qd, a * tau
         phi_qdd = np.zeros_like(tau)
-    if measure.electrical:  # the graded end zones of the drive quadrature, per sample
-        idx = zone_indices(N)
-        zone = zone_correction_partials(
-            _electrical_partials(problem, eps),
-            tau[:, None, idx],
-            qd[:, None, idx],
-            qdd[:, None, idx],
-            N,
-        )[:, :, 0]  # (3, n, Z)
-        extra = np.zeros((N, 3, n))  # samples first: a sample in both zones adds up
-        np.add.at(extra, idx, np.moveaxis(zone, -1, 0))
+    if measure.electrical:  # the graded windows of the drive quadrature, per sample
+        act = problem.actuators
+        if act is None:  # the problem refuses this at construction
+            raise ValueError(f"energy measure {measure.value!r} needs actuators")
+        grid = (tau[:, None], qd[:, None], qdd[:, None])  # (n, 1, N)
+        kinks = drive_kinks(act, eps)
+        win = drive_windows(grid[1], kinks(*grid), kink_locator(*grid, kinks))
+        ts, qds, qdds = (win.gather(a) for a in grid)
+        zone = win.correction_partials(_electrical_partials(problem, eps), ts, qds, qdds)
+        extra = np.zeros((N, 3, n))  # samples first: a sample in two windows adds up
+        np.add.at(extra, win.sample, np.moveaxis(zone, -1, 0))
         extra = np.moveaxis(extra, 0, -1)
         # The caller weights sample s by simpson_s c; the zone term is c * extra.
         extra /= simpson_weights(N)

@@ -10,17 +10,19 @@ compiled kernel, in ``compiled.MeasureCode``).
 from __future__ import annotations
 
 from enum import StrEnum
+from functools import partial
 
 import numpy as np
 
 from ..actuators import ActuatorSet
 from ..core.errors import ParapathInputError
 from ..robots.base import JointKind, RobotModel
-from ..trajectory.quadrature import drive_integral, simpson_weights
+from ..trajectory.quadrature import KinkValues, drive_integral, simpson_weights
 
 __all__ = [
     "ENERGY_UNITS",
     "EnergyMeasure",
+    "drive_kinks",
     "energy_from_power",
     "energy_unit",
     "joint_power",
@@ -127,9 +129,8 @@ def energy_from_power(
             )
         act = actuators
         t, qd, qdd = (np.moveaxis(a, -1, 0) for a in (tau, q_dot, q_ddot))
-        energy = drive_integral(
-            lambda a, b, c: act.supply_power(a, b, c, eps), t, qd, qdd, duration
-        )
+        drawn = partial(act.supply_power, smoothing=eps)
+        energy = drive_integral(drawn, t, qd, qdd, duration, drive_kinks(act, eps))
         if measure is EnergyMeasure.MEAN_ELECTRICAL_POWER:
             energy = energy / duration
         return energy
@@ -150,6 +151,16 @@ def energy_from_power(
     if measure in (EnergyMeasure.MEAN_ABSOLUTE_POWER, EnergyMeasure.MEAN_ELECTRICAL_POWER):
         energy = energy / duration
     return energy
+
+
+def drive_kinks(act: ActuatorSet, smoothing: float) -> KinkValues:
+    """The kinks of the drawn power with smoothing (W) for the drive quadrature: all of
+    :meth:`ActuatorSet.kink_values` when exact; with smoothing > 0 max(p, 0) is smooth and
+    only the efforts' sign changes (the gear factor) remain, so that the rule's edges do not
+    follow a smoothed corner (whose derivative the exact gradients leave out)."""
+    if smoothing > 0.0:
+        return lambda tau, q_dot, q_ddot: (tau,)
+    return act.kink_values
 
 
 def joint_power(d: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -178,9 +189,9 @@ def sampled_energy(
         act = actuators
         if act is None:
             raise ParapathInputError(f"energy_measure = '{measure.value}' needs actuators")
-        energy = drive_integral(
-            lambda a, b, c: act.supply_power(a, b, c, eps), tau, motion[0], motion[1], T
-        )
+        qd, qdd = motion
+        drawn = partial(act.supply_power, smoothing=eps)
+        energy = drive_integral(drawn, tau, qd, qdd, T, drive_kinks(act, eps))
         if measure is EnergyMeasure.MEAN_ELECTRICAL_POWER:
             energy = energy / T
         return energy

@@ -20,11 +20,11 @@ import numpy as np
 
 from ..core.errors import ParapathInputError
 from ..core.validation import check_n_samples
-from ..trajectory.quadrature import drive_integral, zone_correction, zone_indices
+from ..trajectory.quadrature import drive_integral, drive_windows, kink_locator
 from .compiled_eval import CompiledKernel, run_compiled
 from .constraints import compiled_violations, sample_g, violations
 from .dynamics import dynamics
-from .energy import EnergyMeasure, energy_unit, joint_power, sampled_energy
+from .energy import EnergyMeasure, drive_kinks, energy_unit, joint_power, sampled_energy
 from .limits import CONSTRAINT_NAMES
 
 if TYPE_CHECKING:
@@ -177,10 +177,11 @@ def _evaluate_compiled(
     r, n_limits = run_compiled(problem, kernel, x, n, sample_constraints, eps)
     T = x[:, -1]
     energy, exact = r["energy"], r["exact"]
-    if problem.energy_measure.electrical:  # the kernel's Simpson, plus the end zones
-        energy = energy + _zone_correction(problem, x, n, eps)
+    if problem.energy_measure.electrical:  # the kernel's Simpson, plus the graded windows
+        states = _grid_states(problem, kernel, x, n)
+        energy = energy + _zone_correction(problem, states, T, eps)
         if smoothing > 0.0:
-            exact = exact + _zone_correction(problem, x, n, 0.0)
+            exact = exact + _zone_correction(problem, states, T, 0.0)
     f = problem.cost(energy, T)
     f_exact = problem.cost(exact, T) if smoothing > 0.0 else None
     names, cons = problem.constraint_names, problem.constraints
@@ -200,21 +201,35 @@ def _evaluate_compiled(
     )
 
 
-def _zone_correction(problem: TrajectoryProblem, x: np.ndarray, n: int, eps: float) -> np.ndarray:
-    """What the graded end zones of the drive quadrature add to the compiled kernel's
-    composite Simpson on n samples (P,), in the unit of the measure: the states at the
-    2 (k + 1) zone samples by the numpy dynamics
-    (:func:`parapath.trajectory.quadrature.zone_correction`)."""
+def _grid_states(
+    problem: TrajectoryProblem, kernel: CompiledKernel, x: np.ndarray, n: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The joint efforts (0 where unassembled), speeds and accelerations (n_j, P, n) on the
+    grid of n samples: the spline and the kernel's inverse dynamics."""
+    q, q_dot, q_ddot, _ = problem.sampling.states(x, n, extra=False)
+    shape = q.shape
+    with np.errstate(all="ignore"):
+        mo = kernel.inverse_dynamics(*(a.reshape(shape[0], -1) for a in (q, q_dot, q_ddot)))
+    return np.where(mo["ok"][None], mo["tau"], 0.0).reshape(shape), q_dot, q_ddot
+
+
+def _zone_correction(
+    problem: TrajectoryProblem,
+    states: tuple[np.ndarray, np.ndarray, np.ndarray],
+    T: np.ndarray,
+    eps: float,
+) -> np.ndarray:
+    """What the graded windows of the drive quadrature (the rest ends, the sign changes of
+    the joint speeds, the drive model's kinks) add to the compiled kernel's composite Simpson
+    (P,), in the unit of the measure, from the grid states (:func:`_grid_states`) and the
+    durations T (P,) (:func:`parapath.trajectory.quadrature.drive_windows`)."""
     act = problem.actuators
     if act is None:
         raise ParapathInputError("the electrical energy needs the drive model (actuators)")
-    u = zone_indices(n) / (n - 1.0)
-    d = dynamics(problem, x, 0, singularity=False, extra=False, path=False, u=u)
-    _, tau, _ = joint_power(d)
-    T = x[:, -1]
-    corr = zone_correction(
-        lambda a, b, c: act.supply_power(a, b, c, eps), tau, d["q_dot"], d["q_ddot"], T, n
-    )
+    kinks = drive_kinks(act, eps)
+    win = drive_windows(states[1], kinks(*states), kink_locator(*states, kinks))
+    ts, qds, qdds = (win.gather(a) for a in states)
+    corr = win.correction(partial(act.supply_power, smoothing=eps), ts, qds, qdds, T)
     if problem.energy_measure is EnergyMeasure.MEAN_ELECTRICAL_POWER:
         corr = corr / T
     return corr
@@ -269,10 +284,12 @@ def energy_breakdown(
     for k, unit in (("torque", "nm"), ("current", "a"), ("speed", "rad_s")):
         v = np.where(ok[None], d[f"motor_{k}"], 0.0)
         out[f"peak_motor_{k}_{unit}"] = np.abs(v).max(axis=-1)[:, 0].tolist()
-    # The crank work by the same rule as the drive terms (Simpson, graded end zones), so that
+    # The crank work by the same rule as the drive terms (Simpson, graded windows), so that
     # the record is consistent to rounding (mechanical_net == mechanical_work).
+    motion = (d["q_dot"], d["q_ddot"])
+    kinks = actuators.kink_values
     for m in (EnergyMeasure.ABSOLUTE, EnergyMeasure.POSITIVE, EnergyMeasure.NET):
-        integral = drive_integral(partial(_crank_power, m), tau, d["q_dot"], d["q_ddot"], T)
+        integral = drive_integral(partial(_crank_power, m), tau, *motion, T, kinks)
         out[f"mechanical_{m.value}"] = float(integral[0])
     out["regeneration"] = actuators.regeneration.value
     return out
