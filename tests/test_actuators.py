@@ -23,6 +23,7 @@ from parapath.config import paper_problem, problem_from_config
 from parapath.core.errors import ParapathInputError
 from parapath.problem import EnergyMeasure, TrajectoryProblem
 from parapath.problem.dynamics import dynamics
+from parapath.problem.energy import joint_power, sampled_energy
 from parapath.robots.base import Joint, JointKind
 from parapath.trajectory.quadrature import drive_integral
 
@@ -75,10 +76,16 @@ def test_ideal_drive_is_mechanical_work(mode, mechanical):
     kinks = elec.actuators.kink_values  # the same windows as the drive energy
     e_rule = drive_integral(crank, tau, d["q_dot"], d["q_ddot"], x[:, -1], kinks)
     np.testing.assert_allclose(e_e, e_rule, rtol=1e-9, atol=1e-12)
-    # Against the mechanical measure's plain Simpson: the two rules differ by the quadrature
-    # error of N = 101, mostly plain Simpson's O(h^2) at the kinks of max(p, 0), which the
-    # drive rule resolves (issue 28): measured <= 1.1e-4 relative; 2e-4 allowed.
-    np.testing.assert_allclose(e_e, mech.evaluate(x).energy, rtol=2e-4, atol=1e-12)
+    # Against the converged mechanical measure: plain Simpson on a grid 64x finer, whose own
+    # error is O(h^2) at the kinks of max(p, 0) (1.1e-4 at N = 101, so ~3e-8 there; the 256x
+    # grid moves it by < 2e-8). The drive rule on N = 101 resolves those kinks (issue 28):
+    # measured <= 2.5e-7 (none) and 3.9e-7 (full: Simpson's h^4); 1e-6 allowed, the issue's
+    # dense target. (The mechanical measure's own N = 101 value is 1.1e-4 off for none.)
+    fine = (mech.n_samples - 1) * 64 + 1
+    d = dynamics(mech, x, fine, singularity=False, extra=False, path=False)
+    power, tau_f, _ = joint_power(d)
+    e_ref = sampled_energy(mech.energy_measure, power, tau_f, x[:, -1])
+    np.testing.assert_allclose(e_e, e_ref, rtol=1e-6, atol=1e-12)
 
 
 def test_ideal_bus_lies_between_full_and_none():
