@@ -62,20 +62,24 @@ def test_lagrange_basis_reproduces_polynomials():
 
 def test_sign_changes_located():
     """Sign changes between samples found and located to 1e-12 of the grid step (smooth
-    values, degree-8 interpolant: exact for the cubic); two changes inside one interval and
-    rounding at rest are no sign change."""
+    values, degree-8 interpolant: exact for the cubic and the parabola), two changes inside
+    one interval (a dip between two positive samples) found as two, and rounding at rest,
+    or a value that stays on one side, are no sign change."""
     t = np.linspace(0.0, 1.0, 101)
-    moving = np.stack(  # the first row of designs 0, 1, 2
+    moving = np.stack(  # the first row of designs 0 .. 3
         [
             np.sin(7.0 * t) * t * (1.0 - t),  # roots pi / 7 and 2 pi / 7
             (t - 0.3337) ** 3 + 0.01 * (t - 0.3337),
-            np.abs(t - 0.61234) - 1e-4,  # two roots 2e-4 apart, no sign change on the grid
+            (t - 0.61234) ** 2 - 1e-6,  # roots 0.61134 and 0.61334, one interval
+            (t - 0.61234) ** 2 + 1e-6,  # the same dip, not through 0
         ]
     )
     at_rest = 1e-18 * np.cos(40.0 * t) + 0.0 * moving  # the second row: rounding at rest
     design, pos = sign_changes(np.stack([moving, at_rest]), 8)
-    np.testing.assert_array_equal(design, [0, 0, 1])
-    np.testing.assert_allclose(pos / 100.0, [np.pi / 7, 2 * np.pi / 7, 0.3337], atol=1e-12)
+    order = np.lexsort((pos, design))
+    np.testing.assert_array_equal(design[order], [0, 0, 1, 2, 2])
+    expected = [np.pi / 7, 2 * np.pi / 7, 0.3337, 0.61134, 0.61334]
+    np.testing.assert_allclose(pos[order] / 100.0, expected, atol=1e-12)
 
 
 @pytest.mark.parametrize("t_s", [1e-7, 1e-4, 3e-3, 3e-2])

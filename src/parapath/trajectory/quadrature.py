@@ -38,10 +38,10 @@ from scipy import sparse
 from ..core.errors import ParapathInputError
 
 __all__ = [
+    "FINE_GAUSS_POINTS",
     "GAUSS_POINTS",
     "GEOMETRIC_LEVELS",
     "INTERPOLATION_DEGREE",
-    "KINK_GAUSS_POINTS",
     "SWITCH_OFFSETS",
     "ZONE_FRACTION",
     "ZONE_INTERVALS",
@@ -73,21 +73,21 @@ INTERPOLATION_DEGREE = 8
 GEOMETRIC_LEVELS = 24
 #: Gauss-Legendre points per sub-interval ...
 GAUSS_POINTS = 3
-#: ... and per sub-interval that ends at a kink: the kink's edge moves with the design, and
-#: the rule's dependence on it is the Gauss error of these two sub-intervals, which the exact
-#: derivatives leave out (module docstring).
-KINK_GAUSS_POINTS = 5
+#: ... and per sub-interval shorter than half a grid step (the geometric grading at a
+#: switch, where the regularised sign varies within t_s: with 3 points its error is of the
+#: order 1e-8 and does not fall with h, the grading being self-similar) or ending at a kink
+#: (the kink's edge moves with the design, and the rule's dependence on it is the Gauss error
+#: of these two sub-intervals, which the exact derivatives leave out; module docstring).
+FINE_GAUSS_POINTS = 4
 _SIDE = np.concatenate([2.0 ** -np.arange(GEOMETRIC_LEVELS, 0, -1), [1.0, 1.5, 2.0]])
 #: Sub-grid edges around a switch at c, in grid steps from c: 0, +-2^-l (l = 1 ..
 #: GEOMETRIC_LEVELS), +-1, +-1.5, +-2 (the window's grid points are edges as well).
 SWITCH_OFFSETS = np.concatenate([-_SIDE[::-1], [0.0], _SIDE])
 SWITCH_OFFSETS.setflags(write=False)
-#: Regula falsi steps locating a switch or kink in its grid interval (on the interpolant of
-#: the samples), then secant steps refining a kink on the function itself (from the root and
-#: a point this far from it, in grid steps).
+#: Regula falsi steps locating a switch or kink in its grid interval on the interpolant of
+#: the samples, then on the kink value itself (from that root: :func:`_refine`).
 _FALSI_STEPS = 12
-_SECANT_STEPS = 2
-_SECANT_START = 1e-6
+_REFINE_STEPS = 8
 #: Samples below this fraction of the largest magnitude (of the array, per design) have no
 #: sign: rounding (a joint at rest), not a switch.
 _ROUNDING = 1e-9
@@ -175,8 +175,9 @@ def sign_changes(
     rounding: float = _ROUNDING,
     at: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Where sampled values change sign between the samples 1 and N - 2 (the first and last
-    intervals hold the rest ends).
+    """Where sampled values change sign: between two samples of clear, opposite signs, and
+    twice inside an interval whose samples have one sign where the interpolant dips through
+    0 between them (:func:`_pair_candidates`; split at its extremum).
 
     Parameters
     ----------
@@ -192,7 +193,7 @@ def sign_changes(
     at : callable, optional
         ``at(row, design, position)`` (C,) each: the function itself between the samples
         (:func:`kink_locator`). The root of the interpolant is then refined by
-        :data:`_SECANT_STEPS` secant steps on it (one call each, for every change at once).
+        :func:`_refine` on it (one call a step, for every change at once).
 
     Returns
     -------
@@ -203,54 +204,105 @@ def sign_changes(
     n_t = arrays[0].shape[-1] if arrays else 0
     if n_t < 4 or k < 1 or not arrays:
         return np.zeros(0, dtype=int), np.zeros(0)
-    left, right = slice(1, -2), slice(2, -1)  # intervals 1 .. N - 3
-    found = []
+    found, pairs = [], []
     for a in arrays:
         # Values within rounding of 0 count as 0 (no sign): a change needs two clear signs,
         # so that last-bit differences (numpy and compiled kernels) do not move a window.
         clear = np.abs(a) > rounding * np.abs(a).max(axis=(0, 2))[None, :, None]
         pos, neg = clear & (a > 0.0), clear & (a < 0.0)
-        found.append((pos[..., left] & neg[..., right]) | (neg[..., left] & pos[..., right]))
+        found.append((pos[..., :-1] & neg[..., 1:]) | (neg[..., :-1] & pos[..., 1:]))
+        pairs.append(_pair_candidates(a, pos, neg))
     stacked = np.concatenate(arrays, axis=0) if len(arrays) > 1 else arrays[0]
     row, design, i = np.nonzero(np.concatenate(found, axis=0))
-    i = i + 1
-    start = np.clip(i - k // 2, 0, n_t - 1 - k)
     flat = stacked.reshape(-1)  # the samples of (row, design) from (row P + design) N
-    base = (row * stacked.shape[1] + design) * n_t
-    samples = flat[(base + start)[:, None] + np.arange(k + 1)]
-    poly = np.einsum("pj,cj->cp", _lagrange_coefficients(k), samples)  # in u - k / 2
-    # Regula falsi, Illinois variant: bracketing, superlinear (converged in 5 to 8 steps).
+    coef = _lagrange_coefficients(k)
     a, b = i.astype(float), i + 1.0
-    fa, fb = flat[base + i], flat[base + i + 1]
-    last = np.zeros(i.size, dtype=np.int8)  # which end moved last: -1 a, +1 b
+    # Two changes inside one interval (a dip of the interpolant through 0 between two samples
+    # of one sign): split at the interpolant's extremum, found as the root of its derivative.
+    p_row, p_design, p_i = np.nonzero(np.concatenate(pairs, axis=0))
+    p_start = np.clip(p_i - k // 2, 0, n_t - 1 - k)
+    p_base = (p_row * stacked.shape[1] + p_design) * n_t
+    poly = np.einsum("pj,cj->cp", coef, flat[(p_base + p_start)[:, None] + np.arange(k + 1)])
+    slope = poly[:, 1:] * np.arange(1.0, k + 1)  # the derivative, in u - k / 2
+    u0, u1 = p_i - p_start - 0.5 * k, p_i - p_start - 0.5 * k + 1.0
+    s0, s1 = _horner(slope, u0), _horner(slope, u1)
+    turn = (s0 > 0.0) != (s1 > 0.0)
+    ext = _falsi(slope, u0, u1, s0, s1) + p_start + 0.5 * k
+    dips = turn & ((_horner(poly, ext - p_start - 0.5 * k) > 0.0) != (flat[p_base + p_i] > 0.0))
+    row = np.concatenate([row, p_row[dips], p_row[dips]])
+    design = np.concatenate([design, p_design[dips], p_design[dips]])
+    lo = np.concatenate([a, p_i[dips].astype(float), ext[dips]])
+    hi = np.concatenate([b, ext[dips], p_i[dips] + 1.0])
+    i = np.floor(lo).astype(int)
+    start = np.clip(i - k // 2, 0, n_t - 1 - k)
+    base = (row * stacked.shape[1] + design) * n_t
+    poly = np.einsum("pj,cj->cp", coef, flat[(base + start)[:, None] + np.arange(k + 1)])
+    shift = start + 0.5 * k
+    c = _falsi(poly, lo - shift, hi - shift, _horner(poly, lo - shift), _horner(poly, hi - shift))
+    c = c + shift
+    if at is not None and c.size:
+        c = _refine(lambda s: at(row, design, s), c, lo, hi)
+    return design, c
+
+
+def _pair_candidates(values: np.ndarray, pos: np.ndarray, neg: np.ndarray) -> np.ndarray:
+    """The intervals (S, P, N - 1) that may hold two sign changes of sampled values (S, P, N):
+    both samples of one clear sign, |value| falling towards the interval from both sides,
+    and the smaller sample within the samples' curvature (second difference) of 0."""
+    out = np.zeros((*values.shape[:-1], values.shape[-1] - 1), dtype=bool)
+    if values.shape[-1] < 4:
+        return out
+    v, m = values, np.abs(values)
+    same = (pos[..., 1:-2] & pos[..., 2:-1]) | (neg[..., 1:-2] & neg[..., 2:-1])
+    falling = (m[..., 1:-2] < m[..., :-3]) & (m[..., 2:-1] < m[..., 3:])
+    curve = np.abs(v[..., :-3] - v[..., 1:-2] - v[..., 2:-1] + v[..., 3:])
+    out[..., 1:-1] = same & falling & (np.minimum(m[..., 1:-2], m[..., 2:-1]) < curve)
+    return out
+
+
+def _falsi(
+    poly: np.ndarray, a: np.ndarray, b: np.ndarray, fa: np.ndarray, fb: np.ndarray
+) -> np.ndarray:
+    """Roots (C,) of polynomials poly (C, p) (coefficients of t^0 ..) bracketed by [a, b]
+    with values fa, fb of opposite signs: regula falsi, Illinois variant (bracketing,
+    superlinear: converged in 5 to 8 steps); where fa, fb have one sign, a or b."""
+    last = np.zeros(a.size, dtype=np.int8)  # which end moved last: -1 a, +1 b
     for _ in range(_FALSI_STEPS):
-        c = np.clip((a * fb - b * fa) / (fb - fa), a, b)
-        fc = _horner(poly, c - start - 0.5 * k)
+        with np.errstate(divide="ignore", invalid="ignore"):  # fa == fb: converged
+            c = np.clip((a * fb - b * fa) / (fb - fa), a, b)
+        c = np.where(np.isfinite(c), c, a)
+        fc = _horner(poly, c)
         move_a = (fc > 0.0) == (fa > 0.0)
         fb = np.where(move_a & (last == -1), 0.5 * fb, fb)
         fa = np.where(~move_a & (last == 1), 0.5 * fa, fa)
         a, fa = np.where(move_a, c, a), np.where(move_a, fc, fa)
         b, fb = np.where(move_a, b, c), np.where(move_a, fb, fc)
         last = np.where(move_a, -1, 1).astype(np.int8)
-    c = np.where(np.abs(fa) < np.abs(fb), a, b)
-    if at is not None and c.size:
-        c = _secant(lambda s: at(row, design, s), c, i.astype(float))
-    return design, c
+    return np.where(np.abs(fa) < np.abs(fb), a, b)
 
 
-def _secant(func: Callable[[np.ndarray], np.ndarray], c: np.ndarray, lo: np.ndarray) -> np.ndarray:
-    """Roots (C,) of func near the starts c, by secant steps kept in [lo, lo + 1]."""
-    prev, f_prev = c + _SECANT_START, func(c + _SECANT_START)
-    f_c = func(c)
-    for _ in range(_SECANT_STEPS):
-        with np.errstate(divide="ignore", invalid="ignore"):  # converged: c == prev
-            slope = (f_c - f_prev) / (c - prev)
-        ok = np.isfinite(slope) & (slope != 0.0)
-        step = np.where(ok, f_c / np.where(ok, slope, 1.0), 0.0)
-        prev, f_prev = c, f_c
-        c = np.clip(c - step, lo, lo + 1.0)
-        f_c = func(c)
-    return np.where(np.abs(f_c) <= np.abs(f_prev), c, prev)
+def _refine(
+    func: Callable[[np.ndarray], np.ndarray], c: np.ndarray, lo: np.ndarray, hi: np.ndarray
+) -> np.ndarray:
+    """Roots (C,) of func in the brackets [lo, hi] (C,), from the first guesses c: regula
+    falsi (Illinois) on func, the first step at c (the root of the samples' interpolant,
+    close when func is smooth on the grid, not where it has a sharp switch)."""
+    fa, fb, fc = func(lo), func(hi), func(c)
+    a, b = lo.copy(), hi.copy()
+    last = np.zeros(c.size, dtype=np.int8)  # which end moved last: -1 a, +1 b
+    for step in range(_REFINE_STEPS + 1):
+        if step:
+            with np.errstate(divide="ignore", invalid="ignore"):  # fa == fb: converged
+                c = np.clip((a * fb - b * fa) / (fb - fa), a, b)
+            c = np.where(np.isfinite(c), c, a)
+            fc = func(c)
+        move_a = (fc > 0.0) == (fa > 0.0)
+        fb = np.where(move_a & (last == -1), 0.5 * fb, fb)
+        fa = np.where(~move_a & (last == 1), 0.5 * fa, fa)
+        a, fa = np.where(move_a, c, a), np.where(move_a, fc, fa)
+        b, fb = np.where(move_a, b, c), np.where(move_a, fb, fc)
+        last = np.where(move_a, -1, 1).astype(np.int8)
+    return np.where(np.abs(fa) < np.abs(fb), a, b)
 
 
 @dataclass(frozen=True, eq=False)
@@ -492,10 +544,12 @@ def drive_windows(
     keep = (edge_win[:-1] == edge_win[1:]) & (edges[1:] > edges[:-1])
     at_kink = (is_kink[:-1] | is_kink[1:])[keep]
     a, b, sub_win = edges[:-1][keep], edges[1:][keep], edge_win[:-1][keep]
-    # The sub-intervals that end at a kink by the higher-order rule (module docstring).
+    # The graded sub-intervals near a switch and those that end at a kink by the
+    # higher-order rule (module docstring).
+    fine = at_kink | (b - a < 1.0)
     parts = [
         _gauss_nodes(a[sel], b[sel], sub_win[sel], points)
-        for sel, points in ((~at_kink, GAUSS_POINTS), (at_kink, KINK_GAUSS_POINTS))
+        for sel, points in ((~fine, GAUSS_POINTS), (fine, FINE_GAUSS_POINTS))
     ]
     z, node_weight, node_win = (np.concatenate(t) for t in zip(*parts, strict=True))
     # Each node from the k + 1 samples nearest to it (as sign_changes locates the switches).
