@@ -321,6 +321,13 @@ class ActuatorSet:
         pos = _positive(p_e, smoothing)
         return (pos + self.regeneration_efficiency * (p_e - pos)).sum(axis=0)
 
+    @property
+    def switch_speed(self) -> np.ndarray:
+        """The joint speed over which each drive's regularised switch crosses over,
+        ``coulomb_speed / ratio`` (n,), rad/s or m/s: the drive quadrature grades its
+        sub-grid down to a fraction of the switch time (0: the exact sign, graded fully)."""
+        return self.coulomb_speed / self.ratio
+
     def kink_values(
         self, tau: np.ndarray, q_dot: np.ndarray, q_ddot: np.ndarray
     ) -> tuple[np.ndarray, ...]:
@@ -371,7 +378,9 @@ class ActuatorSet:
         """
         names = (*BREAKDOWN_TERMS, "electrical", "regenerated")
         terms = self._breakdown_terms
-        stacked = drive_integral(terms, tau, q_dot, q_ddot, duration, self.kink_values)
+        stacked = drive_integral(
+            terms, tau, q_dot, q_ddot, duration, self.kink_values, self.switch_speed
+        )
         out = dict(zip(names, stacked, strict=True))
         out["recovered"] = out["regenerated"] - out["braking_loss"]
         out["electrical_mean_power"] = out["electrical"] / duration

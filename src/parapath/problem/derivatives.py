@@ -105,7 +105,8 @@ def _energy_partials(problem: TrajectoryProblem, lin: Linearised, eps: float) ->
             raise ValueError(f"energy measure {measure.value!r} needs actuators")
         grid = (tau[:, None], qd[:, None], qdd[:, None])  # (n, 1, N)
         kinks = drive_kinks(act, eps)
-        win = drive_windows(grid[1], kinks(*grid), kink_locator(*grid, kinks))
+        at = kink_locator(*grid, kinks)
+        win = drive_windows(grid[1], kinks(*grid), at, act.switch_speed)
         ts, qds, qdds = (win.gather(a) for a in grid)
         zone = win.correction_partials(_electrical_partials(problem, eps), ts, qds, qdds)
         extra = np.zeros((N, 3, n))  # samples first: a sample in two windows adds up

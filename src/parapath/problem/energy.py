@@ -130,7 +130,8 @@ def energy_from_power(
         act = actuators
         t, qd, qdd = (np.moveaxis(a, -1, 0) for a in (tau, q_dot, q_ddot))
         drawn = partial(act.supply_power, smoothing=eps)
-        energy = drive_integral(drawn, t, qd, qdd, duration, drive_kinks(act, eps))
+        kinks = drive_kinks(act, eps)
+        energy = drive_integral(drawn, t, qd, qdd, duration, kinks, act.switch_speed)
         if measure is EnergyMeasure.MEAN_ELECTRICAL_POWER:
             energy = energy / duration
         return energy
@@ -191,7 +192,8 @@ def sampled_energy(
             raise ParapathInputError(f"energy_measure = '{measure.value}' needs actuators")
         qd, qdd = motion
         drawn = partial(act.supply_power, smoothing=eps)
-        energy = drive_integral(drawn, tau, qd, qdd, T, drive_kinks(act, eps))
+        kinks = drive_kinks(act, eps)
+        energy = drive_integral(drawn, tau, qd, qdd, T, kinks, act.switch_speed)
         if measure is EnergyMeasure.MEAN_ELECTRICAL_POWER:
             energy = energy / T
         return energy

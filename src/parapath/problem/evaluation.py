@@ -227,7 +227,8 @@ def _zone_correction(
     if act is None:
         raise ParapathInputError("the electrical energy needs the drive model (actuators)")
     kinks = drive_kinks(act, eps)
-    win = drive_windows(states[1], kinks(*states), kink_locator(*states, kinks))
+    at = kink_locator(*states, kinks)
+    win = drive_windows(states[1], kinks(*states), at, act.switch_speed)
     ts, qds, qdds = (win.gather(a) for a in states)
     corr = win.correction(partial(act.supply_power, smoothing=eps), ts, qds, qdds, T)
     if problem.energy_measure is EnergyMeasure.MEAN_ELECTRICAL_POWER:
@@ -289,7 +290,8 @@ def energy_breakdown(
     motion = (d["q_dot"], d["q_ddot"])
     kinks = actuators.kink_values
     for m in (EnergyMeasure.ABSOLUTE, EnergyMeasure.POSITIVE, EnergyMeasure.NET):
-        integral = drive_integral(partial(_crank_power, m), tau, *motion, T, kinks)
+        crank = partial(_crank_power, m)
+        integral = drive_integral(crank, tau, *motion, T, kinks, actuators.switch_speed)
         out[f"mechanical_{m.value}"] = float(integral[0])
     out["regeneration"] = actuators.regeneration.value
     return out

@@ -41,6 +41,7 @@ __all__ = [
     "FINE_GAUSS_POINTS",
     "GAUSS_POINTS",
     "GEOMETRIC_LEVELS",
+    "GRADING_MARGIN",
     "INTERPOLATION_DEGREE",
     "SWITCH_OFFSETS",
     "ZONE_FRACTION",
@@ -71,6 +72,10 @@ ZONE_FRACTION = 1.0 / 32.0
 INTERPOLATION_DEGREE = 8
 #: Halvings of the grid step towards a switch (down to 2^-24 of the grid step).
 GEOMETRIC_LEVELS = 24
+#: With the drives' switch speeds known (``switch_speed``), the grading around a switch
+#: stops at its switch time t_s / GRADING_MARGIN (the regularised sign is smooth below that
+#: scale: its poles are at +-i t_s).
+GRADING_MARGIN = 64.0
 #: Gauss-Legendre points per sub-interval ...
 GAUSS_POINTS = 3
 #: ... and per sub-interval shorter than half a grid step (the geometric grading at a
@@ -87,7 +92,10 @@ SWITCH_OFFSETS.setflags(write=False)
 #: Regula falsi steps locating a switch or kink in its grid interval on the interpolant of
 #: the samples, then on the kink value itself (from that root: :func:`_refine`).
 _FALSI_STEPS = 12
-_REFINE_STEPS = 8
+_REFINE_STEPS = 10
+#: ... until a step is below this (grid steps): the rule's value depends on a kink's
+#: position to second order, its derivative to first (module docstring).
+_REFINED = 1e-10
 #: Samples below this fraction of the largest magnitude (of the array, per design) have no
 #: sign: rounding (a joint at rest), not a switch.
 _ROUNDING = 1e-9
@@ -200,10 +208,21 @@ def sign_changes(
     design, position : ndarray (C,)
         The design of each change and its position in grid steps.
     """
+    _, design, c = _changes(values, k, rounding, at)
+    return design, c
+
+
+def _changes(
+    values: np.ndarray | tuple[np.ndarray, ...],
+    k: int,
+    rounding: float = _ROUNDING,
+    at: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`sign_changes`, with the row (C,) of each change first."""
     arrays = values if isinstance(values, tuple) else (values,)
     n_t = arrays[0].shape[-1] if arrays else 0
     if n_t < 4 or k < 1 or not arrays:
-        return np.zeros(0, dtype=int), np.zeros(0)
+        return np.zeros(0, dtype=int), np.zeros(0, dtype=int), np.zeros(0)
     found, pairs = [], []
     for a in arrays:
         # Values within rounding of 0 count as 0 (no sign): a change needs two clear signs,
@@ -241,8 +260,17 @@ def sign_changes(
     c = _falsi(poly, lo - shift, hi - shift, _horner(poly, lo - shift), _horner(poly, hi - shift))
     c = c + shift
     if at is not None and c.size:
-        c = _refine(lambda s: at(row, design, s), c, lo, hi)
-    return design, c
+        # The function at the bracket ends: the samples (the interpolated states are the
+        # samples' there), and at the extremum splitting a pair.
+        n_single = i.size - 2 * int(dips.sum())
+        f_ext = at(p_row[dips], p_design[dips], ext[dips])
+        at_i = flat[base[:n_single] + i[:n_single]]
+        pair_i = p_base[dips] + p_i[dips]
+        f_lo = np.concatenate([at_i, flat[pair_i], f_ext])
+        f_hi = np.concatenate([flat[base[:n_single] + i[:n_single] + 1], f_ext, flat[pair_i + 1]])
+        c, held = _refine(lambda sel, s: at(row[sel], design[sel], s), c, lo, hi, f_lo, f_hi)
+        row, design, c = row[held], design[held], c[held]
+    return row, design, c
 
 
 def _pair_candidates(values: np.ndarray, pos: np.ndarray, neg: np.ndarray) -> np.ndarray:
@@ -282,27 +310,47 @@ def _falsi(
 
 
 def _refine(
-    func: Callable[[np.ndarray], np.ndarray], c: np.ndarray, lo: np.ndarray, hi: np.ndarray
-) -> np.ndarray:
-    """Roots (C,) of func in the brackets [lo, hi] (C,), from the first guesses c: regula
-    falsi (Illinois) on func, the first step at c (the root of the samples' interpolant,
-    close when func is smooth on the grid, not where it has a sharp switch)."""
-    fa, fb, fc = func(lo), func(hi), func(c)
-    a, b = lo.copy(), hi.copy()
-    last = np.zeros(c.size, dtype=np.int8)  # which end moved last: -1 a, +1 b
-    for step in range(_REFINE_STEPS + 1):
-        if step:
-            with np.errstate(divide="ignore", invalid="ignore"):  # fa == fb: converged
-                c = np.clip((a * fb - b * fa) / (fb - fa), a, b)
-            c = np.where(np.isfinite(c), c, a)
-            fc = func(c)
-        move_a = (fc > 0.0) == (fa > 0.0)
-        fb = np.where(move_a & (last == -1), 0.5 * fb, fb)
-        fa = np.where(~move_a & (last == 1), 0.5 * fa, fa)
-        a, fa = np.where(move_a, c, a), np.where(move_a, fc, fa)
-        b, fb = np.where(move_a, b, c), np.where(move_a, fb, fc)
-        last = np.where(move_a, -1, 1).astype(np.int8)
-    return np.where(np.abs(fa) < np.abs(fb), a, b)
+    func: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    c: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    f_lo: np.ndarray,
+    f_hi: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Roots (C,) of a function in the brackets [lo, hi] (C,) (values f_lo, f_hi there), from
+    the first guesses c (the roots of the samples' interpolant: close when the function is
+    smooth on the grid, not next to a sharp switch): secant steps from c and c + 1e-7,
+    safeguarded by the bracket (regula falsi where a step would leave it). ``func(sel, s)``
+    is the function of the roots ``sel`` (indices) at s; each step evaluates only the roots
+    not yet converged to rounding. Returns the roots and whether the bracket held one (the
+    ends' signs differ)."""
+    a, b, fa, fb = lo.copy(), hi.copy(), f_lo.copy(), f_hi.copy()
+    valid = (fa > 0.0) != (fb > 0.0)
+    sel = np.flatnonzero(valid)
+    x0 = np.clip(c, a, b)
+    x1 = np.where(x0 + 1e-7 <= b, x0 + 1e-7, x0 - 1e-7)
+    f0 = np.zeros(c.size)
+    f0[sel] = func(sel, x0[sel])
+    x = x1.copy()
+    f = np.zeros(c.size)
+    for _ in range(_REFINE_STEPS + 1):
+        if not sel.size:
+            break
+        f[sel] = func(sel, x[sel])
+        left = (f[sel] > 0.0) == (fa[sel] > 0.0)  # the root is right of x: a moves
+        a[sel], fa[sel] = np.where(left, x[sel], a[sel]), np.where(left, f[sel], fa[sel])
+        b[sel], fb[sel] = np.where(left, b[sel], x[sel]), np.where(left, fb[sel], f[sel])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            sec = x[sel] - f[sel] * (x[sel] - x0[sel]) / (f[sel] - f0[sel])
+            falsi = (a[sel] * fb[sel] - b[sel] * fa[sel]) / (fb[sel] - fa[sel])
+        inside = np.isfinite(sec) & (sec > a[sel]) & (sec < b[sel])
+        new = np.where(inside, sec, np.where(np.isfinite(falsi), falsi, 0.5 * (a[sel] + b[sel])))
+        x0[sel], f0[sel] = x[sel], f[sel]
+        moving = np.abs(new - x[sel]) > _REFINED  # not yet converged
+        x[sel] = new
+        sel = sel[moving]
+    root = np.where(np.abs(fa) < np.abs(fb), a, b)
+    return np.where(np.abs(f) < np.minimum(np.abs(fa), np.abs(fb)), x, root), valid
 
 
 @dataclass(frozen=True, eq=False)
@@ -453,6 +501,35 @@ def _sum_by(ids: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
     return np.array(out).reshape(*lead, n)
 
 
+def _grading_floor(
+    q_dot: np.ndarray,
+    switch_speed: np.ndarray | None,
+    row: np.ndarray,
+    design: np.ndarray,
+    position: np.ndarray,
+) -> np.ndarray:
+    """The smallest offset (grid steps) of the grading around each switch of
+    :func:`drive_windows`, in its order (both rest ends of every design, then the sign
+    changes of q_dot (n, P, N): rows, designs, positions (C,)), as a column (2 P + C, 1): t_s /
+    GRADING_MARGIN, with t_s = switch_speed / |slope| and the slope of q_dot per grid step
+    from its samples; the sharpest joint at a rest end. 0 (every level) without
+    switch_speed."""
+    n, n_pop, n_t = q_dot.shape
+    if switch_speed is None or n_t < 2:
+        return np.zeros((2 * n_pop + row.size, 1))
+    speed = np.asarray(switch_speed, dtype=float).reshape(n, 1)
+
+    def t_s(v: np.ndarray, slope: np.ndarray) -> np.ndarray:  # inf where q_dot is flat
+        out = np.divide(v, slope, out=np.full(slope.shape, np.inf), where=slope > 0.0)
+        return np.where(v == 0.0, 0.0, out)
+
+    start = t_s(speed, np.abs(q_dot[..., 1] - q_dot[..., 0])).min(axis=0)  # (P,)
+    end = t_s(speed, np.abs(q_dot[..., -1] - q_dot[..., -2])).min(axis=0)
+    i = np.clip(position.astype(int), 0, n_t - 2)
+    mid = t_s(speed[row, 0], np.abs(q_dot[row, design, i + 1] - q_dot[row, design, i]))
+    return np.concatenate([start, end, mid])[:, None] / GRADING_MARGIN
+
+
 def _gauss_nodes(
     a: np.ndarray, b: np.ndarray, win: np.ndarray, points: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -476,6 +553,7 @@ def drive_windows(
     q_dot: np.ndarray,
     kinks: tuple[np.ndarray, ...] = (),
     at: Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray] | None = None,
+    switch_speed: np.ndarray | None = None,
 ) -> DriveWindows:
     """The graded windows of :func:`drive_integral` for sampled moves.
 
@@ -491,6 +569,11 @@ def drive_windows(
         ``at(row, design, position)``: the kink values between the samples (rows numbered
         through ``kinks``; :func:`kink_locator`), so that each kink is located where the
         integrand has it.
+    switch_speed : ndarray (n,), optional
+        The joint speed (SI) over which each drive's switch crosses over (omega_s / r): the
+        grading around a switch stops at 1/:data:`GRADING_MARGIN` of its switch time
+        t_s = switch_speed / |q_ddot| (in grid steps, from the samples' slope), instead of
+        2^-GEOMETRIC_LEVELS of the grid step (its default: t_s unknown).
 
     Returns
     -------
@@ -501,7 +584,7 @@ def drive_windows(
     _, n_pop, n_t = q_dot.shape
     zone, k = _zone_size(n_t), _degree(n_t)
     reach = max(1, zone // 2)  # panels on each side of a switch's panel
-    sw_design, sw_pos = sign_changes(q_dot, k)
+    sw_row, sw_design, sw_pos = _changes(q_dot, k)
     kn_design, kn_pos = sign_changes(tuple(kinks), k, at=at)
     n_pan = (n_t - 1) // 2
     flag = np.zeros((n_pop, n_pan), dtype=bool)
@@ -532,10 +615,15 @@ def drive_windows(
     at_win = np.searchsorted(key, at_design * (n_t + 1.0) + at_pos, side="right") - 1
     kn_win = np.searchsorted(key, kn_design * (n_t + 1.0) + kn_pos, side="right") - 1
     inside = simpson > 0.0
-    edges = np.concatenate(
-        [sample[inside].astype(float), (at_pos[:, None] + SWITCH_OFFSETS).ravel(), kn_pos]
+    graded = np.abs(SWITCH_OFFSETS) >= _grading_floor(
+        q_dot, switch_speed, sw_row, sw_design, sw_pos
     )
-    edge_win = np.concatenate([sample_win[inside], np.repeat(at_win, SWITCH_OFFSETS.size), kn_win])
+    graded |= SWITCH_OFFSETS == 0.0  # (switches, offsets): the edges kept
+    edges = np.concatenate(
+        [sample[inside].astype(float), (at_pos[:, None] + SWITCH_OFFSETS)[graded], kn_pos]
+    )
+    at_win = np.broadcast_to(at_win[:, None], graded.shape)[graded]
+    edge_win = np.concatenate([sample_win[inside], at_win, kn_win])
     edges = np.clip(edges, lo_w[edge_win], hi_w[edge_win])
     is_kink = np.zeros(edges.size, dtype=bool)
     is_kink[edges.size - kn_pos.size :] = True
@@ -578,6 +666,7 @@ def drive_integral(
     q_ddot: np.ndarray,
     duration: np.ndarray,
     kinks: KinkValues | None = None,
+    switch_speed: np.ndarray | None = None,
 ) -> np.ndarray:
     """Integral over [0, T] of a drive quantity of sampled rest-to-rest moves.
 
@@ -595,6 +684,9 @@ def drive_integral(
         ``kinks(tau, q_dot, q_ddot)`` returns the values whose sign changes are kinks of the
         integrand, each (S, P, M) (:meth:`parapath.actuators.ActuatorSet.kink_values`),
         found on the grid (:func:`drive_windows`).
+    switch_speed : ndarray (n,), optional
+        The joint speeds of the integrand's switches (:func:`drive_windows`;
+        :attr:`parapath.actuators.ActuatorSet.switch_speed`).
 
     Returns
     -------
@@ -606,10 +698,10 @@ def drive_integral(
     h = np.asarray(duration, dtype=float) / (n_t - 1)
     simpson = (integrand(tau, q_dot, q_ddot) @ simpson_weights(n_t)) * h
     if kinks is None:
-        win = drive_windows(q_dot)
+        win = drive_windows(q_dot, switch_speed=switch_speed)
     else:
         at = kink_locator(tau, q_dot, q_ddot, kinks)
-        win = drive_windows(q_dot, kinks(tau, q_dot, q_ddot), at)
+        win = drive_windows(q_dot, kinks(tau, q_dot, q_ddot), at, switch_speed)
     ts, qds, qdds = (win.gather(a) for a in (tau, q_dot, q_ddot))
     return simpson + win.correction(integrand, ts, qds, qdds, duration)
 
