@@ -15,7 +15,8 @@ from parapath.config import problem_from_config
 from parapath.core.errors import ParapathInputError
 from parapath.problem.dynamics import dynamics
 from parapath.problem.energy import EnergyMeasure, joint_power, sampled_energy
-from parapath.trajectory.quadrature import drive_integral, lagrange_basis, sign_changes
+from parapath.trajectory.quadrature import drive_integral
+from parapath.trajectory.roots import lagrange_basis, sign_changes
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 CONFIGS = {"capaman": "electrical.toml", "delta": "delta_electrical.toml"}
