@@ -22,7 +22,7 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 import parapath as pp
-from parapath.config import problem_from_config
+from parapath.config import load_config, problem_from_config
 from parapath.core.errors import ParapathInputError
 from parapath.problem import (
     CONSTRAINT_NAMES,
@@ -35,6 +35,7 @@ from parapath.problem import (
     cycle_summary,
     return_problem,
 )
+from parapath.problem.dynamics import dynamics
 from parapath.reporting.outputs import problem_to_dict
 from parapath.robots import ROBOT_KINDS
 
@@ -367,3 +368,33 @@ def test_python_api_errors():
         PathLimits(keep_out=[[0, 0, 0]])
     with pytest.raises(ParapathInputError, match=r"must be a parapath\.problem\.PathLimits"):
         TrajectoryProblem(path={"via": [0, 0, 0]})  # type: ignore[arg-type]
+
+
+def test_samples_on_the_margin_still_see_the_dip_between_them():
+    # A design that the optimiser reached on examples/delta_electrical.toml (hybrid,
+    # budget 600, before the fix): the samples at u = 0.22 and 0.23 sit on the 5 mm margin
+    # (d = margin - 7e-14, within the feasibility tolerance), and between them the centre
+    # comes 2.32 mm from the box (a 20001-point grid of the spline). Their entries must be
+    # the continuous minimum, not their own values, so the design is infeasible on the
+    # samples as on the dense grid.
+    p, _ = load_config(EXAMPLES / "delta_electrical.toml")
+    x = np.array(
+        [
+            [0.345763728552149, 0.12425148176776318, -0.09693607062628981,
+             -0.06013501336695583, 0.2134241776830575, 0.43563037784654074,
+             0.3861527675866295, 0.24873886625506722, -0.15727090378192082,
+             -0.24925710042600419, 0.04813236996416276, 0.16315550938542242,
+             0.6187658920908338]
+        ]
+    )  # fmt: skip
+    u = np.linspace(0.0, 1.0, 20001)
+    pos = p.robot.platform_pose(p.sampling.positions_at(p.sampling.control_points(x), u[None]))[0]
+    lo, hi = p.path.boxes[0]
+    fine = float(box_signed_distance(pos, lo, hi).min())
+    assert fine < p.path.margin - 2e-3  # the dip: 2.32 mm from the box
+    ev = p.evaluate(x, sample_constraints=True)
+    assert ev.cv[0] > 1e-2  # 2.7 mm / PATH_SCALE (0.1 m)
+    d = dynamics(p, x, p.n_grid, singularity=False)
+    # Within the zoom's resolution above the true minimum (1e-9 m) and the 20001-point
+    # grid's own resolution below it (measured 2.2e-8 m).
+    assert -1e-7 <= float(d["keep_out1"].min()) - fine <= 1e-9

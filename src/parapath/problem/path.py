@@ -218,9 +218,9 @@ def path_samples(
 
     Keys: ``position`` (3, P, L), m (NaN where unassembled); ``keep_out<i>`` (1, P, L),
     m: at each sample, the smallest signed distance to box i over the interval to the
-    next sample in time (continuous: minimised where both ends are outside the grown
-    box but the middle may not be; else the sample's own distance, which is then either
-    >= the margin with the whole interval, or already below it) and ``keep_out<i>_u`` the
+    next sample in time (continuous: minimised where both ends are outside the box and
+    the middle may come within the margin; else the sample's own distance, which is
+    then either >= the margin with the whole interval, or below 0) and ``keep_out<i>_u`` the
     normalised time where each value is attained; ``via<i>`` (1, P, L), m:
     the distance to via point i, replaced at every local minimum over the samples by
     the continuous minimum around it (+inf where unassembled), and ``via<i>_u`` the
@@ -250,9 +250,13 @@ def path_samples(
             dist = box_signed_distance(pos, lo, hi)  # (P, L)
             # d is 1-Lipschitz in p: over the interval, d >= (d_s + d_next - arc) / 2.
             bound = 0.5 * (dist + dist[:, nxt] - PATH_ARC_FACTOR * chord)
-        # Minimised: intervals whose ends are outside the grown box but whose middle may
-        # not be. (An end inside already breaks the constraint: its own value stands.)
-        ends_out = np.minimum(dist, dist[:, nxt]) >= path.margin
+        # Minimised: intervals whose ends are outside the box but whose middle may come
+        # within the margin. Ends anywhere in the margin count: an optimum puts ends on
+        # it (d = margin - 1e-13, within the feasibility tolerance), and testing ends
+        # against the margin itself let such a design dip 2.7 mm into a 5 mm margin
+        # between two samples unseen (examples/delta_electrical.toml). An end inside the
+        # box proper breaks the constraint by more than the margin: its own value stands.
+        ends_out = np.minimum(dist, dist[:, nxt]) >= 0.0
         near = (bound < path.margin) & ends_out & (u[nxt] > u)[None, :] & good & good[:, nxt]
         ps, ss = np.nonzero(near)
         at = np.broadcast_to(u, dist.shape).copy()
