@@ -271,6 +271,39 @@ class Drivers:
             return False
         return True
 
+    def _block_signature(self, consts: np.ndarray) -> tuple:
+        """numba's signature of the state loop for these constants (a work block, nb)."""
+        import numba
+
+        return (numba.typeof(consts), numba.typeof(np.zeros(ROWS * BL)), numba.int64)
+
+    def compile_block(self, consts: np.ndarray) -> bool:
+        """Compile the robot's state loop alone (into numba's cache) when it is not cached;
+        returns whether it did.
+
+        The first call of a driver compiles the state loop inside it; compiled first and
+        alone, it is in the cache early, so that another process can compile the code that
+        calls it meanwhile (``parapath paper``'s worker: the derivatives' stencil, issue 25)
+        and load it from there. It computes nothing (no samples).
+        """
+        block: Any = self.block  # a numba dispatcher
+        holds = getattr(getattr(block, "_cache", None), "holds", None)
+        if not numba_available() or holds is None:
+            return False
+        if holds(self._block_signature(consts), block.targetctx):
+            return False
+        self.block(consts, np.zeros(ROWS * BL), 0)
+        return True
+
+    def block_cached(self, consts: np.ndarray) -> bool:
+        """Whether the robot's state loop for these constants can be loaded from numba's
+        cache now (False without numba or when that cannot be told)."""
+        block: Any = self.block  # a numba dispatcher
+        ready = getattr(getattr(block, "_cache", None), "ready", None)
+        if not numba_available() or ready is None:
+            return False
+        return bool(ready(self._block_signature(consts), block.targetctx))
+
     def kernel(self, consts: np.ndarray) -> CompiledKernel | None:
         """The compiled kernel of a robot with these packed constants (None without
         numba)."""

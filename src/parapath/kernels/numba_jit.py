@@ -190,6 +190,18 @@ class _GuardedCache:
         except Exception:
             return True
 
+    def ready(self, sig: Any, target_context: Any) -> bool:
+        """Whether ``sig`` can be loaded now: the index lists it and its data file is
+        written (numba writes the index first). False when that cannot be told."""
+        self._follow()
+        try:
+            key = self._inner._index_key(sig, target_context.codegen())
+            files = self._inner._cache_file
+            name = files._load_index().get(key)
+            return name is not None and os.path.exists(files._data_path(name))
+        except Exception:
+            return False
+
     def load_overload(self, sig: Any, target_context: Any) -> Any:
         self._follow()
         try:

@@ -36,7 +36,7 @@ from .published import PAPER_E0, PAPER_T0, PAPER_TABLE2
 from .settings import PaperSettings
 
 if TYPE_CHECKING:
-    from ...reporting.worker import Worker
+    from ...reporting.worker import Job, Worker
 
 __all__ = [
     "TABLE2_COLUMNS",
@@ -265,7 +265,7 @@ def _compute(
     problems = {(m.value, w): paper_problem(w, m) for m in MEASURES for w in PAPER_WEIGHTS}
     main_problem = problems[MAIN_CASE]
     if worker.forked:  # on a cold cache, half of the first compile in the worker
-        worker.submit(_compile_shared_blocks)
+        _compile_first(main_problem, worker.submit(_compile_ahead))
     checks_job = worker.submit(_checks, main_problem.robot, st.seed, st.mujoco)
     worker.submit(_prepare_plotting)
     results = {MAIN_CASE: solve(main_problem, st, progress=progress)}
@@ -415,6 +415,66 @@ def _compile_shared_blocks() -> bool:
     with kernel_threads(1):
         r, _ = run_compiled(problem, kernel.shared_blocks(), x, problem.n_grid, False, 0.0)
     return bool(r["compiled"])
+
+
+def _compile_first(problem: TrajectoryProblem, ahead: Job) -> None:
+    """On a cold numba cache, the main process's part of the first compile: the robot's
+    state loop alone (the worker's stencil needs it in the cache), then the serial driver
+    (one evaluation of the guess), then it waits for the worker's part (:func:`_compile_ahead`)
+    instead of compiling the same functions again. Nothing on a warm cache."""
+    kernel = problem.compiled_kernel
+    if kernel is None or not kernel.drivers.compile_block(kernel.consts):
+        return
+    with kernel_threads(1):
+        problem.evaluate(np.atleast_2d(problem.x_guess))
+    ahead.result()
+
+
+#: How long the worker waits for the main process's state loop in numba's cache, s.
+_BLOCK_WAIT_S = 300.0
+
+
+def _compile_ahead() -> bool:
+    """On a cold numba cache, compile in the worker what the main process's first solve
+    would compile after the robot's state loop: the kernel's robot-independent blocks
+    (:func:`_compile_shared_blocks`), the chain of the exact derivatives
+    (``band_gradient``, ``band_rows``: robot-independent, so at once) and, as soon as the
+    main process has the state loop in the cache (:meth:`parapath.kernels.driver.Drivers.
+    compile_block`), the robot's derivative stencil. The main process then loads them from
+    the cache. Returns whether it compiled; nothing on a warm cache."""
+    from ...problem.compiled_eval import choose_kernel
+
+    if not _compile_shared_blocks():
+        return False
+    problem = paper_problem(MAIN_CASE[1], MAIN_CASE[0])
+    kernel = choose_kernel(problem)[1]
+    if kernel is None:
+        return False
+    x = np.atleast_2d(problem.x_guess)
+    try:
+        _compile_derivatives(problem, kernel, x)
+    except Exception:  # a speed-up lost, never a result: the main process compiles them
+        return False
+    return True
+
+
+def _compile_derivatives(problem: TrajectoryProblem, kernel: Any, x: np.ndarray) -> None:
+    """The chain of the exact derivatives at once, the stencil once the state loop is in
+    numba's cache (:func:`_compile_ahead`)."""
+    from ...problem.linearisation import linearise
+
+    with kernel_threads(1):
+        # The chain on the numpy kernel's partials: the same argument types as the
+        # compiled kernel's (fresh arrays; the basis is the same), no state loop needed.
+        reference = dataclasses.replace(problem, kernel="numpy")
+        reference.objective_gradient(x[0])
+        reference.constraint_jacobian(x[0])
+        deadline = time.monotonic() + _BLOCK_WAIT_S
+        while not kernel.drivers.block_cached(kernel.consts):
+            if time.monotonic() > deadline:  # no state loop in the cache: the main one compiles
+                return
+            time.sleep(0.05)
+        linearise(problem, x)  # the stencil, with the state loop from the cache
 
 
 def _checks(robot: Any, seed: int, mujoco: bool) -> list[CheckResult]:
