@@ -82,7 +82,7 @@ def test_cold_cache_state_loop_first_then_the_rest_ahead(tmp_path):
     assert {"_band_gradient", "_band_rows", "candidate_block", "reduce_block"} <= ahead
     assert _robot(r["steps"]["ahead"]) == {"_stencil", "_fill"}  # the state loop is loaded
     # The solve's first evaluation, gradient and Jacobian compile the driver only.
-    assert _robot(r["steps"]["solve"]) == {"_candidate", "_serial"}
+    assert _robot(r["steps"]["solve"]) == {"_serial"}  # the candidate is inlined in it
     assert not {"_band_gradient", "_band_rows", "reduce_block"} & set(r["steps"]["solve"])
     assert r["again"] is False  # cached now: nothing to do
     # The same numbers as this process's kernel (warm or not): the code is the same.

@@ -195,7 +195,10 @@ def _copy_of(template: Callable[..., Any], namespace: dict[str, Any], qualname: 
     fn = types.FunctionType(template.__code__, namespace, template.__name__)
     fn.__qualname__ = qualname
     fn.__doc__ = template.__doc__
-    return jit(parallel=template in (_parallel, _motion))(fn)
+    # The candidate is inlined in numba's IR into the two drivers that call it: as a
+    # function of its own, its machine code (with the state loop's, linked in) was made
+    # once more for itself, about 1.5 s of a first run.
+    return jit(parallel=template in (_parallel, _motion), inline=template is _candidate)(fn)
 
 
 @dataclass(frozen=True, eq=False)
