@@ -190,15 +190,17 @@ def _block_source(state: str, n: int, n_p: int, size: int) -> str:
     )
 
 
-def _copy_of(template: Callable[..., Any], namespace: dict[str, Any], qualname: str) -> Any:
-    """``template`` with the globals ``namespace`` and the name ``qualname``, jitted."""
+def _copy_of(
+    template: Callable[..., Any], namespace: dict[str, Any], qualname: str, inline: bool = False
+) -> Any:
+    """``template`` with the globals ``namespace`` and the name ``qualname``, jitted;
+    ``inline``: inlined in numba's IR into its callers (a function called only from other
+    jitted functions: as one of its own, numba makes its machine code, with that of every
+    function it calls linked in, once more for itself)."""
     fn = types.FunctionType(template.__code__, namespace, template.__name__)
     fn.__qualname__ = qualname
     fn.__doc__ = template.__doc__
-    # The candidate is inlined in numba's IR into the two drivers that call it: as a
-    # function of its own, its machine code (with the state loop's, linked in) was made
-    # once more for itself, about 1.5 s of a first run.
-    return jit(parallel=template in (_parallel, _motion), inline=template is _candidate)(fn)
+    return jit(parallel=template in (_parallel, _motion), inline=inline)(fn)
 
 
 @dataclass(frozen=True, eq=False)
@@ -361,7 +363,9 @@ def robot_drivers(
     block_fn.__doc__ = f"The state loop of {name} ({inspect.getsourcefile(state)})."
     ns = {**globals(), "N_JOINTS": n_joints, "N_PASSIVE": n_passive}
     ns["_block"] = jit()(block_fn)
-    ns["_candidate"] = _copy_of(_candidate, ns, f"{prefix}._candidate")
+    # The candidate inlined into the two drivers: as a function of its own, it made the
+    # state loop's machine code once more (about 1.5 s of a first run, issue 25).
+    ns["_candidate"] = _copy_of(_candidate, ns, f"{prefix}._candidate", inline=True)
     return Drivers(
         name,
         n_joints,
