@@ -11,15 +11,10 @@ and that the numbers are this process's.
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
+from _compile_events import run_cold
 from parapath.config import PAPER_WEIGHTS, paper_problem
 from parapath.kernels import numba_available
 from parapath.kernels.fused import BL, ROWS
@@ -27,20 +22,9 @@ from parapath.problem import EnergyMeasure
 
 pytestmark = pytest.mark.skipif(not numba_available(), reason="numba is not installed")
 
-SRC = Path(__file__).resolve().parents[1] / "src"
-
 COLD = """
-import json, sys
 import numpy as np
-from numba.core import event
 from parapath.studies.paper import pipeline
-compiled = []
-class Names(event.Listener):
-    def on_start(self, e):
-        compiled.append(e.data["dispatcher"].py_func.__qualname__)
-    def on_end(self, e):
-        pass
-event.register("numba:compile", Names())
 problem = pipeline.paper_problem(pipeline.MAIN_CASE[1], pipeline.MAIN_CASE[0])
 kernel = problem.compiled_kernel
 before = kernel.drivers.block_cached(kernel.consts)
@@ -70,12 +54,7 @@ def _robot(names: list[str]) -> set[str]:
 
 
 def test_cold_cache_state_loop_first_then_the_rest_ahead(tmp_path):
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "PYTHONPATH": str(SRC)}
-    out = subprocess.run(
-        [sys.executable, "-c", COLD], env=env, capture_output=True, text=True, timeout=900
-    )
-    assert out.returncode == 0, out.stderr
-    r = json.loads(out.stdout)
+    r = run_cold(COLD, tmp_path / "cache")
     assert (r["before"], r["block"], r["cached"], r["ahead"]) == (False, True, True, True)
     assert _robot(r["steps"]["block"]) == {"_block"}
     ahead = set(r["steps"]["ahead"])

@@ -9,15 +9,10 @@ driver then loads them instead of compiling them, and that it does nothing on a 
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
+from _compile_events import run_cold
 from parapath.config import PAPER_WEIGHTS, paper_problem
 from parapath.kernels import numba_available
 from parapath.problem import EnergyMeasure
@@ -25,21 +20,10 @@ from parapath.problem.compiled_eval import choose_kernel, run_compiled
 
 pytestmark = pytest.mark.skipif(not numba_available(), reason="numba is not installed")
 
-SRC = Path(__file__).resolve().parents[1] / "src"
-
-# A fresh process on an empty cache: the blocks ahead, then the driver's first call; the
-# names numba compiled in each step (numba's compile events).
+# On an empty cache: the blocks ahead, then the driver's first call; the names numba
+# compiled in each step.
 COLD = """
-import json, sys
-from numba.core import event
 from parapath.studies.paper import pipeline
-compiled = []
-class Names(event.Listener):
-    def on_start(self, e):
-        compiled.append(e.data["dispatcher"].py_func.__qualname__)
-    def on_end(self, e):
-        pass
-event.register("numba:compile", Names())
 ahead = pipeline._compile_shared_blocks()
 first = list(compiled)
 compiled.clear()
@@ -54,12 +38,7 @@ json.dump({"ahead": ahead, "first": first, "driver": compiled, "again": again, "
 
 
 def test_cold_cache_blocks_ahead_then_the_driver_loads_them(tmp_path):
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "PYTHONPATH": str(SRC)}
-    out = subprocess.run(
-        [sys.executable, "-c", COLD], env=env, capture_output=True, text=True, timeout=900
-    )
-    assert out.returncode == 0, out.stderr
-    r = json.loads(out.stdout)
+    r = run_cold(COLD, tmp_path / "cache")
     assert r["ahead"] is True
     blocks = {"candidate_block", "reduce_block", "drive_block", "finish_candidate"}
     assert blocks <= set(r["first"])
