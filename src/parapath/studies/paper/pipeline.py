@@ -265,7 +265,7 @@ def _compute(
     problems = {(m.value, w): paper_problem(w, m) for m in MEASURES for w in PAPER_WEIGHTS}
     main_problem = problems[MAIN_CASE]
     if worker.forked:  # on a cold cache, half of the first compile in the worker
-        _compile_first(main_problem, worker.submit(_compile_ahead))
+        _compile_first(main_problem, worker.submit(_compile_ahead), say)
     checks_job = worker.submit(_checks, main_problem.robot, st.seed, st.mujoco)
     worker.submit(_prepare_plotting)
     results = {MAIN_CASE: solve(main_problem, st, progress=progress)}
@@ -439,13 +439,16 @@ def _compile_shared_blocks() -> bool:
     return bool(r["compiled"])
 
 
-def _compile_first(problem: TrajectoryProblem, ahead: Job) -> None:
+def _compile_first(problem: TrajectoryProblem, ahead: Job, say: Callable[[str], None]) -> None:
     """On a cold numba cache, the main process's part of the first compile: the robot's
     state loop alone (the worker's stencil needs it in the cache), then the serial driver
     (one evaluation of the guess), then it waits for the worker's part (:func:`_compile_ahead`)
     instead of compiling the same functions again. Nothing on a warm cache."""
     kernel = problem.compiled_kernel
-    if kernel is None or not kernel.drivers.compile_block(kernel.consts):
+    if kernel is None or kernel.drivers.block_cached(kernel.consts):
+        return
+    say("first run: compiling the kernels (numba keeps them in its cache for the next runs)")
+    if not kernel.drivers.compile_block(kernel.consts):
         return
     with kernel_threads(1):
         problem.evaluate(np.atleast_2d(problem.x_guess))
