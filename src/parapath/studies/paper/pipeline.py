@@ -67,8 +67,8 @@ MEASURES = (EnergyMeasure.MEAN_ABSOLUTE_POWER, EnergyMeasure.ABSOLUTE)
 #: The case of Figs. 5-10 and of the front: the paper preset, (w1, w2) = (0.8, 0.2).
 MAIN_CASE = (EnergyMeasure.MEAN_ABSOLUTE_POWER.value, PAPER_WEIGHTS[0])
 #: The cases the worker process solves while this one goes on (Table 2's second half): it
-#: also draws Figs. 5-10 and report.html and runs the GAOT comparison, so it takes as many
-#: as balance the two processes (docs/kernels.md, "parapath paper").
+#: also draws Figs. 5-10 and report.html, so it takes as many as balance the two processes
+#: (docs/kernels.md, "parapath paper").
 WORKER_CASES = ((EnergyMeasure.ABSOLUTE.value, PAPER_WEIGHTS[2]),)
 
 
@@ -258,9 +258,9 @@ def _compute(
 ) -> PaperRun:
     """Every number of the run (``out_dir`` the staging folder ``tmp``, no files yet).
 
-    This process solves the paper preset's cases (the front starts from them) and the front;
-    the worker runs the checks, imports the plotting modules, draws Figs. 5-10 once the main
-    case is solved and solves :data:`WORKER_CASES` and the GAOT comparison meanwhile.
+    This process solves the paper preset's cases (the front starts from them), the GAOT
+    comparison and the front; the worker runs the checks, imports the plotting modules, draws
+    Figs. 5-10 once the main case is solved and solves :data:`WORKER_CASES` meanwhile.
     """
     problems = {(m.value, w): paper_problem(w, m) for m in MEASURES for w in PAPER_WEIGHTS}
     main_problem = problems[MAIN_CASE]
@@ -278,19 +278,25 @@ def _compute(
         motion_states(main_problem, results[MAIN_CASE].x),
     )
     away = {c: worker.submit(_solve, c, st) for c in WORKER_CASES if worker.forked}
-    gaot_job = worker.submit(_gaot, st) if worker.forked else None
     for case, problem in problems.items():
         if case not in results and case not in away:
             results[case] = solve(problem, st, progress=progress)
             say(_case_line(problem, results[case]))
-    if gaot_job is None:
-        gaot = _gaot(st, main_problem, progress=progress)
-        _say_gaot(say, gaot)
+    gaot = minimize(
+        main_problem,
+        "gaot",
+        seed=st.seed,
+        options={"generations": st.gaot_generations},
+        progress=progress,
+    )
+    if gaot.interrupted:  # a Ctrl-C in one optimisation stops the whole run
+        raise KeyboardInterrupt
+    say(
+        f"gaot (the paper's GA as published), w = (0.8, 0.2): f = {gaot.f:.4f}, "
+        f"{gaot.n_evaluations} evaluations"
+    )
     front = _front(main_problem, results, st, progress)
     say(f"Pareto front ({front.settings['method']}): {len(front.energy)} non-dominated points")
-    if gaot_job is not None:  # the result, with this process's problem
-        gaot = dataclasses.replace(gaot_job.result(), problem=main_problem)
-        _say_gaot(say, gaot)
     for case, job in away.items():  # the result, with this process's problem
         results[case] = dataclasses.replace(job.result(), problem=problems[case])
         say(_case_line(problems[case], results[case]))
@@ -392,34 +398,6 @@ def _solve(case: tuple[str, tuple[float, float]], st: PaperSettings) -> Result:
     """
     with kernel_threads(1):
         return solve(paper_problem(case[1], case[0]), st)
-
-
-def _gaot(
-    st: PaperSettings, problem: TrajectoryProblem | None = None, *, progress: bool = False
-) -> Result:
-    """The paper's GA as published on the main case. Without ``problem`` (the worker
-    process, beside the main one): on its own problem (as :func:`_solve`) and one kernel
-    thread."""
-    if problem is None:
-        with kernel_threads(1):
-            return _gaot(st, paper_problem(MAIN_CASE[1], MAIN_CASE[0]))
-    gaot = minimize(
-        problem,
-        "gaot",
-        seed=st.seed,
-        options={"generations": st.gaot_generations},
-        progress=progress,
-    )
-    if gaot.interrupted:  # a Ctrl-C in one optimisation stops the whole run
-        raise KeyboardInterrupt
-    return gaot
-
-
-def _say_gaot(say: Callable[[str], None], gaot: Result) -> None:
-    say(
-        f"gaot (the paper's GA as published), w = (0.8, 0.2): f = {gaot.f:.4f}, "
-        f"{gaot.n_evaluations} evaluations"
-    )
 
 
 def _compile_shared_blocks() -> bool:
