@@ -190,12 +190,17 @@ def _block_source(state: str, n: int, n_p: int, size: int) -> str:
     )
 
 
-def _copy_of(template: Callable[..., Any], namespace: dict[str, Any], qualname: str) -> Any:
-    """``template`` with the globals ``namespace`` and the name ``qualname``, jitted."""
+def _copy_of(
+    template: Callable[..., Any], namespace: dict[str, Any], qualname: str, inline: bool = False
+) -> Any:
+    """``template`` with the globals ``namespace`` and the name ``qualname``, jitted;
+    ``inline``: inlined in numba's IR into its callers (a function called only from other
+    jitted functions: as one of its own, numba makes its machine code, with that of every
+    function it calls linked in, once more for itself)."""
     fn = types.FunctionType(template.__code__, namespace, template.__name__)
     fn.__qualname__ = qualname
     fn.__doc__ = template.__doc__
-    return jit(parallel=template in (_parallel, _motion))(fn)
+    return jit(parallel=template in (_parallel, _motion), inline=inline)(fn)
 
 
 @dataclass(frozen=True, eq=False)
@@ -271,6 +276,39 @@ class Drivers:
             return False
         return True
 
+    def _block_signature(self, consts: np.ndarray) -> tuple:
+        """numba's signature of the state loop for these constants (a work block, nb)."""
+        import numba
+
+        return (numba.typeof(consts), numba.typeof(np.zeros(ROWS * BL)), numba.int64)
+
+    def compile_block(self, consts: np.ndarray) -> bool:
+        """Compile the robot's state loop alone (into numba's cache) when it is not cached;
+        returns whether it did.
+
+        The first call of a driver compiles the state loop inside it; compiled first and
+        alone, it is in the cache early, so that another process can compile the code that
+        calls it meanwhile (``parapath paper``'s worker: the derivatives' stencil, issue 25)
+        and load it from there. It computes nothing (no samples).
+        """
+        block: Any = self.block  # a numba dispatcher
+        holds = getattr(getattr(block, "_cache", None), "holds", None)
+        if not numba_available() or holds is None:
+            return False
+        if holds(self._block_signature(consts), block.targetctx):
+            return False
+        self.block(consts, np.zeros(ROWS * BL), 0)
+        return True
+
+    def block_cached(self, consts: np.ndarray) -> bool:
+        """Whether the robot's state loop for these constants can be loaded from numba's
+        cache now (False without numba or when that cannot be told)."""
+        block: Any = self.block  # a numba dispatcher
+        ready = getattr(getattr(block, "_cache", None), "ready", None)
+        if not numba_available() or ready is None:
+            return False
+        return bool(ready(self._block_signature(consts), block.targetctx))
+
     def kernel(self, consts: np.ndarray) -> CompiledKernel | None:
         """The compiled kernel of a robot with these packed constants (None without
         numba)."""
@@ -325,7 +363,9 @@ def robot_drivers(
     block_fn.__doc__ = f"The state loop of {name} ({inspect.getsourcefile(state)})."
     ns = {**globals(), "N_JOINTS": n_joints, "N_PASSIVE": n_passive}
     ns["_block"] = jit()(block_fn)
-    ns["_candidate"] = _copy_of(_candidate, ns, f"{prefix}._candidate")
+    # The candidate inlined into the two drivers: as a function of its own, it made the
+    # state loop's machine code once more (about 1.5 s of a first run, issue 25).
+    ns["_candidate"] = _copy_of(_candidate, ns, f"{prefix}._candidate", inline=True)
     return Drivers(
         name,
         n_joints,
