@@ -324,8 +324,8 @@ def test_platform_pose_is_called_batched(monkeypatch):
         prob.evaluate(x)
         counts[n_pop] = len(calls)
         assert calls[0][:2] == (n_pop, prob.n_grid)
-    # one call, then the zoom rounds for the box and for the via point
-    assert counts[1] == counts[40] <= 1 + 2 * (PATH_ZOOM_ROUNDS + 1)
+    # one call, then the zoom rounds and the parabola's vertex for the box and the via point
+    assert counts[1] == counts[40] <= 1 + 2 * (PATH_ZOOM_ROUNDS + 2)
 
 
 # ----------------------------------------------------------------------------- config

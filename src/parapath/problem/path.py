@@ -312,8 +312,10 @@ def window_minima(
         above it by at most the zoom's resolution) and where.
 
     ``PATH_ZOOM_POINTS`` samples over each window, then ``PATH_ZOOM_ROUNDS`` rounds over
-    the two steps around the best sample, each (Z - 1) / 2 times finer: one batched
-    ``platform_pose`` call per round for every window of every individual.
+    the two steps around the best sample, each (Z - 1) / 2 times finer, and a last
+    sample at the vertex of the parabola through the best one and its neighbours
+    (:func:`_vertex_step`): one batched ``platform_pose`` call per round for every window
+    of every individual.
     """
     cp = sampling.control_points(x)[rows]  # (W, n, m)
     z = PATH_ZOOM_POINTS
@@ -332,4 +334,46 @@ def window_minima(
         k = np.argmin(val, axis=1)
         idx = np.arange(uu.shape[0])
         best, c = val[idx, k], uu[idx, k]
-    return best, c
+    return _vertex_step(robot, sampling, cp, uu, val, k, best, c, distance)
+
+
+def _vertex_step(
+    robot: RobotModel,
+    sampling: Sampling,
+    cp: np.ndarray,
+    uu: np.ndarray,
+    val: np.ndarray,
+    k: np.ndarray,
+    best: np.ndarray,
+    c: np.ndarray,
+    distance: Distance,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The last zoom round's best sample moved to the vertex of the parabola through it and
+    its two neighbours, where the distance there is lower (one more batched call).
+
+    The zoom alone leaves the time of a smooth minimum off by up to half its last spacing,
+    and the minimum found then jumps between neighbouring samples as the design moves: its
+    derivative (held at that time, :func:`parapath.problem.derivatives.constraint_jacobian`)
+    jumps by ~1e-3 relative on the Delta's keep-out, enough to stall SLSQP at a first-order
+    optimality of ~5e-4 (issue 24). At the vertex the time is off by O(h^2) instead, the
+    value is still a sample of the path (never below the true minimum) and its derivative
+    is continuous to that order.
+    """
+    z = uu.shape[1]
+    idx = np.arange(uu.shape[0])
+    inner = (k > 0) & (k < z - 1)
+    km, kp = np.clip(k - 1, 0, z - 1), np.clip(k + 1, 0, z - 1)
+    a, b, e = uu[idx, km], c, uu[idx, kp]
+    fa, fb, fe = val[idx, km], best, val[idx, kp]
+    with np.errstate(all="ignore"):
+        num = (b - a) ** 2 * (fb - fe) - (b - e) ** 2 * (fb - fa)
+        den = (b - a) * (fb - fe) - (b - e) * (fb - fa)
+        uv = b - 0.5 * num / den
+    ok = inner & np.isfinite(uv) & (den != 0.0) & np.isfinite(fa + fe)
+    if not ok.any():
+        return best, c
+    uv = np.where(ok, np.clip(uv, a, e), c)
+    with np.errstate(all="ignore"):
+        vv = distance(robot.platform_pose(sampling.positions_at(cp, uv[:, None]))[0])[:, 0]
+    use = ok & np.isfinite(vv) & (vv < best)
+    return np.where(use, vv, best), np.where(use, uv, c)
