@@ -54,6 +54,10 @@ PATH_SCALE = 0.1
 PATH_ZOOM_POINTS = 9
 PATH_ZOOM_ROUNDS = 3
 PATH_ARC_FACTOR = 2.0
+#: An interval end this far inside the grown box (m) still has its interval minimised: 1e-8
+#: m violates by 1e-7 normalised, above FEASIBILITY_TOL (1e-9), so a design that skips
+#: the minimisation this way is infeasible anyway.
+PATH_ENDS_TOL = 1e-8
 
 
 def box_signed_distance(position: np.ndarray, lower: ArrayLike, upper: ArrayLike) -> np.ndarray:
@@ -251,8 +255,10 @@ def path_samples(
             # d is 1-Lipschitz in p: over the interval, d >= (d_s + d_next - arc) / 2.
             bound = 0.5 * (dist + dist[:, nxt] - PATH_ARC_FACTOR * chord)
         # Minimised: intervals whose ends are outside the grown box but whose middle may
-        # not be. (An end inside already breaks the constraint: its own value stands.)
-        ends_out = np.minimum(dist, dist[:, nxt]) >= path.margin
+        # not be. (An end inside already breaks the constraint: its own value stands. An
+        # end on the margin to round-off counts as outside: else an optimum on the margin
+        # hides a dip between its samples behind a 1e-15 violation.)
+        ends_out = np.minimum(dist, dist[:, nxt]) >= path.margin - PATH_ENDS_TOL
         near = (bound < path.margin) & ends_out & (u[nxt] > u)[None, :] & good & good[:, nxt]
         ps, ss = np.nonzero(near)
         at = np.broadcast_to(u, dist.shape).copy()
