@@ -69,8 +69,9 @@ class DeltaStudySettings(StudySettings):
 
 #: Settings ``parapath delta --quick`` changes (for tests and smoke runs: a few seconds).
 #: The quick front is NSGA-II's: the continuation solves each point to first-order
-#: optimality on the numpy kernel (the Delta's path keep-out), about 100 CPU-s for 4 points
-#: against 2 for the small NSGA-II run (measured 2026-12-21).
+#: optimality on the numpy kernel (the Delta's path keep-out), 25 CPU-s for 4 points
+#: against 2 for the small NSGA-II run (measured 2026-12-21, after the keep-out minima's
+#: vertex step; 100 CPU-s before it).
 QUICK_SETTINGS: dict[str, Any] = {
     "budget": 300,
     "pareto_method": "nsga2",
