@@ -64,7 +64,8 @@ def _position_partials(
     t, base, qa, qd, qdd, steps, want_sing, w, qpos, buf, dtau_i, dqpos_i, dsing_i
 ):  # pragma: no cover - compiled
     """dtau_i[0, k, :], dqpos_i[k, :] and dsing_i[k] at the base closure base (nq,):
-    each actuated coordinate moved by +-h and assembled from the base."""
+    each actuated coordinate moved by +-h and assembled from the base. The caller has
+    zeroed them: a step whose closure fails (either side) leaves its partials at 0."""
     n, nq = qa.shape[0], base.shape[0]
     qp = qa.copy()
     tp, tm = buf[0], buf[1]
@@ -72,20 +73,16 @@ def _position_partials(
     for k in range(n):
         h = steps[0, k]
         qp[k] = qa[k] + h
-        good_p = assemble(t, base, base, False, qp, qpos, w)
-        s_p = 0.0
-        if good_p:
-            pos_p[:] = qpos
-            state_dynamics(t, qpos, qd, qdd, w, tp)
-            if want_sing:
-                s_p = singularity(t, w.jac, w)
+        if not assemble(t, base, base, False, qp, qpos, w):
+            qp[k] = qa[k]
+            continue
+        pos_p[:] = qpos
+        state_dynamics(t, qpos, qd, qdd, w, tp)
+        s_p = singularity(t, w.jac, w) if want_sing else 0.0
         qp[k] = qa[k] - h
         good_m = assemble(t, base, base, False, qp, qpos, w)
         qp[k] = qa[k]
-        if not (good_p and good_m):
-            dtau_i[0, k] = 0.0
-            dqpos_i[k] = 0.0
-            dsing_i[k] = 0.0
+        if not good_m:
             continue
         state_dynamics(t, qpos, qd, qdd, w, tm)
         for a in range(n):
