@@ -337,6 +337,27 @@ def test_console_script_bad_input_no_traceback(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_module_entry_flushes_a_pipe_and_runs_the_exit_handlers(tmp_path):
+    """``python -m parapath`` ends by os._exit after the exit handlers (cli.main.run): the
+    whole table reaches a pipe, the exit code is main()'s, and an atexit handler still
+    runs (here one that a sitecustomize-like -c prelude registers)."""
+    marker = tmp_path / "atexit.txt"
+    prelude = (
+        "import atexit, pathlib, runpy, sys; "
+        f"atexit.register(pathlib.Path({str(marker)!r}).write_text, 'ran'); "
+        "sys.argv = ['parapath', 'fk', '60', '70', '80']; "
+        "runpy.run_module('parapath', run_name='__main__')"
+    )
+    env = {**os.environ, "NO_COLOR": "1", "COLUMNS": "100"}
+    proc = subprocess.run(
+        [sys.executable, "-c", prelude], capture_output=True, text=True, env=env, timeout=60
+    )
+    assert proc.returncode == 0, proc.stderr
+    # The table's last rows (rich prints it whole, so the pipe got every line).
+    assert "closure condition number" in proc.stdout and proc.stdout.rstrip().endswith("┘")
+    assert marker.read_text() == "ran"
+
+
 # ---------------------------------------------------------------------- optimize / pareto
 
 

@@ -66,6 +66,46 @@ def test_large_jobs_and_results_both_ways(worker):
         np.testing.assert_array_equal(j.result(), a * 2.0)
 
 
+def _big() -> np.ndarray:
+    return np.zeros(1_000_000)  # 8 MB: far more than a pipe holds
+
+
+def _touch(path: str) -> None:
+    with open(path, "w") as f:
+        f.write("done")
+
+
+def test_a_large_result_not_yet_asked_for_does_not_hold_the_next_job(tmp_path):
+    """The reply of a job nobody has asked for yet is taken off the pipe at once, so the
+    worker goes on with the next job: before the receiver thread, the worker waited in its
+    send until result() was called (parapath paper's worker then sat idle during the front)."""
+    import time
+
+    marker = tmp_path / "second.txt"
+    with Worker() as w:
+        if not w.forked:
+            pytest.skip("no fork here")
+        first = w.submit(_big)
+        w.submit(_touch, str(marker))
+        deadline = time.monotonic() + 30.0  # generous: the job itself takes milliseconds
+        while not marker.exists() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert marker.exists(), "the second job did not run while the first's result waited"
+        assert first.result().shape == (1_000_000,)
+
+
+def test_a_worker_that_dies_fails_every_pending_job():
+    with Worker() as w:
+        if not w.forked:
+            pytest.skip("no fork here")
+        a = w.submit(os._exit, 3)
+        b = w.submit(_echo, 1)
+        with pytest.raises(RuntimeError, match="died"):
+            a.result()
+        with pytest.raises(RuntimeError, match="died"):
+            b.result()
+
+
 def test_leaving_by_an_exception_stops_the_worker():
     with pytest.raises(KeyError), Worker() as w:
         w.submit(_echo, 1)

@@ -1,7 +1,5 @@
 """``python -m parapath``: the command line."""
 
-import sys
+from .cli.main import run
 
-from .cli import main
-
-sys.exit(main())
+run()

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import atexit
+import contextlib
 import os
 import sys
 import warnings
 from collections.abc import Sequence
+from typing import NoReturn
 
 from ..core.errors import ParapathInputError
 from .common import (
@@ -31,6 +34,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt as exc:  # during start-up, before the handlers are in place
         print(f"parapath: interrupted ({_signal_name(exc)}) during start-up", file=sys.stderr)
         return EXIT_TERMINATED if _signal_name(exc) == "SIGTERM" else EXIT_INTERRUPTED
+
+
+def run() -> NoReturn:
+    """The ``parapath`` console script (and ``python -m parapath``): :func:`main`, then exit.
+
+    The exit handlers run as usual (logging, multiprocessing, dask, ``weakref.finalize``)
+    and the standard streams are flushed; the interpreter's teardown of the loaded modules
+    after them is skipped (``os._exit``): with numba's compiled kernels loaded it took
+    0.3 s after ``parapath paper`` (measured), against 0.02 s without it. Every file
+    parapath writes is closed before :func:`main` returns.
+    """
+    code = main()
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):  # a closed pipe: nothing reaches it
+            stream.flush()
+    os._exit(code)
 
 
 def _main(argv: Sequence[str] | None) -> int:

@@ -33,6 +33,7 @@ from typing import Any
 __all__ = ["Job", "Worker", "worker_enabled"]
 
 _PENDING = object()
+_DIED = object()  # the receiver's last word: the worker process has gone
 
 
 def worker_enabled() -> bool:
@@ -111,6 +112,24 @@ class Worker:
                 target=self._send_all, name="parapath-worker-sender", daemon=True
             )
             self._sender.start()
+            # Replies are received by a thread as soon as they come: a large result (a
+            # solve's) waiting in the pipe would otherwise hold the worker until this
+            # process asks for it, with the jobs behind it not started.
+            self._inbox: queue.SimpleQueue[Any] = queue.SimpleQueue()
+            self._receiver = threading.Thread(
+                target=self._receive_all, name="parapath-worker-receiver", daemon=True
+            )
+            self._receiver.start()
+
+    def _receive_all(self) -> None:
+        """The receiver thread: every reply of the worker, :data:`_DIED` when it has gone."""
+        while True:
+            try:
+                reply = self._conn.recv()
+            except (EOFError, OSError):  # the worker ended, or was stopped
+                self._inbox.put(_DIED)
+                return
+            self._inbox.put(reply)
 
     def _send_all(self) -> None:
         """The sender thread: every queued call to the worker, None last."""
@@ -149,10 +168,12 @@ class Worker:
                 except Exception as exc:
                     head._error = exc
             else:
-                try:
-                    ok, value = self._conn.recv()
-                except EOFError:
+                reply = self._inbox.get()
+                if reply is _DIED:
+                    self._inbox.put(_DIED)  # for the jobs after this one
                     ok, value = False, RuntimeError("parapath's worker process died")
+                else:
+                    ok, value = reply
                 if ok:
                     head._value = value
                 else:
@@ -178,6 +199,7 @@ class Worker:
             self._outbox.put(None)
             self._conn.close()
             self._sender.join(timeout=1.0)
+            self._receiver.join(timeout=1.0)
             self._process = None
             self._queue.clear()
 

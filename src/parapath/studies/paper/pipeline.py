@@ -267,6 +267,9 @@ def _compute(
     if worker.forked:  # on a cold cache, half of the first compile in the worker
         _compile_first(main_problem, worker.submit(_compile_ahead), say)
     checks_job = worker.submit(_checks, main_problem.robot, st.seed, st.mujoco)
+    # The worker's cases before the figures, which wait for the main case: the worker is
+    # then done with them while this process computes the front, instead of after it.
+    away = {c: worker.submit(_solve, c, st) for c in WORKER_CASES if worker.forked}
     worker.submit(_prepare_plotting)
     results = {MAIN_CASE: solve(main_problem, st, progress=progress)}
     say(_case_line(main_problem, results[MAIN_CASE]))
@@ -277,7 +280,6 @@ def _compute(
         motion_states(main_problem, main_problem.x_guess),
         motion_states(main_problem, results[MAIN_CASE].x),
     )
-    away = {c: worker.submit(_solve, c, st) for c in WORKER_CASES if worker.forked}
     for case, problem in problems.items():
         if case not in results and case not in away:
             results[case] = solve(problem, st, progress=progress)
