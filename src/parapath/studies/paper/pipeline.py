@@ -36,7 +36,7 @@ from .published import PAPER_E0, PAPER_T0, PAPER_TABLE2
 from .settings import PaperSettings
 
 if TYPE_CHECKING:
-    from ...reporting.worker import Job, Worker
+    from ...reporting.worker import Worker
 
 __all__ = [
     "TABLE2_COLUMNS",
@@ -66,10 +66,6 @@ TABLE2_COLUMNS = (
 MEASURES = (EnergyMeasure.MEAN_ABSOLUTE_POWER, EnergyMeasure.ABSOLUTE)
 #: The case of Figs. 5-10 and of the front: the paper preset, (w1, w2) = (0.8, 0.2).
 MAIN_CASE = (EnergyMeasure.MEAN_ABSOLUTE_POWER.value, PAPER_WEIGHTS[0])
-#: The cases the worker process solves while this one goes on (Table 2's second half): it
-#: also draws Figs. 5-10 and report.html, so it takes as many as balance the two processes
-#: (docs/kernels.md, "parapath paper").
-WORKER_CASES = ((EnergyMeasure.ABSOLUTE.value, PAPER_WEIGHTS[2]),)
 
 
 @dataclass(frozen=True, eq=False)
@@ -258,18 +254,17 @@ def _compute(
 ) -> PaperRun:
     """Every number of the run (``out_dir`` the staging folder ``tmp``, no files yet).
 
-    This process solves the paper preset's cases (the front starts from them), the GAOT
-    comparison and the front; the worker runs the checks, imports the plotting modules, draws
-    Figs. 5-10 once the main case is solved and solves :data:`WORKER_CASES` meanwhile.
+    This process solves Table 2's cases (the front starts from the paper preset's), the
+    GAOT comparison and the front; the worker runs the checks, imports the plotting modules
+    and draws Figs. 5-10 once the main case is solved. No case is solved in the worker: its
+    first solve loads every kernel from numba's cache again (0.6 s there, against 0.16 s
+    for the same case here), which made it the slower of the two processes.
     """
     problems = {(m.value, w): paper_problem(w, m) for m in MEASURES for w in PAPER_WEIGHTS}
     main_problem = problems[MAIN_CASE]
     if worker.forked:  # on a cold cache, half of the first compile in the worker
-        _compile_first(main_problem, worker.submit(_compile_ahead), say)
+        _compile_first(main_problem, worker, say)
     checks_job = worker.submit(_checks, main_problem.robot, st.seed, st.mujoco)
-    # The worker's cases before the figures, which wait for the main case: the worker is
-    # then done with them while this process computes the front, instead of after it.
-    away = {c: worker.submit(_solve, c, st) for c in WORKER_CASES if worker.forked}
     worker.submit(_prepare_plotting)
     results = {MAIN_CASE: solve(main_problem, st, progress=progress)}
     say(_case_line(main_problem, results[MAIN_CASE]))
@@ -281,7 +276,7 @@ def _compute(
         motion_states(main_problem, results[MAIN_CASE].x),
     )
     for case, problem in problems.items():
-        if case not in results and case not in away:
+        if case not in results:
             results[case] = solve(problem, st, progress=progress)
             say(_case_line(problem, results[case]))
     gaot = minimize(
@@ -299,9 +294,6 @@ def _compute(
     )
     front = _front(main_problem, results, st, progress)
     say(f"Pareto front ({front.settings['method']}): {len(front.energy)} non-dominated points")
-    for case, job in away.items():  # the result, with this process's problem
-        results[case] = dataclasses.replace(job.result(), problem=problems[case])
-        say(_case_line(problems[case], results[case]))
     results = {case: results[case] for case in problems}  # Table 2's order
     checks = checks_job.result()
     say("verification: " + ", ".join(f"{c.name} {c.value:.1e}" for c in checks))
@@ -391,17 +383,6 @@ def _case_line(problem: TrajectoryProblem, res: Result) -> str:
     )
 
 
-def _solve(case: tuple[str, tuple[float, float]], st: PaperSettings) -> Result:
-    """One weighted case (energy measure, weights), on one kernel thread (the main process
-    has the other core).
-
-    The problem is built here, not sent: numba types an unpickled array as another
-    signature (read-only), which it would compile again instead of loading.
-    """
-    with kernel_threads(1):
-        return solve(paper_problem(case[1], case[0]), st)
-
-
 def _compile_shared_blocks() -> bool:
     """On a cold numba cache, compile the kernel's robot-independent blocks for the paper
     problem while the main process compiles CaPaMan's state loop, which it calls first: it
@@ -419,14 +400,16 @@ def _compile_shared_blocks() -> bool:
     return bool(r["compiled"])
 
 
-def _compile_first(problem: TrajectoryProblem, ahead: Job, say: Callable[[str], None]) -> None:
+def _compile_first(problem: TrajectoryProblem, worker: Worker, say: Callable[[str], None]) -> None:
     """On a cold numba cache, the main process's part of the first compile: the robot's
     state loop alone (the worker's stencil needs it in the cache), then the serial driver
-    (one evaluation of the guess), then it waits for the worker's part (:func:`_compile_ahead`)
-    instead of compiling the same functions again. Nothing on a warm cache."""
+    (one evaluation of the guess), then it waits for the worker's part (:func:`_compile_ahead`,
+    submitted here) instead of compiling the same functions again. Nothing on a warm cache,
+    in either process (the worker's check of its own took 0.3 s of its time)."""
     kernel = problem.compiled_kernel
     if kernel is None or kernel.drivers.block_cached(kernel.consts):
         return
+    ahead = worker.submit(_compile_ahead)
     say("first run: compiling the kernels (numba keeps them in its cache for the next runs)")
     if not kernel.drivers.compile_block(kernel.consts):
         return
