@@ -157,6 +157,12 @@ def _add_pareto(sub: Any) -> None:
         help="epsilon-constraint continuation in T (default) or NSGA-II",
     )
     sp.add_argument("--points", type=_count, default=12, help="travel times (continuation)")
+    sp.add_argument(
+        "--starts",
+        type=_count,
+        default=3,
+        help="hybrid solves for each end of the continuation, the best kept (default 3)",
+    )
     sp.add_argument("--pop", type=_count, default=60)
     sp.add_argument("--generations", type=_count, default=80)
     sp.add_argument("--quiet", action="store_true")

@@ -167,6 +167,7 @@ def _cmd_pareto(args: argparse.Namespace) -> int:
         method=args.method,
         seed=seed,
         n_points=args.points,
+        n_starts=args.starts,
         pop_size=args.pop,
         generations=args.generations,
         progress=_interactive(args),

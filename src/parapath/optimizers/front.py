@@ -89,6 +89,39 @@ def energy_problem(problem: Any, weights: tuple[float, float]) -> Any:
     return None
 
 
+#: A polish from another start replaces a front point only when it lowers its energy by
+#: more than this (relative): below it, the two are the same optimum up to the local phase's
+#: tolerance, and the backward sweep stops there (:func:`continuation_front`).
+BRANCH_RTOL = 1e-6
+
+
+@dataclasses.dataclass
+class _Point:
+    """One front point: its key (violated, f), design, first-order optimality, problem."""
+
+    key: tuple[bool, float]
+    x: np.ndarray
+    kkt: float | None
+    problem: Any
+
+
+def _lower(a: tuple[bool, float], b: tuple[bool, float]) -> bool:
+    """Whether key ``a`` beats key ``b``: feasible first, then f lower by BRANCH_RTOL."""
+    if a[0] != b[0]:
+        return not a[0]
+    return a[1] < b[1] - BRANCH_RTOL * max(abs(b[1]), 1e-300)
+
+
+def _best_end(problem: Any, seed: int, n_starts: int, callback: Any) -> tuple[Any, int]:
+    """The best (feasible first, then lowest f) of ``n_starts`` hybrid solves of
+    ``problem`` from seeds ``seed``, ``seed + 1``, ...; and their evaluations."""
+    from .api import minimize
+
+    runs = [minimize(problem, "hybrid", seed=seed + k, callback=callback) for k in range(n_starts)]
+    best = min(runs, key=lambda r: (not r.feasible, r.f))
+    return best, sum(r.n_evaluations for r in runs)
+
+
 def continuation_front(
     problem: OptimizationProblem,
     *,
@@ -96,24 +129,29 @@ def continuation_front(
     n_points: int,
     seeds_x: np.ndarray | None,
     callback: Any,
+    n_starts: int = 1,
 ) -> tuple[list[np.ndarray], list[float | None], list[Any], dict[str, Any], EvaluationCounter]:
     """The designs of the front, their first-order optimality, the problems they belong to
     (fixed at their T), a settings record and the counter (evaluations, history).
 
-    ``seeds_x`` (k, n_var): extra starts; each is tried at the T nearest to its own and kept
-    where its polish ends lower.
+    The ends are the best of ``n_starts`` hybrid solves each (seeds ``seed``, ``seed + 1``,
+    ...). The forward sweep polishes each T from its shorter neighbour's optimum;
+    ``seeds_x`` (k, n_var) are extra starts, each tried at the T nearest to its own, and the
+    minimum-energy end is one at the longest T. Where a start other than the neighbour's
+    wins (another branch of a multimodal problem), a backward sweep carries it to the
+    shorter T while it lowers their energy by more than :data:`BRANCH_RTOL`.
     """
-    from .api import SMOOTHING_SCHEDULE, _continuous_time, _local, minimize
+    from .api import SMOOTHING_SCHEDULE, _continuous_time, _local
 
     e_problem = energy_problem(problem, (1.0, 0.0))
     t_problem = energy_problem(problem, (0.0, 1.0))
     if e_problem is None or t_problem is None:
         raise TypeError("the continuation front needs a problem with with_weights()")
-    fastest = minimize(t_problem, "hybrid", seed=seed, callback=callback)
-    thriftiest = minimize(e_problem, "hybrid", seed=seed, callback=callback)
+    fastest, n_fast = _best_end(t_problem, seed, n_starts, callback)
+    thriftiest, n_thrift = _best_end(e_problem, seed, n_starts, callback)
     t_lo, t_hi = float(fastest.time), float(thriftiest.time)
     counter = EvaluationCounter(e_problem, callback=callback)
-    counter.n_evaluations = fastest.n_evaluations + thriftiest.n_evaluations
+    counter.n_evaluations = n_fast + n_thrift
     counter.phase = "front"
     final = ((SMOOTHING_SCHEDULE[-1][0], 25),)
     if t_hi <= t_lo * (1.0 + 1e-9):
@@ -121,51 +159,73 @@ def continuation_front(
     else:
         times = np.linspace(t_lo, t_hi, max(2, int(n_points)))
     extra = np.zeros((0, problem.n_var)) if seeds_x is None else np.atleast_2d(seeds_x)
-    xs: list[np.ndarray] = []
-    kkts: list[float | None] = []
-    probs: list[Any] = []
+
+    def polish(fixed: FixedTime, x0: np.ndarray) -> _Point:
+        x0 = np.clip(x0, fixed.lower, fixed.upper)
+        x, message, kkt = _local(counter, x0, final, {})
+        x, message, kkt = _continuous_time(counter, x, message, kkt, {}, {})
+        here = counter.problem  # refined by the continuous-time check, at T
+        ev = here.evaluate(np.atleast_2d(x))
+        return _Point((float(ev.cv[0]) > 1e-9, float(ev.f[0])), x, kkt, here)
+
+    points: list[_Point] = []
+    branch_starts: list[int] = []  # where a start other than the neighbour's won
     x_prev = np.asarray(fastest.x, dtype=float)
     for i, t in enumerate(times):
         fixed = FixedTime(e_problem, float(t))
         counter.switch_problem(fixed)
-        starts = [x_prev.copy()]
-        if i == len(times) - 1:
-            starts.append(np.asarray(thriftiest.x, dtype=float))
-        near = [s for s in extra if np.argmin(np.abs(times - s[-1])) == i]
-        starts += [np.array(s, dtype=float) for s in near]
-        best: tuple[bool, float, np.ndarray, float | None, Any] = (
-            True,
-            np.inf,
-            x_prev,
-            None,
-            fixed,
-        )
-        for x0 in starts:
-            x0 = np.clip(x0, fixed.lower, fixed.upper)
-            x, message, kkt = _local(counter, x0, final, {})
-            x, message, kkt = _continuous_time(counter, x, message, kkt, {}, {})
-            here = counter.problem  # refined by the continuous-time check, at T
-            ev = here.evaluate(np.atleast_2d(x))
-            key = (float(ev.cv[0]) > 1e-9, float(ev.f[0]))
-            if key < (best[0], best[1]):
-                best = (key[0], key[1], x, kkt, here)
+        others = [np.asarray(thriftiest.x, dtype=float)] if i == len(times) - 1 else []
+        others += [
+            np.array(s, dtype=float) for s in extra if np.argmin(np.abs(times - s[-1])) == i
+        ]
+        best = polish(fixed, x_prev)
+        for x0 in others:
             if counter.stop_requested:
                 break
-        xs.append(best[2])
-        kkts.append(best[3])
-        probs.append(best[4])
-        x_prev = best[2]
+            cand = polish(fixed, x0)
+            if _lower(cand.key, best.key):
+                best = cand
+                if not branch_starts or branch_starts[-1] != i:
+                    branch_starts.append(i)
+        points.append(best)
+        x_prev = best.x
         counter.record()
         if counter.stop_requested:
             break
+    improved = 0
+    for i in reversed(branch_starts):  # the backward sweeps, the longest T first
+        for j in range(i - 1, -1, -1):
+            if counter.stop_requested or points[j + 1].x.shape != points[j].x.shape:
+                break
+            counter.switch_problem(FixedTime(e_problem, float(times[j])))
+            cand = polish(FixedTime(e_problem, float(times[j])), points[j + 1].x)
+            if not _lower(cand.key, points[j].key):
+                break  # the two branches meet here
+            points[j] = cand
+            improved += 1
+            counter.record()
     record = {
         "method": "epsilon-constraint continuation in T",
-        "ends": "minimum time (weights (0, 1)) and minimum energy (weights (1, 0)) by hybrid",
+        "ends": (
+            "minimum time (weights (0, 1)) and minimum energy (weights (1, 0)), each the best "
+            f"of {n_starts} hybrid solve(s) from seeds {seed}..{seed + n_starts - 1}"
+        ),
+        "n_starts": int(n_starts),
         "n_points": len(times),
         "times_s": times.tolist(),
-        "start": "the neighbouring (shorter T) optimum with T moved, and the given seeds",
+        "start": (
+            "the neighbouring (shorter T) optimum with T moved, the given seeds, and the "
+            "minimum-energy end at the longest T; a backward sweep from a start that wins"
+        ),
+        "backward_improved": improved,
         "local": "SLSQP at the final smoothing to first-order optimality, then the dense check",
         "fastest_message": fastest.message,
         "thriftiest_message": thriftiest.message,
     }
-    return xs, kkts, probs, record, counter
+    return (
+        [p.x for p in points],
+        [p.kkt for p in points],
+        [p.problem for p in points],
+        record,
+        counter,
+    )

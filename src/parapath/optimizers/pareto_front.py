@@ -151,6 +151,7 @@ def pareto(
     pop_size: int = 60,
     generations: int = 80,
     seeds_x: np.ndarray | None = None,
+    n_starts: int = 3,
     progress: bool = False,
     callback: Callable[[Progress], bool | None] | None = None,
 ) -> ParetoResult:
@@ -175,6 +176,12 @@ def pareto(
     seeds_x : ndarray (k, n_var), optional
         Extra starting designs (e.g. the weighted optima): NSGA-II's initial population,
         or extra starts of the continuation at the T nearest to theirs.
+    n_starts : int
+        ``continuation``: hybrid solves for each end (seeds ``seed``, ``seed + 1``, ...), the
+        best kept (1 to 20). A problem with several local optima (the Delta's keep-out box:
+        4.41 J, 4.27 J and 6.50 J at 1 s from seeds 0, 1 and 2) needs more than one; a start
+        that wins over the neighbour's optimum is carried to the shorter T by a backward
+        sweep. 1 where the problem is known to have one optimum per T.
 
     Returns
     -------
@@ -190,10 +197,11 @@ def pareto(
     pop_size = check_int("pop_size", pop_size, *_bounds("pop_size"))
     generations = check_int("generations", generations, *_bounds("generations"))
     n_points = check_int("n_points", n_points, 2, 200, "each point is one local solve")
+    n_starts = check_int("n_starts", n_starts, 1, 20, "each is one hybrid solve per end")
     if seeds_x is not None:
         seeds_x = _check_seeds_x(problem, seeds_x)
     if method == "continuation":
-        return _continuation_pareto(problem, seed, n_points, seeds_x, progress, callback)
+        return _continuation_pareto(problem, seed, n_points, n_starts, seeds_x, progress, callback)
     with _progress_display(progress, "pareto") as show:
         counter = EvaluationCounter(problem, callback=callback, on_record=show)
         counter.phase = "nsga2"
@@ -242,6 +250,7 @@ def _continuation_pareto(
     problem: OptimizationProblem,
     seed: int,
     n_points: int,
+    n_starts: int,
     seeds_x: np.ndarray | None,
     progress: bool,
     callback: Callable[[Progress], bool | None] | None,
@@ -255,7 +264,12 @@ def _continuation_pareto(
             return None if callback is None else callback(info)
 
         xs, kkts, probs, record, counter = continuation_front(
-            problem, seed=seed, n_points=n_points, seeds_x=seeds_x, callback=both
+            problem,
+            seed=seed,
+            n_points=n_points,
+            seeds_x=seeds_x,
+            callback=both,
+            n_starts=n_starts,
         )
     energy, time, passed = [], [], []
     for x, prob in zip(xs, probs, strict=True):

@@ -327,6 +327,9 @@ def _front(
         pop_size=st.pareto_pop,
         generations=st.pareto_generations,
         seeds_x=seeds,
+        # One hybrid solve per end: the paper problem has one optimum per T (seeds 0-3
+        # give the same ends to 1e-6), and Table 2's optima seed the continuation too.
+        n_starts=1,
         progress=progress,
     )
 
