@@ -52,6 +52,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_view3d.py
 	$(BIN)/python benchmarks/bench_delta.py
 	$(BIN)/python benchmarks/bench_mjcf.py
+	$(BIN)/python benchmarks/bench_mjcf_solves.py
 	$(BIN)/python benchmarks/bench_sweep.py
 
 # The headline table (evaluations/s, inverse dynamics, Table 2, parapath paper warm and

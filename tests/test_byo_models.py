@@ -161,6 +161,22 @@ def test_cassie_like_legs_load_audit_and_verify():
         assert c.passed, (c.name, c.value)
 
 
+def test_cassie_like_config_is_the_check_move_with_the_springs_locked():
+    """tests/fixtures/cassie_like/cassie.toml (benchmarks/bench_mjcf_solves.py's 30+-joint
+    solve) loads into a problem on the locked model, its move is the model's check move
+    (to the 0.01 deg the file gives) and the guess is feasible."""
+    from parapath.config import load_config
+
+    problem, _ = load_config(FIX / "cassie_like" / "cassie.toml")
+    robot = problem.robot
+    assert sorted(robot.to_config()["lock"]) == sorted(LOCK)
+    start, end = robot.check_move
+    task = problem.task
+    np.testing.assert_allclose(np.degrees(task.start), np.degrees(start), atol=0.005)
+    np.testing.assert_allclose(np.degrees(task.end), np.degrees(end), atol=0.005)
+    assert problem.evaluate(problem.x_guess[None]).cv[0] == 0.0
+
+
 def test_cassie_like_file_is_the_generated_one():
     """The fixture cannot drift from its generator (regenerate: python
     tests/fixtures/cassie_like/make.py)."""
