@@ -122,6 +122,77 @@ def _best_end(problem: Any, seed: int, n_starts: int, callback: Any) -> tuple[An
     return best, sum(r.n_evaluations for r in runs)
 
 
+class _Sweeps:
+    """The fixed-T polishes of the front through one counter (:func:`continuation_front`)."""
+
+    def __init__(self, counter: EvaluationCounter, e_problem: Any, times: np.ndarray) -> None:
+        from .api import SMOOTHING_SCHEDULE
+
+        self.counter, self.e_problem, self.times = counter, e_problem, times
+        self.final = ((SMOOTHING_SCHEDULE[-1][0], 25),)
+
+    def polish(self, i: int, x0: np.ndarray) -> _Point:
+        """The energy minimised at T = times[i] from x0 (T moved), then the dense check."""
+        from .api import _continuous_time, _local
+
+        fixed = FixedTime(self.e_problem, float(self.times[i]))
+        self.counter.switch_problem(fixed)
+        x0 = np.clip(x0, fixed.lower, fixed.upper)
+        x, message, kkt = _local(self.counter, x0, self.final, {})
+        x, message, kkt = _continuous_time(self.counter, x, message, kkt, {}, {})
+        here = self.counter.problem  # refined by the continuous-time check, at T
+        ev = here.evaluate(np.atleast_2d(x))
+        return _Point((float(ev.cv[0]) > 1e-9, float(ev.f[0])), x, kkt, here)
+
+    def forward(
+        self, x_fast: np.ndarray, x_thrift: np.ndarray, extra: np.ndarray
+    ) -> tuple[list[_Point], list[int]]:
+        """Each T from its shorter neighbour's optimum, the ``extra`` rows at the T nearest
+        to theirs and ``x_thrift`` at the last: the points, and the T indices where a start
+        other than the neighbour's won."""
+        times, counter = self.times, self.counter
+        points: list[_Point] = []
+        branch_starts: list[int] = []
+        x_prev = np.asarray(x_fast, dtype=float)
+        for i in range(len(times)):
+            others = [np.asarray(x_thrift, dtype=float)] if i == len(times) - 1 else []
+            others += [
+                np.array(s, dtype=float) for s in extra if np.argmin(np.abs(times - s[-1])) == i
+            ]
+            best = self.polish(i, x_prev)
+            for x0 in others:
+                if counter.stop_requested:
+                    break
+                cand = self.polish(i, x0)
+                if _lower(cand.key, best.key):
+                    best = cand
+                    if not branch_starts or branch_starts[-1] != i:
+                        branch_starts.append(i)
+            points.append(best)
+            x_prev = best.x
+            counter.record()
+            if counter.stop_requested:
+                break
+        return points, branch_starts
+
+    def backward(self, points: list[_Point], branch_starts: list[int]) -> int:
+        """From each winning start (the longest T first) down to the shorter T while the
+        polish from the longer neighbour lowers the point; replaces ``points`` in place and
+        returns how many it replaced."""
+        improved = 0
+        for i in reversed(branch_starts):
+            for j in range(i - 1, -1, -1):
+                if self.counter.stop_requested or points[j + 1].x.shape != points[j].x.shape:
+                    break
+                cand = self.polish(j, points[j + 1].x)
+                if not _lower(cand.key, points[j].key):
+                    break  # the two branches meet here
+                points[j] = cand
+                improved += 1
+                self.counter.record()
+        return improved
+
+
 def continuation_front(
     problem: OptimizationProblem,
     *,
@@ -141,8 +212,6 @@ def continuation_front(
     wins (another branch of a multimodal problem), a backward sweep carries it to the
     shorter T while it lowers their energy by more than :data:`BRANCH_RTOL`.
     """
-    from .api import SMOOTHING_SCHEDULE, _continuous_time, _local
-
     e_problem = energy_problem(problem, (1.0, 0.0))
     t_problem = energy_problem(problem, (0.0, 1.0))
     if e_problem is None or t_problem is None:
@@ -153,57 +222,14 @@ def continuation_front(
     counter = EvaluationCounter(e_problem, callback=callback)
     counter.n_evaluations = n_fast + n_thrift
     counter.phase = "front"
-    final = ((SMOOTHING_SCHEDULE[-1][0], 25),)
     if t_hi <= t_lo * (1.0 + 1e-9):
         times = np.array([t_lo])
     else:
         times = np.linspace(t_lo, t_hi, max(2, int(n_points)))
     extra = np.zeros((0, problem.n_var)) if seeds_x is None else np.atleast_2d(seeds_x)
-
-    def polish(fixed: FixedTime, x0: np.ndarray) -> _Point:
-        x0 = np.clip(x0, fixed.lower, fixed.upper)
-        x, message, kkt = _local(counter, x0, final, {})
-        x, message, kkt = _continuous_time(counter, x, message, kkt, {}, {})
-        here = counter.problem  # refined by the continuous-time check, at T
-        ev = here.evaluate(np.atleast_2d(x))
-        return _Point((float(ev.cv[0]) > 1e-9, float(ev.f[0])), x, kkt, here)
-
-    points: list[_Point] = []
-    branch_starts: list[int] = []  # where a start other than the neighbour's won
-    x_prev = np.asarray(fastest.x, dtype=float)
-    for i, t in enumerate(times):
-        fixed = FixedTime(e_problem, float(t))
-        counter.switch_problem(fixed)
-        others = [np.asarray(thriftiest.x, dtype=float)] if i == len(times) - 1 else []
-        others += [
-            np.array(s, dtype=float) for s in extra if np.argmin(np.abs(times - s[-1])) == i
-        ]
-        best = polish(fixed, x_prev)
-        for x0 in others:
-            if counter.stop_requested:
-                break
-            cand = polish(fixed, x0)
-            if _lower(cand.key, best.key):
-                best = cand
-                if not branch_starts or branch_starts[-1] != i:
-                    branch_starts.append(i)
-        points.append(best)
-        x_prev = best.x
-        counter.record()
-        if counter.stop_requested:
-            break
-    improved = 0
-    for i in reversed(branch_starts):  # the backward sweeps, the longest T first
-        for j in range(i - 1, -1, -1):
-            if counter.stop_requested or points[j + 1].x.shape != points[j].x.shape:
-                break
-            counter.switch_problem(FixedTime(e_problem, float(times[j])))
-            cand = polish(FixedTime(e_problem, float(times[j])), points[j + 1].x)
-            if not _lower(cand.key, points[j].key):
-                break  # the two branches meet here
-            points[j] = cand
-            improved += 1
-            counter.record()
+    sweeps = _Sweeps(counter, e_problem, times)
+    points, branch_starts = sweeps.forward(fastest.x, thriftiest.x, extra)
+    improved = sweeps.backward(points, branch_starts)
     record = {
         "method": "epsilon-constraint continuation in T",
         "ends": (
@@ -222,10 +248,5 @@ def continuation_front(
         "fastest_message": fastest.message,
         "thriftiest_message": thriftiest.message,
     }
-    return (
-        [p.x for p in points],
-        [p.kkt for p in points],
-        [p.problem for p in points],
-        record,
-        counter,
-    )
+    xs, kkts, probs = ([getattr(p, k) for p in points] for k in ("x", "kkt", "problem"))
+    return xs, kkts, probs, record, counter
