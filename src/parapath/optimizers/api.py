@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 from collections.abc import Callable, Iterator
 from typing import Any, Literal
 
@@ -60,11 +61,28 @@ STALL_FTOL = 1e-12
 #: the smoothing bias (~1e-5), far below the accuracy that matters (0.1 %).
 END_MARGIN = 1e-4
 #: Automatic refinement of the spline (a problem whose ``auto_refine`` is true, option
-#: ``refine = "auto"``): the span count doubles (nested spaces: knot insertion carries the
-#: design over exactly) while f improves by more than REFINE_RTOL (relative), up to
-#: MAX_AUTO_N_CTRL control points.
+#: ``refine = "auto"``): the span count is multiplied by each of AUTO_SPAN_FACTORS in turn
+#: (nested spaces: knot insertion carries the design over exactly; from the default 8
+#: control points, 4 spans: 12 and 28) while f improves by more than REFINE_RTOL
+#: (relative). Measured on benchmarks/bench_time_optimal.py (12 cases, docs/time_optimal.md):
+#: the old ladder 8 -> 12 -> 20 -> 36 met the targets (T <= 1.001x TOPP-RA's retiming of the
+#: found path) at 20 in 11 of 12 cases (2/1.2x: 1.0012) and spent 4-30 CPU-s at 36 (median
+#: 8.8 s); 24 spans end within 1.0003x in all 12 at a third of the cost.
 REFINE_RTOL = 1e-4
-MAX_AUTO_N_CTRL = 36
+AUTO_SPAN_FACTORS = (2, 3)
+#: The automatic ladder's finer levels sample AUTO_SAMPLES_PER_SPAN per knot span (the
+#: problem's samples_per_span if lower): SLSQP's QP costs O(rows x n_var^2) a step and a
+#: minimum-time optimum has hundreds of torque rows within 1e-6 of the limit, so 25 per
+#: span (601 samples at 28 control points, 8,099 rows) made the QP 92 % of the solve.
+#: Between the samples the continuous-time check imposes every peak (docs/problem.md), so
+#: the limits hold on the dense grid as before; measured: the same T to 1e-6 relative in
+#: 12 of 12 cases, half the CPU time.
+AUTO_SAMPLES_PER_SPAN = 8
+#: The polish's stall window on the automatic ladder's finer levels (STALL_WINDOW
+#: elsewhere): there a polish run that stalls (degenerate active set: more rows at the
+#: limit than variables) spent 50 iterations of 0.1-0.2 CPU-s at a constant T before
+#: the continuous-time rounds, which then converge in a few iterations.
+AUTO_STALL_WINDOW = 10
 #: Most rounds of the continuous-time refinement (each adds the dense hotspots and runs
 #: the local phase again).
 MAX_REFINE_ROUNDS = 8
@@ -231,12 +249,14 @@ def _continuous_time(
     kkt: float | None,
     settings: dict[str, Any],
     opts: dict[str, Any],
+    stall_window: int = STALL_WINDOW,
 ) -> tuple[np.ndarray, str, float | None]:
     """Continue the solve until the result holds on the dense grid (docs/problem.md).
 
     Each round adds the dense check's hotspots (peaks between the samples) to the
-    problem's constraint points and runs the local phase again from the current design.
-    Problems without ``dense_check``/``refined`` are returned unchanged.
+    problem's constraint points and runs the local phase again from the current design
+    (its polish with ``stall_window``). Problems without ``dense_check``/``refined`` are
+    returned unchanged.
     """
     problem = counter.problem
     if not (hasattr(problem, "dense_check") and hasattr(problem, "refined")):
@@ -258,7 +278,7 @@ def _continuous_time(
         refined = refined.refined(check.hotspots)
         counter.switch_problem(refined)
         counter.phase = "refine"
-        x, message, kkt = _local(counter, x, final_stage, {})
+        x, message, kkt = _local(counter, x, final_stage, {}, stall_window)
         check = problem.dense_check(x)
         record["rounds"] += 1
         record["constraint_points"] = len(refined.constraint_points)
@@ -279,11 +299,22 @@ def _refinement_ladder(problem: Any, opts: dict[str, Any]) -> tuple[tuple[int, .
         if not getattr(problem, "auto_refine", False):
             return (), False
         ladder = []
-        while 2 * (n - 4) + 4 <= MAX_AUTO_N_CTRL:
-            n = 2 * (n - 4) + 4  # twice the spans: the coarse knots stay knots
+        for factor in AUTO_SPAN_FACTORS:
+            n = factor * (n - 4) + 4  # a multiple of the spans: the coarse knots stay knots
             ladder.append(n)
         return tuple(ladder), True
     return tuple(c for c in choice if c > n), False
+
+
+def _auto_grid(problem: Any) -> Any:
+    """The problem on the automatic ladder's grid: AUTO_SAMPLES_PER_SPAN per span (n_samples
+    then follows the spans), unchanged if it samples no more densely or has no such field."""
+    sps = getattr(problem, "samples_per_span", None)
+    if not (dataclasses.is_dataclass(problem) and isinstance(sps, int)):
+        return problem
+    if sps <= AUTO_SAMPLES_PER_SPAN:
+        return problem
+    return dataclasses.replace(problem, samples_per_span=AUTO_SAMPLES_PER_SPAN, n_samples=None)
 
 
 def _refine(
@@ -314,23 +345,28 @@ def _refine(
     levels = [level_record(problem, f_prev, kkt, counter)]
     settings["refinement"] = {
         "rule": (
-            f"span count doubled while f improves by more than {REFINE_RTOL:g} (relative)"
+            f"span count times {', then '.join(map(str, AUTO_SPAN_FACTORS))} while f "
+            f"improves by more than {REFINE_RTOL:g} (relative); {AUTO_SAMPLES_PER_SPAN} "
+            f"samples per span on the finer levels"
             if until_flat
             else "the given control-point counts"
         ),
         "levels": levels,
     }
     base_settings = settings.get("local")
+    stall = AUTO_STALL_WINDOW if until_flat else STALL_WINDOW
     for n_ctrl in ladder:
         if counter.stop_requested or counter.remaining <= 0:
             break
         fine, x_fine = problem.refine_design(x, n_ctrl)  # type: ignore[attr-defined]
+        if until_flat:
+            fine = _auto_grid(fine)
         counter.switch_problem(fine)
         counter.phase = f"n_ctrl {n_ctrl}"
         level_settings: dict[str, Any] = {}
-        x_new, msg_new, kkt_new = _local(counter, x_fine, final_stage, level_settings)
+        x_new, msg_new, kkt_new = _local(counter, x_fine, final_stage, level_settings, stall)
         x_new, msg_new, kkt_new = _continuous_time(
-            counter, x_new, msg_new, kkt_new, level_settings, opts
+            counter, x_new, msg_new, kkt_new, level_settings, opts, stall
         )
         f_new = float(fine.evaluate(np.atleast_2d(x_new)).f[0])
         levels.append(level_record(fine, f_new, kkt_new, counter))
@@ -346,10 +382,15 @@ def _refine(
 
 
 def _local(
-    counter: EvaluationCounter, x0: np.ndarray, schedule, settings: dict[str, Any]
+    counter: EvaluationCounter,
+    x0: np.ndarray,
+    schedule,
+    settings: dict[str, Any],
+    stall_window: int = STALL_WINDOW,
 ) -> tuple[np.ndarray, str, float | None]:
-    """SLSQP with the smoothing continuation and the stopping rule of KKT_TOL; keeps the
-    exact best of start and end."""
+    """SLSQP with the smoothing continuation and the stopping rule of KKT_TOL (a polish
+    run stalls after ``stall_window`` iterations without progress); keeps the exact best
+    of start and end."""
     counter.phase = "local"
     problem = counter.problem
     smooth_ok = _supports_smoothing(problem)
@@ -363,7 +404,7 @@ def _local(
     extra = 0
     stop_reason = ""
     polish = LocalSettings(
-        max_iter=POLISH_ITER, fd_scheme="central", ftol=1e-14, stall_window=STALL_WINDOW
+        max_iter=POLISH_ITER, fd_scheme="central", ftol=1e-14, stall_window=stall_window
     )
     f_after, cv = _stage_f(counter, x, last_smoothing)
     restored = False
