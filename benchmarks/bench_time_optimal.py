@@ -281,12 +281,14 @@ def run_case(tp, case: Case, runs, args, con, first: bool) -> dict:
     for method, n_ctrl in runs:
         try:
             problem = case.problem(n_ctrl, L, args.n_samples)
+            cpu0 = time.process_time()
             r = pp.minimize(
                 problem,
                 method,
                 seed=args.seed,
                 callback=lambda info: info.n_evaluations >= args.cap,
             )
+            cpu = time.process_time() - cpu0
         except pp.ParapathInputError as exc:  # e.g. a check parapath adds up front
             out["errors"].append({"method": method, "n_ctrl": n_ctrl, "error": str(exc)})
             con.print(
@@ -312,6 +314,7 @@ def run_case(tp, case: Case, runs, args, con, first: bool) -> dict:
             "ratio": ratio.tolist(),
             "n_evaluations": r.n_evaluations,
             "wall_time_s": r.wall_time,
+            "cpu_time_s": cpu,
             "feasible_reported": bool(r.feasible),
             "cv": r.cv,
             "message": r.message,
@@ -334,7 +337,8 @@ def run_case(tp, case: Case, runs, args, con, first: bool) -> dict:
         con.print(
             f"  case {case.label} {method:>6} n_ctrl {n_ctrl or 'default'} -> "
             f"{r.problem.n_ctrl}: T = {r.time:.6f} s, "
-            f"max |tau|/L {ratio.max():.6f}, {r.n_evaluations} evals, {r.wall_time:.2f} s"
+            f"max |tau|/L {ratio.max():.6f}, {r.n_evaluations} evals, {r.wall_time:.2f} s "
+            f"({cpu:.2f} CPU-s)"
         )
     return out
 
@@ -385,7 +389,7 @@ def result_table(cases: list[Case], results: dict, grid: int) -> Table:
         "T / own",
         "max |tau|/L, cranks 1 2 3",
         "evals",
-        "wall, s",
+        "wall (CPU), s",
         "T <= line",
         f"T <= {OWN_PATH_RATIO:g} own",
         "torque",
@@ -425,7 +429,7 @@ def result_table(cases: list[Case], results: dict, grid: int) -> Table:
                 f"{row['T_over_own_retiming']:.5f}",
                 _fmt3(row["ratio"]),
                 f"{row['n_evaluations']}",
-                f"{row['wall_time_s']:.2f}",
+                f"{row['wall_time_s']:.2f} ({row['cpu_time_s']:.2f})",
                 _verdict(row["target_line"]),
                 _verdict(row["target_own"]),
                 _verdict(row["target_torque"]),
@@ -570,6 +574,7 @@ def main() -> None:
                 r["target_line"] and r["target_own"] and r["target_torque"] for r in rows
             ),
             "median_wall_time_s": statistics.median(r["wall_time_s"] for r in rows),
+            "median_cpu_time_s": statistics.median(r["cpu_time_s"] for r in rows),
             "worst_ratio": max(max(r["ratio"]) for r in rows),
         }
         headline[f"{method}/{n_ctrl or 'default'}"] = summary
@@ -583,9 +588,10 @@ def main() -> None:
                 f"{summary['worst_ratio']:.6f}); all three "
                 f"[bold]{'PASS' if summary['pass_all'] == n else 'MISS'}[/] "
                 f"({summary['pass_all']}/{n}); median wall time "
-                f"{summary['median_wall_time_s']:.2f} s"
+                f"{summary['median_wall_time_s']:.2f} s "
+                f"({summary['median_cpu_time_s']:.2f} CPU-s, process time)"
             )
-    con.print(f"benchmark wall time (cases): {total:.0f} s")
+    con.print(f"benchmark wall time (cases): {total:.0f} s; load average {load_average()}")
     path = write_json(
         args.json,
         NAME,
