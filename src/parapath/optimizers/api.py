@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import contextlib
-import dataclasses
 from collections.abc import Callable, Iterator
 from typing import Any, Literal
 
@@ -30,7 +29,19 @@ from .base import (
 from .front import takes_smoothing
 from .gaot import GaotSettings
 from .global_search import run_gaot, run_pymoo
-from .levels import carry, coarse_levels, coarse_start, level_record
+from .levels import (
+    AUTO_SAMPLES_PER_SPAN,
+    AUTO_SPAN_FACTORS,
+    AUTO_STALL_WINDOW,
+    REFINE_RTOL,
+    auto_grid,
+    auto_ladder_follows,
+    carry,
+    coarse_levels,
+    coarse_start,
+    level_record,
+    refinement_ladder,
+)
 from .local import LocalSettings, kkt_residual, slsqp_refine
 
 __all__ = ["METHODS", "Method", "minimize", "one_blas_thread"]
@@ -60,29 +71,6 @@ STALL_FTOL = 1e-12
 #: point of the smoothed problem) to be returned instead: above finite-difference noise and
 #: the smoothing bias (~1e-5), far below the accuracy that matters (0.1 %).
 END_MARGIN = 1e-4
-#: Automatic refinement of the spline (a problem whose ``auto_refine`` is true, option
-#: ``refine = "auto"``): the span count is multiplied by each of AUTO_SPAN_FACTORS in turn
-#: (nested spaces: knot insertion carries the design over exactly; from the default 8
-#: control points, 4 spans: 12 and 28) while f improves by more than REFINE_RTOL
-#: (relative). Measured on benchmarks/bench_time_optimal.py (12 cases, docs/time_optimal.md):
-#: the old ladder 8 -> 12 -> 20 -> 36 met the targets (T <= 1.001x TOPP-RA's retiming of the
-#: found path) at 20 in 11 of 12 cases (2/1.2x: 1.0012) and spent 4-30 CPU-s at 36 (median
-#: 8.8 s); 24 spans end within 1.0003x in all 12 at a third of the cost.
-REFINE_RTOL = 1e-4
-AUTO_SPAN_FACTORS = (2, 3)
-#: The automatic ladder's finer levels sample AUTO_SAMPLES_PER_SPAN per knot span (the
-#: problem's samples_per_span if lower): SLSQP's QP costs O(rows x n_var^2) a step and a
-#: minimum-time optimum has hundreds of torque rows within 1e-6 of the limit, so 25 per
-#: span (601 samples at 28 control points, 8,099 rows) made the QP 92 % of the solve.
-#: Between the samples the continuous-time check imposes every peak (docs/problem.md), so
-#: the limits hold on the dense grid as before; measured: the same T to 1e-6 relative in
-#: 12 of 12 cases, half the CPU time.
-AUTO_SAMPLES_PER_SPAN = 8
-#: The polish's stall window on the automatic ladder's finer levels (STALL_WINDOW
-#: elsewhere): there a polish run that stalls (degenerate active set: more rows at the
-#: limit than variables) spent 50 iterations of 0.1-0.2 CPU-s at a constant T before
-#: the continuous-time rounds, which then converge in a few iterations.
-AUTO_STALL_WINDOW = 10
 #: Most rounds of the continuous-time refinement (each adds the dense hotspots and runs
 #: the local phase again).
 MAX_REFINE_ROUNDS = 8
@@ -200,7 +188,7 @@ def minimize(
         counter = EvaluationCounter(problem, budget=budget, callback=callback, on_record=show)
         try:
             x, settings, message, stopped, kkt = _run(counter, method, int(seed), opts)
-            if not stopped and not _auto_ladder_follows(problem, method, opts):
+            if not stopped and not auto_ladder_follows(problem, method, opts):
                 x, message, kkt = _continuous_time(counter, x, message, kkt, settings, opts)
                 stopped = counter.stop_requested
             if not stopped and "refine" in METHOD_OPTIONS[method]:  # hybrid and slsqp
@@ -289,51 +277,6 @@ def _continuous_time(
     return x, message, kkt
 
 
-def _refinement_ladder(problem: Any, opts: dict[str, Any]) -> tuple[tuple[int, ...], bool]:
-    """The control-point counts to refine through, and whether to stop on no improvement."""
-    choice = opts.get("refine", "auto")
-    if not hasattr(problem, "refine_design") or choice == "off":
-        return (), False
-    n = int(problem.n_ctrl)
-    if choice == "auto":
-        if not getattr(problem, "auto_refine", False):
-            return (), False
-        ladder = []
-        for factor in AUTO_SPAN_FACTORS:
-            n = factor * (n - 4) + 4  # a multiple of the spans: the coarse knots stay knots
-            ladder.append(n)
-        return tuple(ladder), True
-    return tuple(c for c in choice if c > n), False
-
-
-def _auto_ladder_follows(problem: Any, method: str, opts: dict[str, Any]) -> bool:
-    """Whether the automatic ladder refines the solve (then the continuous-time check of
-    docs/problem.md runs at its last level only: the finer levels start from a coarser
-    optimum on its samples, and the last one imposes every peak between them; measured on
-    bench_time_optimal.py's 12 cases: the same T to 1e-6 relative, 25 % less CPU)."""
-    if "refine" not in METHOD_OPTIONS[method]:
-        return False
-    ladder, until_flat = _refinement_ladder(problem, opts)
-    return bool(ladder) and until_flat
-
-
-def _auto_grid(problem: Any) -> Any:
-    """The problem on the automatic ladder's grid: AUTO_SAMPLES_PER_SPAN per span (n_samples
-    then follows the spans), unchanged if it samples no more densely or has no such field."""
-    sps = getattr(problem, "samples_per_span", None)
-    fields = {f.name for f in dataclasses.fields(problem)} if _is_instance(problem) else set()
-    if not {"samples_per_span", "n_samples"} <= fields or not isinstance(sps, int):
-        return problem
-    if sps <= AUTO_SAMPLES_PER_SPAN:
-        return problem
-    return dataclasses.replace(problem, samples_per_span=AUTO_SAMPLES_PER_SPAN, n_samples=None)
-
-
-def _is_instance(obj: Any) -> bool:
-    """Whether obj is a dataclass instance (not a dataclass type)."""
-    return dataclasses.is_dataclass(obj) and not isinstance(obj, type)
-
-
 def _refine(
     counter: EvaluationCounter,
     given: Any,
@@ -350,10 +293,11 @@ def _refine(
     which the finer levels keep). Returns the problem of the returned design (the finest
     level solved), its design, message and first-order optimality. Each level runs the local
     phase at the final smoothing from the carried-over design, then the continuous-time
-    check (the automatic ladder: on the level it ends on only, :func:`_auto_ladder_follows`).
+    check (the automatic ladder: on the level it ends on only,
+    :func:`~.levels.auto_ladder_follows`).
     """
     problem = counter.problem
-    ladder, until_flat = _refinement_ladder(given, opts)
+    ladder, until_flat = refinement_ladder(given, opts)
     if not ladder:
         return problem, x, message, kkt
     schedule = tuple(tuple(s) for s in opts.get("smoothing", SMOOTHING_SCHEDULE))
@@ -377,7 +321,7 @@ def _refine(
             break
         fine, x_fine = problem.refine_design(x, n_ctrl)  # type: ignore[attr-defined]
         if until_flat:
-            fine = _auto_grid(fine)
+            fine = auto_grid(fine)
         counter.switch_problem(fine)
         counter.phase = f"n_ctrl {n_ctrl}"
         level_settings: dict[str, Any] = {}
