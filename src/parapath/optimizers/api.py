@@ -29,7 +29,19 @@ from .base import (
 from .front import takes_smoothing
 from .gaot import GaotSettings
 from .global_search import run_gaot, run_pymoo
-from .levels import carry, coarse_levels, coarse_start, level_record
+from .levels import (
+    AUTO_SAMPLES_PER_SPAN,
+    AUTO_SPAN_FACTORS,
+    AUTO_STALL_WINDOW,
+    REFINE_RTOL,
+    auto_grid,
+    auto_ladder_follows,
+    carry,
+    coarse_levels,
+    coarse_start,
+    level_record,
+    refinement_ladder,
+)
 from .local import LocalSettings, kkt_residual, slsqp_refine
 
 __all__ = ["METHODS", "Method", "minimize", "one_blas_thread"]
@@ -59,12 +71,6 @@ STALL_FTOL = 1e-12
 #: point of the smoothed problem) to be returned instead: above finite-difference noise and
 #: the smoothing bias (~1e-5), far below the accuracy that matters (0.1 %).
 END_MARGIN = 1e-4
-#: Automatic refinement of the spline (a problem whose ``auto_refine`` is true, option
-#: ``refine = "auto"``): the span count doubles (nested spaces: knot insertion carries the
-#: design over exactly) while f improves by more than REFINE_RTOL (relative), up to
-#: MAX_AUTO_N_CTRL control points.
-REFINE_RTOL = 1e-4
-MAX_AUTO_N_CTRL = 36
 #: Most rounds of the continuous-time refinement (each adds the dense hotspots and runs
 #: the local phase again).
 MAX_REFINE_ROUNDS = 8
@@ -182,7 +188,7 @@ def minimize(
         counter = EvaluationCounter(problem, budget=budget, callback=callback, on_record=show)
         try:
             x, settings, message, stopped, kkt = _run(counter, method, int(seed), opts)
-            if not stopped:
+            if not stopped and not auto_ladder_follows(problem, method, opts):
                 x, message, kkt = _continuous_time(counter, x, message, kkt, settings, opts)
                 stopped = counter.stop_requested
             if not stopped and "refine" in METHOD_OPTIONS[method]:  # hybrid and slsqp
@@ -231,12 +237,14 @@ def _continuous_time(
     kkt: float | None,
     settings: dict[str, Any],
     opts: dict[str, Any],
+    stall_window: int = STALL_WINDOW,
 ) -> tuple[np.ndarray, str, float | None]:
     """Continue the solve until the result holds on the dense grid (docs/problem.md).
 
     Each round adds the dense check's hotspots (peaks between the samples) to the
-    problem's constraint points and runs the local phase again from the current design.
-    Problems without ``dense_check``/``refined`` are returned unchanged.
+    problem's constraint points and runs the local phase again from the current design
+    (its polish with ``stall_window``). Problems without ``dense_check``/``refined`` are
+    returned unchanged.
     """
     problem = counter.problem
     if not (hasattr(problem, "dense_check") and hasattr(problem, "refined")):
@@ -258,7 +266,7 @@ def _continuous_time(
         refined = refined.refined(check.hotspots)
         counter.switch_problem(refined)
         counter.phase = "refine"
-        x, message, kkt = _local(counter, x, final_stage, {})
+        x, message, kkt = _local(counter, x, final_stage, {}, stall_window)
         check = problem.dense_check(x)
         record["rounds"] += 1
         record["constraint_points"] = len(refined.constraint_points)
@@ -267,23 +275,6 @@ def _continuous_time(
     if record["rounds"]:
         record["constraint_point_times"] = list(refined.constraint_points)
     return x, message, kkt
-
-
-def _refinement_ladder(problem: Any, opts: dict[str, Any]) -> tuple[tuple[int, ...], bool]:
-    """The control-point counts to refine through, and whether to stop on no improvement."""
-    choice = opts.get("refine", "auto")
-    if not hasattr(problem, "refine_design") or choice == "off":
-        return (), False
-    n = int(problem.n_ctrl)
-    if choice == "auto":
-        if not getattr(problem, "auto_refine", False):
-            return (), False
-        ladder = []
-        while 2 * (n - 4) + 4 <= MAX_AUTO_N_CTRL:
-            n = 2 * (n - 4) + 4  # twice the spans: the coarse knots stay knots
-            ladder.append(n)
-        return tuple(ladder), True
-    return tuple(c for c in choice if c > n), False
 
 
 def _refine(
@@ -302,10 +293,11 @@ def _refine(
     which the finer levels keep). Returns the problem of the returned design (the finest
     level solved), its design, message and first-order optimality. Each level runs the local
     phase at the final smoothing from the carried-over design, then the continuous-time
-    check.
+    check (the automatic ladder: on the level it ends on only,
+    :func:`~.levels.auto_ladder_follows`).
     """
     problem = counter.problem
-    ladder, until_flat = _refinement_ladder(given, opts)
+    ladder, until_flat = refinement_ladder(given, opts)
     if not ladder:
         return problem, x, message, kkt
     schedule = tuple(tuple(s) for s in opts.get("smoothing", SMOOTHING_SCHEDULE))
@@ -314,28 +306,38 @@ def _refine(
     levels = [level_record(problem, f_prev, kkt, counter)]
     settings["refinement"] = {
         "rule": (
-            f"span count doubled while f improves by more than {REFINE_RTOL:g} (relative)"
+            f"span count times {', then '.join(map(str, AUTO_SPAN_FACTORS))} while f "
+            f"improves by more than {REFINE_RTOL:g} (relative); {AUTO_SAMPLES_PER_SPAN} "
+            f"samples per span on the finer levels"
             if until_flat
             else "the given control-point counts"
         ),
         "levels": levels,
     }
     base_settings = settings.get("local")
-    for n_ctrl in ladder:
+    stall = AUTO_STALL_WINDOW if until_flat else STALL_WINDOW
+    for i, n_ctrl in enumerate(ladder):
         if counter.stop_requested or counter.remaining <= 0:
             break
         fine, x_fine = problem.refine_design(x, n_ctrl)  # type: ignore[attr-defined]
+        if until_flat:
+            fine = auto_grid(fine)
         counter.switch_problem(fine)
         counter.phase = f"n_ctrl {n_ctrl}"
         level_settings: dict[str, Any] = {}
-        x_new, msg_new, kkt_new = _local(counter, x_fine, final_stage, level_settings)
-        x_new, msg_new, kkt_new = _continuous_time(
-            counter, x_new, msg_new, kkt_new, level_settings, opts
-        )
+        x_new, msg_new, kkt_new = _local(counter, x_fine, final_stage, level_settings, stall)
         f_new = float(fine.evaluate(np.atleast_2d(x_new)).f[0])
+        improved = f_new < f_prev - REFINE_RTOL * abs(f_prev)
+        last = i == len(ladder) - 1 or (until_flat and not improved)
+        if last or not until_flat:  # the automatic ladder checks its last level only
+            x_new, msg_new, kkt_new = _continuous_time(
+                counter, x_new, msg_new, kkt_new, level_settings, opts, stall
+            )
+            f_new = float(fine.evaluate(np.atleast_2d(x_new)).f[0])
+            if until_flat:
+                settings["continuous_time"] = level_settings["continuous_time"]
         levels.append(level_record(fine, f_new, kkt_new, counter))
         problem, x, message, kkt = fine, x_new, msg_new, kkt_new
-        improved = f_new < f_prev - REFINE_RTOL * abs(f_prev)
         f_prev = min(f_prev, f_new)
         if until_flat and not improved:
             break
@@ -346,10 +348,15 @@ def _refine(
 
 
 def _local(
-    counter: EvaluationCounter, x0: np.ndarray, schedule, settings: dict[str, Any]
+    counter: EvaluationCounter,
+    x0: np.ndarray,
+    schedule,
+    settings: dict[str, Any],
+    stall_window: int = STALL_WINDOW,
 ) -> tuple[np.ndarray, str, float | None]:
-    """SLSQP with the smoothing continuation and the stopping rule of KKT_TOL; keeps the
-    exact best of start and end."""
+    """SLSQP with the smoothing continuation and the stopping rule of KKT_TOL (a polish
+    run stalls after ``stall_window`` iterations without progress); keeps the exact best
+    of start and end."""
     counter.phase = "local"
     problem = counter.problem
     smooth_ok = _supports_smoothing(problem)
@@ -363,7 +370,7 @@ def _local(
     extra = 0
     stop_reason = ""
     polish = LocalSettings(
-        max_iter=POLISH_ITER, fd_scheme="central", ftol=1e-14, stall_window=STALL_WINDOW
+        max_iter=POLISH_ITER, fd_scheme="central", ftol=1e-14, stall_window=stall_window
     )
     f_after, cv = _stage_f(counter, x, last_smoothing)
     restored = False
