@@ -110,7 +110,10 @@ class DifferentiableProblem(OptimizationProblem, Protocol):
         self, x: np.ndarray, *, smoothing: float = 0.0
     ) -> tuple[np.ndarray, Any]:
         """The per-sample constraints g (n_g,) (``evaluate(..., sample_constraints=True).g``)
-        and their Jacobian, a ``scipy.sparse.csr_matrix`` (n_g, n_var), at one design x."""
+        and their Jacobian, a ``scipy.sparse.csr_matrix`` (n_g, n_var), at one design x.
+
+        It may also take ``rows`` (indices into g, or None for all): then only those rows
+        need be filled (the local solver's working set), the others may be left empty."""
         ...
 
 
@@ -123,9 +126,10 @@ def has_exact_derivatives(problem: Any) -> bool:
     )
 
 
-def _takes_smoothing(fn: Any) -> bool:
+def _takes(fn: Any, name: str) -> bool:
+    """Whether the callable ``fn`` has a parameter ``name``."""
     try:
-        return "smoothing" in inspect.signature(fn).parameters
+        return name in inspect.signature(fn).parameters
     except (TypeError, ValueError):
         return False
 
@@ -385,14 +389,19 @@ class EvaluationCounter:
             return False
         if self.smoothing <= 0.0:
             return True
-        return _takes_smoothing(p.objective_gradient) and _takes_smoothing(  # type: ignore[attr-defined]
-            p.constraint_jacobian  # type: ignore[attr-defined]
+        return _takes(p.objective_gradient, "smoothing") and _takes(  # type: ignore[attr-defined]
+            p.constraint_jacobian,  # type: ignore[attr-defined]
+            "smoothing",
         )
 
-    def derivatives(self, x: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, Any]:
+    def derivatives(
+        self, x: np.ndarray, rows: np.ndarray | None = None
+    ) -> tuple[float, np.ndarray, np.ndarray, Any]:
         """Exact f, grad f (n_var,), g (n_g,) and its Jacobian (n_g, n_var) at x: a
         ``scipy.sparse.csr_array`` (an ndarray if the problem gives a dense one).
 
+        ``rows`` (indices into g, None: all): the Jacobian rows needed; a problem whose
+        ``constraint_jacobian`` takes ``rows`` may leave the others empty.
         Counts ``2 * DERIVATIVE_CALL_COST`` evaluations against the budget. The best-so-far
         is not updated (the caller compares its end points by :meth:`evaluate`).
         """
@@ -402,7 +411,10 @@ class EvaluationCounter:
         p: Any = self.problem
         kw = {"smoothing": self.smoothing} if self.smoothing > 0.0 else {}
         f, grad = p.objective_gradient(x, **kw)
-        g, jac = p.constraint_jacobian(x, **kw)
+        jkw: dict[str, Any] = dict(kw)
+        if rows is not None and _takes(p.constraint_jacobian, "rows"):
+            jkw["rows"] = rows
+        g, jac = p.constraint_jacobian(x, **jkw)
         self.n_evaluations += 2 * DERIVATIVE_CALL_COST
         jac = sparse.csr_array(jac) if sparse.issparse(jac) else np.asarray(jac, dtype=float)
         return float(f), np.asarray(grad, dtype=float), np.asarray(g, dtype=float), jac

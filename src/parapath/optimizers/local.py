@@ -106,6 +106,10 @@ class _Model:
         self._val: tuple[float, np.ndarray] | None = None
         self._dkey: bytes | None = None
         self._der: tuple[np.ndarray, np.ndarray] | None = None
+        #: The Jacobian rows SLSQP sees (its working set; None: every row), and the rows
+        #: the held Jacobian has: exact derivatives fill only the rows asked for.
+        self.rows: np.ndarray | None = None
+        self._drows: np.ndarray | None = None
         self._dval: tuple[float, np.ndarray] | None = None
         self.last_x: np.ndarray | None = None
         #: The last iterate SLSQP accepted and its cost: the last point where it asked
@@ -134,17 +138,25 @@ class _Model:
 
     def accept(self, x: np.ndarray) -> np.ndarray:
         """The gradient of f at x, SLSQP's new iterate (recorded as :attr:`accepted_x`)."""
-        grad = self.derivatives(x)[0]
+        grad = self.derivatives(x, self.rows)[0]
         self.accepted_x = np.array(x, dtype=float)
         self.accepted_f, self.accepted_g = self.values(x)
         return grad
 
-    def derivatives(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def derivatives(
+        self, x: np.ndarray, rows: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(grad f (n_var,), Jacobian (n_g, n_var)) at x, the Jacobian with at least the
+        rows ``rows`` (indices into g, ascending; None: every row) filled."""
         key = x.tobytes()
-        if key != self._dkey:
+        if key != self._dkey or not _covers(self._drows, rows):
+            drows = rows
             if self.exact:
-                f0, grad, g0, jac = self.counter.derivatives(x)
+                if key == self._dkey and rows is not None and self._drows is not None:
+                    drows = np.union1d(self._drows, rows)  # more rows at the same x
+                f0, grad, g0, jac = self.counter.derivatives(x, drows)
             else:
+                drows = None
                 n = x.size
                 steps = self.h * np.eye(n)
                 parts = [x[None, :], x + steps] + ([x - steps] if self.central else [])
@@ -159,7 +171,7 @@ class _Model:
                     jac = ((g[1:] - g[0]) / self.h).T
                 f0, g0 = float(f[0]), g[0]
             self._dkey, self._der, self._dval = key, (grad, jac), (f0, g0)
-            self._key, self._val = key, (f0, g0)
+            self._key, self._val, self._drows = key, (f0, g0), drows
         return self._der  # type: ignore[return-value]
 
     def optimality(self, x: np.ndarray, settings: LocalSettings) -> float | None:
@@ -169,8 +181,8 @@ class _Model:
         if not (x.tobytes() == self._dkey and (self.exact or self.central)):
             return kkt_residual(self.counter, x, settings)
         problem = self.counter.problem
-        grad, jac = self.derivatives(x)
         _, g = self.values(x)
+        grad, jac = self.derivatives(x, np.flatnonzero(g > -settings.active_tol))
         lower, upper = np.asarray(problem.lower), np.asarray(problem.upper)
         return first_order_optimality(grad, g, jac, x, lower, upper, settings.active_tol)
 
@@ -204,6 +216,15 @@ def first_order_optimality(
         lam, _ = nnls(a.T, -grad, maxiter=50 * max(1, a.shape[0]))
         res = grad + a.T @ lam
     return float(np.max(np.abs(res)) / max(1.0, float(np.max(np.abs(grad)))))
+
+
+def _covers(held: np.ndarray | None, rows: np.ndarray | None) -> bool:
+    """Whether a Jacobian with the rows ``held`` (None: all) has the rows ``rows``."""
+    if held is None:
+        return True
+    if rows is None:
+        return False
+    return rows is held or bool(np.isin(rows, held, assume_unique=True).all())
 
 
 def _dense_rows(jac: Any, rows: np.ndarray) -> np.ndarray:
@@ -294,6 +315,7 @@ def _slsqp_run(
     lower = np.asarray(counter.problem.lower, float)
     upper = np.asarray(counter.problem.upper, float)
     rows = np.flatnonzero(work)
+    model.rows = rows
     n_iter = 0
     f_hist: list[float] = []
 
@@ -321,7 +343,7 @@ def _slsqp_run(
         {
             "type": "ineq",
             "fun": lambda x: -model.values(x)[1][rows],
-            "jac": lambda x: -_dense_rows(model.derivatives(x)[1], rows),
+            "jac": lambda x: -_dense_rows(model.derivatives(x, rows)[1], rows),
         }
     ]
     try:

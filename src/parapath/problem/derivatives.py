@@ -50,6 +50,7 @@ from .linearisation import (
     sample_rows,
     variable_index,
 )
+from .path import path_samples
 from .sampling import states_of
 
 if TYPE_CHECKING:
@@ -262,57 +263,75 @@ def _path_rows(
 
 
 def constraint_jacobian(
-    problem: TrajectoryProblem, x: np.ndarray, smoothing: float = 0.0, compiled: bool = True
+    problem: TrajectoryProblem,
+    x: np.ndarray,
+    smoothing: float = 0.0,
+    compiled: bool = True,
+    rows: np.ndarray | None = None,
 ) -> tuple[np.ndarray, sp.csr_matrix]:
     """The per-sample constraints g (n_g,) of one design (n_var,) and their Jacobian
     (n_g, n_var) as a CSR matrix: a row of sample s has the 5 control points of its span
-    per joint (those that are free) and T. ``compiled``: assembled by numba where it is
-    there (False: the numpy reference, for the tests)."""
+    per joint (those that are free) and T. ``rows``: the indices of the rows to fill (the
+    others are left empty: a local solver's working set); None: every row. ``compiled``:
+    assembled by numba where it is there (False: the numpy reference, for the tests)."""
     del smoothing  # g does not depend on the energy's smoothing
     x = problem.check_x(x)[:1]
     g = np.asarray(evaluated(problem, x, None).g)[0]
+    want = np.ones(g.size, bool) if rows is None else np.zeros(g.size, bool)
+    if rows is not None:
+        want[np.asarray(rows, dtype=np.intp)] = True
     lin = linearised(problem, x)
     var = variable_index(problem)
     L = lin.z.shape[2]
-    path_d: dict[str, np.ndarray] = {}
-    if problem.path is not None:
-        from .dynamics import dynamics
-
-        path_d = dynamics(problem, x, problem.n_grid, singularity=False)
+    path_d: dict[str, np.ndarray] | None = None
     # The per-state rows of every constraint in one block (one call of the chain), the
     # path constraints' rows (their own basis) one block each; then placed by row.
-    state: dict[str, list[np.ndarray]] = {"rows": [], "part": [], "factor": []}
+    state: dict[str, list[np.ndarray]] = {"rows": [], "part": [], "factor": [], "sample": []}
     blocks = []
     offset = 0
     for c in problem.constraints:
         if not c.gradient:
             continue
+        n_rows = c.bound.size * (L if c.over == "every" else 1)
+        at, offset = offset, offset + n_rows
+        if not want[at : at + n_rows].any():
+            continue
         sign = 1.0 if c.upper else -1.0
         if c.key.startswith(("keep_out", "via")):
+            if path_d is None:
+                path_d = _path_values(problem, lin, x)
             samples, partials, values, start = _path_rows(problem, lin, c, path_d)
-            rows = offset + (np.arange(samples.size) if c.over == "every" else np.zeros(1, int))
+            block_rows = at + (np.arange(samples.size) if c.over == "every" else np.zeros(1, int))
             ok = lin.ok[samples] if c.needs_assembly else np.ones(samples.size, bool)
             ok = ok & np.isfinite(path_d[c.key][0, 0, samples])
-            factor = np.where(ok, sign / c.scale, 0.0)
+            factor = np.where(ok & want[block_rows], sign / c.scale, 0.0)
             block = band_csr(
-                partials, values, start, None, lin.T, var, factor, np.arange(rows.size), compiled
+                partials,
+                values,
+                start,
+                None,
+                lin.T,
+                var,
+                factor,
+                np.arange(block_rows.size),
+                compiled,
             )
-            blocks.append((rows, block))
-            offset += c.bound.size * (L if c.over == "every" else 1)
+            blocks.append((block_rows, block))
             continue
         partials = _state_partials(problem, lin, c)  # (comp, L, 4, n)
         ok = lin.ok if c.needs_assembly else np.ones(L, bool)
         for r in range(partials.shape[0]):
-            factor = np.where(ok, sign / c.scale, 0.0)
+            sel = np.flatnonzero(want[at + r * L : at + (r + 1) * L])
+            if sel.size == 0:
+                continue
+            factor = np.where(ok[sel], sign / c.scale, 0.0)
             if c.absolute:  # d|v| = sign(v) dv (almost everywhere)
-                factor = factor * np.sign(_raw_values(problem, lin, c, r))
-            state["rows"].append(offset + r * L + np.arange(L))
+                factor = factor * np.sign(_raw_values(problem, lin, c, r)[sel])
+            state["rows"].append(at + r * L + sel)
             state["factor"].append(factor)
-        state["part"].append(partials.reshape(-1, *partials.shape[2:]))
-        offset += c.bound.size * L
+            state["sample"].append(sel)
+            state["part"].append(partials[r, sel])
     if state["rows"]:
-        rows = np.concatenate(state["rows"])
-        sample = np.tile(np.arange(L), rows.size // L)
         block = band_csr(
             np.concatenate(state["part"]),
             *sample_rows(lin, None),
@@ -320,11 +339,22 @@ def constraint_jacobian(
             lin.T,
             var,
             np.concatenate(state["factor"]),
-            sample,
+            np.concatenate(state["sample"]),
             compiled,
         )
-        blocks.append((rows, block))
+        blocks.append((np.concatenate(state["rows"]), block))
     return g, _place(blocks, g.size, problem.n_var)
+
+
+def _path_values(problem: TrajectoryProblem, lin: Linearised, x: np.ndarray) -> dict:
+    """The path quantities of one checked design x (1, n_var) (:func:`.path.path_samples`:
+    the keep-out and via distances and the times of their minima) from the linearisation's
+    states and assembly flags: the robot's dynamics are not evaluated again."""
+    path = problem.path
+    assert path is not None  # only called for path constraints
+    u = np.asarray(problem.sampling.normalised_times(problem.n_grid, True), dtype=float)
+    q, ok = lin.z[0][:, None, :], lin.ok[None, :]
+    return path_samples(problem.robot, problem.sampling, path, x, q, ok, u)
 
 
 def _place(

@@ -418,11 +418,12 @@ class TrajectoryProblem:
         return derivatives.objective_gradient(self, x, smoothing)
 
     def constraint_jacobian(
-        self, x: np.ndarray, *, smoothing: float = 0.0
+        self, x: np.ndarray, *, smoothing: float = 0.0, rows: np.ndarray | None = None
     ) -> tuple[np.ndarray, Any]:
         """The per-sample constraints g (n_g,) of one design (:meth:`sample_constraints`)
-        and their Jacobian, a ``scipy.sparse.csr_matrix`` (n_g, n_var)."""
-        return derivatives.constraint_jacobian(self, x, smoothing)
+        and their Jacobian, a ``scipy.sparse.csr_matrix`` (n_g, n_var); with ``rows``
+        (indices into g) only those rows are filled, the others left empty."""
+        return derivatives.constraint_jacobian(self, x, smoothing, rows=rows)
 
     def energy_breakdown(self, x: np.ndarray, n_samples: int | None = None) -> dict[str, Any]:
         """Where the electrical energy of one design goes (``docs/actuators.md``).
