@@ -5,10 +5,11 @@ Two robot-independent halves, both on arrays (this package never imports the pro
 * **the per-state partials** of a robot with a compiled kernel: :func:`stencil_partials`
   runs the robot's state loop (:attr:`.driver.Drivers.block`, single-threaded: a
   derivative call is one design, too small for the parallel driver's start-up) on the
-  central-difference stencil of every sample, 1 + 6 n states, without building the
-  stencil in memory, and returns the efforts, passive coordinates, singularity measure
-  and assembly flag of the base states with their central differences in q, q_dot and
-  q_ddot. The stencil loop is a template copied per robot with its state loop bound as a
+  difference stencil of every sample, 1 + 5 n states, without building the stencil in
+  memory, and returns the efforts, passive coordinates, singularity measure and
+  assembly flag of the base states with their differences: central in q and q_dot,
+  forward in q_ddot (the efforts are affine in it: exact for any step, one state fewer
+  per joint). The stencil loop is a template copied per robot with its state loop bound as a
   global (like the drivers of :mod:`.driver`);
 * **the chain through the banded basis and the T scaling**: :func:`band_gradient` (the
   weighted sum over samples into a gradient) and :func:`band_rows` (one CSR block of a
@@ -58,8 +59,9 @@ def _fill(w, z, lo, nb, row, h):  # pragma: no cover - compiled
 
 
 def _stencil(c, z, steps, tau, passive, ok, sing, dtau, dpassive, dsing):  # pragma: no cover
-    """Base outputs and central differences of every sample of z (4, n, L); see
-    :func:`stencil_partials` for the shapes. 0 where a difference is not finite."""
+    """Base outputs and differences of every sample of z (4, n, L), central in q and
+    q_dot, forward in q_ddot (1 + 5 n states per sample); see :func:`stencil_partials`
+    for the shapes. 0 where a difference is not finite."""
     n = N_JOINTS
     n_p = N_PASSIVE
     r_ok = 5 * n + n_p
@@ -82,6 +84,12 @@ def _stencil(c, z, steps, tau, passive, ok, sing, dtau, dpassive, dsing):  # pra
                 h = steps[d, k]
                 _fill(w, z, lo, nb, d * n + k, h)
                 _block(c, w, nb)
+                if d == 2:  # affine in q_ddot: the forward difference is exact
+                    for j in range(n):
+                        for i in range(nb):
+                            v = (w[(4 * n + j) * BL + i] - tau[j, lo + i]) / h
+                            dtau[j, d, k, lo + i] = v if np.isfinite(v) else 0.0
+                    continue
                 for j in range(n):
                     for i in range(nb):
                         keep[j, i] = w[(4 * n + j) * BL + i]
@@ -131,7 +139,8 @@ def _stencil_of(drivers: Drivers) -> Any:
 def stencil_partials(
     drivers: Drivers, consts: np.ndarray, z: np.ndarray, steps: np.ndarray
 ) -> dict[str, np.ndarray]:
-    """The robot's per-state outputs and their central differences, compiled.
+    """The robot's per-state outputs and their differences (central in q and q_dot,
+    forward in q_ddot), compiled.
 
     Parameters
     ----------
@@ -149,9 +158,9 @@ def stencil_partials(
     dict
         ``tau`` (n, L), ``passive`` (n_p, L), ``ok`` (L,) bool, ``singularity`` (L,) of
         the base states; ``dtau`` (n, 3, n, L) d tau_j / d z_{d,k}; ``dpassive`` (n_p, n,
-        L) and ``dsing`` (1, n, L) d / d q_k; each ``(Y(+h) - Y(-h)) / (2 h)``, 0 where
-        not finite (the same arithmetic as the numpy stencil of
-        ``parapath.problem.derivatives``).
+        L) and ``dsing`` (1, n, L) d / d q_k; each ``(Y(+h) - Y(-h)) / (2 h)`` (in
+        q_ddot ``(Y(+h) - Y) / h``), 0 where not finite (the same arithmetic as the
+        numpy stencil of ``parapath.problem.linearisation``).
     """
     n, n_p = drivers.n_joints, drivers.n_passive
     L = z.shape[2]

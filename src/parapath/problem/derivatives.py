@@ -9,11 +9,12 @@ every derivative is the chain
     d Y_s / d T                 = -sum_{d, k} dY_s/dz_{d,k} d z_{d,k,s} / T,
 
 and only the per-state partials dY/dz of the robot's quantities (efforts, passive
-coordinates, singularity measure, platform position) come from the robot: by central
+coordinates, singularity measure, platform position) come from the robot: by
 differences per state, batched over every sample in one ``motion`` call (the compiled
 kernel's batched inverse dynamics where the problem has one). The efforts are affine in
-q_ddot and quadratic in q_dot, so the central differences in those are exact for any step;
-in q they are accurate to O(h^2). The drive model's partials are analytic
+q_ddot and quadratic in q_dot, so a forward difference in q_ddot and central ones in
+q_dot are exact for any step (1 + 5 n states per sample); the central ones in q are
+accurate to O(h^2). The drive model's partials are analytic
 (:meth:`parapath.actuators.ActuatorSet.motor_partials`). The exact |x| and max(x, 0) of the
 energy measures get their derivative almost everywhere (sign(x), x > 0); the electrical
 measures add the graded windows of the drive quadrature

@@ -2,8 +2,9 @@
 
 :func:`linearised`: the samples of a design (banded basis, control points, states z_0..z_3)
 and the robot's per-state partials there (efforts, passive coordinates, singularity
-measure against q, q_dot, q_ddot, by central differences per state: 1 + 6 n states per
-sample), once per design and problem, kept for the gradient and the Jacobian at the same
+measure against q, q_dot, q_ddot, by differences per state, central in q and q_dot,
+forward in q_ddot (the efforts are affine in it): 1 + 5 n states per sample), once per
+design and problem, kept for the gradient and the Jacobian at the same
 x; :func:`evaluated` the evaluation of the design, likewise. Where the problem has a
 compiled kernel the stencil runs on the robot's state loop
 (:func:`parapath.kernels.derivatives.stencil_partials`), else in one batched numpy call.
@@ -44,9 +45,10 @@ __all__ = [
     "variable_index",
 ]
 
-#: Per-state central-difference steps, relative to each actuated joint's range (and that
-#: range over T, T^2 for the speeds and accelerations): q to O(h^2) ~ 1e-12, rounding
-#: ~ 1e-16 / 1e-6 relative; q_dot, q_ddot exact (quadratic, affine) up to rounding.
+#: Per-state difference steps (central in q, q_dot; forward in q_ddot), relative to each
+#: actuated joint's range (and that range over T, T^2 for the speeds and accelerations):
+#: q to O(h^2) ~ 1e-12, rounding ~ 1e-16 / 1e-6 relative; q_dot, q_ddot exact (quadratic,
+#: affine) up to rounding.
 STEP_Q = 1e-6
 STEP_RATES = 1e-4
 
@@ -88,15 +90,18 @@ def _per_state(
     return mo.tau, mo.passive.reshape(-1, m), sing, np.asarray(mo.ok)
 
 
-def _central(values: np.ndarray, n_states: int, steps: np.ndarray) -> np.ndarray:
-    """Central differences (rows, 3, n, L) from stacked values (rows, L * (1 + 6 n)):
-    column block 1 + 2 (d n + k) is +h_{d,k}, the next -h_{d,k}; 0 where not finite."""
-    rows = values.shape[0]
-    v = values.reshape(rows, 1 + 2 * steps.size, n_states)
-    plus, minus = v[:, 1::2], v[:, 2::2]
-    d = (plus - minus) / (2.0 * steps.ravel()[None, :, None])
+def _differences(values: np.ndarray, n_states: int, steps: np.ndarray) -> np.ndarray:
+    """Differences (rows, 3, n, L) from stacked values (rows, L * (1 + 5 n)): column block
+    0 is the base, 1 + 2 (d n + k) is +h_{d,k} and the next -h_{d,k} for d = 0, 1 (central),
+    1 + 4 n + k is +h_{2,k} (forward: the efforts are affine in q_ddot); 0 where not
+    finite."""
+    rows, n = values.shape[0], steps.shape[1]
+    v = values.reshape(rows, 1 + 5 * n, n_states)
+    plus, minus = v[:, 1 : 1 + 4 * n : 2], v[:, 2 : 1 + 4 * n : 2]
+    d = np.empty((rows, 3 * n, n_states))
+    d[:, : 2 * n] = (plus - minus) / (2.0 * steps[:2].ravel()[None, :, None])
+    d[:, 2 * n :] = (v[:, 1 + 4 * n :] - v[:, :1]) / steps[2][None, :, None]
     d = np.where(np.isfinite(d), d, 0.0)
-    n = steps.shape[1]
     return d.reshape(rows, 3, n, n_states)
 
 
@@ -108,24 +113,26 @@ def _steps(problem: TrajectoryProblem, T: float) -> np.ndarray:
 
 def _numpy_partials(problem: TrajectoryProblem, z: np.ndarray, steps: np.ndarray) -> dict:
     """The per-state partials of :func:`parapath.kernels.derivatives.stencil_partials`,
-    by one batched call of :func:`_per_state` on the stacked stencil (1 + 6 n states per
+    by one batched call of :func:`_per_state` on the stacked stencil (1 + 5 n states per
     sample): the reference, and the path of robots without a compiled kernel."""
     n, L = z.shape[1], z.shape[2]
-    # States: the base, then +h and -h for each (derivative order d, joint k).
-    stack = np.repeat(z[:3, :, None, :], 1 + 2 * 3 * n, axis=2)  # (3, n, 1 + 6n, L)
-    for d in range(3):
-        for k in range(n):
+    # States: the base, then +h and -h for each (derivative order d = q, q_dot; joint k),
+    # then +h for each joint's q_ddot (the efforts are affine in it).
+    stack = np.repeat(z[:3, :, None, :], 1 + 5 * n, axis=2)  # (3, n, 1 + 5n, L)
+    for k in range(n):
+        for d in range(2):
             c = 1 + 2 * (d * n + k)
             stack[d, k, c] += steps[d, k]
             stack[d, k, c + 1] -= steps[d, k]
+        stack[2, k, 1 + 4 * n + k] += steps[2, k]
     flat = stack.reshape(3, n, -1)
     tau, passive, sing, ok = _per_state(problem, flat[0], flat[1], flat[2])
     return {
         "tau": tau[:, :L],
         "ok": np.asarray(ok[:L], dtype=bool),
-        "dtau": _central(tau, L, steps),  # (n, 3, n, L)
-        "dpassive": _central(passive, L, steps)[:, 0],  # (n_p, n, L)
-        "dsing": _central(np.asarray(sing, float)[None], L, steps)[:, 0],  # (1, n, L)
+        "dtau": _differences(tau, L, steps),  # (n, 3, n, L)
+        "dpassive": _differences(passive, L, steps)[:, 0],  # (n_p, n, L)
+        "dsing": _differences(np.asarray(sing, float)[None], L, steps)[:, 0],  # (1, n, L)
     }
 
 
@@ -134,7 +141,7 @@ def linearise(problem: TrajectoryProblem, x: np.ndarray, compiled: bool = True) 
     and the robot's per-state partials there: by the compiled stencil of the robot's state
     loop where the problem has a compiled kernel (and ``compiled``), else by the robot's
     own ``motion_partials`` where it has one (MJCF robots on their compiled path), else by
-    one batched numpy call of 1 + 6 n states each (also with ``compiled=False``)."""
+    one batched numpy call of 1 + 5 n states each (also with ``compiled=False``)."""
     sampling = problem.sampling
     basis = sampling.basis(problem.n_grid, True)
     cp = sampling.control_points(x)
