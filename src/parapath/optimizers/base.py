@@ -356,6 +356,7 @@ class EvaluationCounter:
         self.problem = problem
         self._lower = np.asarray(problem.lower, dtype=float)
         self._upper = np.asarray(problem.upper, dtype=float)
+        self._jacobian_rows = _takes(getattr(problem, "constraint_jacobian", None), "rows")
         self.budget = budget
         self.callback = callback
         self.on_record = on_record
@@ -377,6 +378,7 @@ class EvaluationCounter:
         self.problem = problem
         self._lower = np.asarray(problem.lower, dtype=float)
         self._upper = np.asarray(problem.upper, dtype=float)
+        self._jacobian_rows = _takes(getattr(problem, "constraint_jacobian", None), "rows")
         self.best_x = None
         self.best_f = np.inf
         self.best_cv = np.inf
@@ -412,7 +414,7 @@ class EvaluationCounter:
         kw = {"smoothing": self.smoothing} if self.smoothing > 0.0 else {}
         f, grad = p.objective_gradient(x, **kw)
         jkw: dict[str, Any] = dict(kw)
-        if rows is not None and _takes(p.constraint_jacobian, "rows"):
+        if rows is not None and self._jacobian_rows:
             jkw["rows"] = rows
         g, jac = p.constraint_jacobian(x, **jkw)
         self.n_evaluations += 2 * DERIVATIVE_CALL_COST

@@ -281,6 +281,8 @@ def constraint_jacobian(
     want = np.ones(g.size, bool) if rows is None else np.zeros(g.size, bool)
     if rows is not None:
         want[np.asarray(rows, dtype=np.intp)] = True
+        if not want.any():  # no row asked for (an empty working set)
+            return g, _place([], g.size, problem.n_var)
     lin = linearised(problem, x)
     var = variable_index(problem)
     L = lin.z.shape[2]
@@ -364,6 +366,9 @@ def _place(
     n_cols: int,
 ) -> sp.csr_matrix:
     """One CSR matrix (n_rows, n_cols) from CSR blocks of given (ascending) rows."""
+    if not blocks:  # every row empty
+        empty = (np.zeros(0), np.zeros(0, np.int64), np.zeros(n_rows + 1, np.int64))
+        return sp.csr_matrix(empty, shape=(n_rows, n_cols))
     if len(blocks) == 1 and blocks[0][0].size == n_rows:  # every row, in order
         indptr, indices, data = blocks[0][1]
         return sp.csr_matrix((data, indices, indptr), shape=(n_rows, n_cols))
