@@ -400,7 +400,7 @@ class EvaluationCounter:
         self, x: np.ndarray, rows: np.ndarray | None = None
     ) -> tuple[float, np.ndarray, np.ndarray, Any]:
         """Exact f, grad f (n_var,), g (n_g,) and its Jacobian (n_g, n_var) at x: a
-        ``scipy.sparse.csr_array`` (an ndarray if the problem gives a dense one).
+        ``scipy.sparse`` CSR matrix or array (an ndarray if the problem gives a dense one).
 
         ``rows`` (indices into g, None: all): the Jacobian rows needed; a problem whose
         ``constraint_jacobian`` takes ``rows`` may leave the others empty.
@@ -418,7 +418,10 @@ class EvaluationCounter:
             jkw["rows"] = rows
         g, jac = p.constraint_jacobian(x, **jkw)
         self.n_evaluations += 2 * DERIVATIVE_CALL_COST
-        jac = sparse.csr_array(jac) if sparse.issparse(jac) else np.asarray(jac, dtype=float)
+        if sparse.issparse(jac):  # CSR as given (a conversion costs a scipy construction)
+            jac = jac if jac.format == "csr" else sparse.csr_array(jac)
+        else:
+            jac = np.asarray(jac, dtype=float)
         return float(f), np.asarray(grad, dtype=float), np.asarray(g, dtype=float), jac
 
     @property

@@ -270,7 +270,8 @@ class TrajectoryProblem:
     @property
     def n_var(self) -> int:
         """Number of design variables: n_joints n_free + 1."""
-        return self.n_joints * self.n_free + 1
+        rest = self.rest_to_rest  # its joint count is the robot's (checked at construction)
+        return rest.n_joints * rest.n_free + 1
 
     @property
     def lower(self) -> np.ndarray:
