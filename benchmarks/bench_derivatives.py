@@ -11,8 +11,13 @@ For each case and n_ctrl (the grid follows: 25 samples per span), CPU time
 * ``forward``: the batched forward differences of the local phase, one evaluate of
   n_var + 1 designs (with g);
 * ``exact``: one ``objective_gradient`` plus one ``constraint_jacobian`` at a design not
-  seen before (each call is at a new x, so no cache between calls helps: what SLSQP pays
-  per iteration);
+  seen before (each call is at a new x, so no cache between calls helps), every row of
+  the Jacobian;
+* ``working set``: the same with ``constraint_jacobian(x, rows=...)`` of the rows within
+  ``SCREEN_MARGIN`` of their bound at the guess (what SLSQP asks for; a tree whose
+  ``constraint_jacobian`` takes no ``rows`` fills every row, as its solver does); both
+  include the evaluation of the design that SLSQP has already paid for (its value request
+  comes first): ``- 1`` is the gradient's own cost;
 
 and their ratios to ``evaluate`` (the derivative cost in evaluations). ``before`` rows run
 the same measurement in a subprocess on another source tree (``--before-src``, e.g. a
@@ -65,6 +70,8 @@ def measure(case: str, n_ctrl: int, repeat: int) -> dict:
     """One row (this source tree): evaluate, forward differences and exact derivatives."""
     import numpy as np
 
+    from parapath.optimizers.local import SCREEN_MARGIN
+
     problem = _problem(case, n_ctrl)
     x0 = problem.x_guess
 
@@ -87,9 +94,23 @@ def measure(case: str, n_ctrl: int, repeat: int) -> dict:
         problem.objective_gradient(x)
         problem.constraint_jacobian(x)
 
+    g = problem.evaluate(x0[None], sample_constraints=True).g[0]
+    rows = np.flatnonzero(g > -SCREEN_MARGIN)
+    try:
+        problem.constraint_jacobian(x0, rows=rows)
+        kw: dict = {"rows": rows}
+    except TypeError:  # a tree before constraint_jacobian(rows=...)
+        kw = {}
+
+    def working_set(i: int) -> None:
+        x = design(i)
+        problem.objective_gradient(x)
+        problem.constraint_jacobian(x, **kw)
+
     t_eval = _median_cpu(evaluate, repeat)
     t_fwd = _median_cpu(forward, max(3, repeat // 2))
     t_exact = _median_cpu(exact, repeat)
+    t_ws = _median_cpu(working_set, repeat)
     return {
         "case": case,
         "n_ctrl": n_ctrl,
@@ -101,6 +122,10 @@ def measure(case: str, n_ctrl: int, repeat: int) -> dict:
         "exact_ms": 1e3 * t_exact,
         "forward_evals": t_fwd / t_eval,
         "exact_evals": t_exact / t_eval,
+        "n_rows": int(g.size),
+        "working_rows": int(rows.size) if kw else int(g.size),
+        "working_ms": 1e3 * t_ws,
+        "working_evals": t_ws / t_eval,
     }
 
 
@@ -111,13 +136,14 @@ def before_row(src: str, case: str, n_ctrl: int, repeat: int) -> dict:
 
 
 def table(rows: list[dict]) -> Table:
-    t = Table(title="Derivative cost in evaluations (CPU, median; target exact <= 3)")
+    t = Table(title="Derivative cost in evaluations (CPU, median; target: working set <= 3)")
     cols = ("case", "run", "n_ctrl", "N", "vars", "evaluate ms", "forward ms", "forward / eval")
-    for col in (*cols, "exact ms", "exact / eval", "target"):
+    more = ("exact ms", "exact / eval", "rows", "ws rows", "ws ms", "ws / eval", "target")
+    for col in (*cols, *more):
         t.add_column(col, justify="left" if col in ("case", "run") else "right")
     for r in rows:
         if "error" in r:
-            t.add_row(r["case"], r["run"], str(r["n_ctrl"]), *[""] * 8, "error")
+            t.add_row(r["case"], r["run"], str(r["n_ctrl"]), *[""] * 12, "error")
             continue
         t.add_row(
             r["case"],
@@ -130,7 +156,11 @@ def table(rows: list[dict]) -> Table:
             f"{r['forward_evals']:.1f}",
             f"{r['exact_ms']:.2f}",
             f"{r['exact_evals']:.1f}",
-            "PASS" if r["exact_evals"] <= TARGET else "MISS",
+            str(r.get("n_rows", "")),
+            str(r.get("working_rows", "")),
+            f"{r['working_ms']:.2f}" if "working_ms" in r else "",
+            f"{r['working_evals']:.1f}" if "working_evals" in r else "",
+            "PASS" if r.get("working_evals", r["exact_evals"]) <= TARGET else "MISS",
         )
     return t
 

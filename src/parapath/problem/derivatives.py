@@ -77,8 +77,10 @@ def _energy_partials(problem: TrajectoryProblem, lin: Linearised, eps: float) ->
     N = problem.n_grid
     n = lin.z.shape[1]
     ok = lin.ok[:N]
-    tau = np.where(ok[None], lin.tau[:, :N], 0.0)  # (n, N), the energy's masked efforts
-    dtau = np.where(ok[None, None, None], lin.dtau[..., :N], 0.0)  # (n, 3, n, N)
+    tau, dtau = lin.tau[:, :N], lin.dtau[..., :N]  # (n, N), (n, 3, n, N)
+    if not ok.all():  # the energy's masked efforts
+        tau = np.where(ok[None], tau, 0.0)
+        dtau = np.where(ok[None, None, None], dtau, 0.0)
     qd, qdd = lin.z[1, :, :N], lin.z[2, :, :N]
     measure = problem.energy_measure
     if measure.electrical:
