@@ -97,12 +97,23 @@ class _EveryRow:
 
 
 def test_working_set_rows_leave_the_solve_unchanged():
-    p = TrajectoryProblem(n_ctrl=12, limits=Limits(torque_max=[4.0]))
-    x0 = _design(p, 4, 0.005)
+    # examples/torque_limits.toml at n_ctrl 12 from the guess: the working set grows (SLSQP
+    # starts again at points whose derivatives are held, asking for more rows there).
+    p, _ = load_config(EXAMPLES / "torque_limits.toml")
+    p = dataclasses.replace(p, n_ctrl=12, n_samples=None)
+    x0 = p.x_guess
     g = p.evaluate(x0, sample_constraints=True).g[0]
     assert g.size > SCREEN_MIN_ROWS and (g < -SCREEN_MARGIN).mean() > 0.5  # a working set
-    a = slsqp_refine(EvaluationCounter(p), x0)
-    b = slsqp_refine(EvaluationCounter(_EveryRow(p)), x0)
+    ca, cb = EvaluationCounter(p), EvaluationCounter(_EveryRow(p))
+    more = []
+    ca_rows = ca.jacobian_rows
+    ca.jacobian_rows = lambda x, rows: more.append(rows) or ca_rows(x, rows)  # type: ignore[method-assign]
+    a = slsqp_refine(ca, x0)
+    b = slsqp_refine(cb, x0)
+    assert more  # rows asked for again at a held design
     np.testing.assert_array_equal(a.x, b.x)
     assert a.n_iter == b.n_iter
+    # Those rows are not counted again: the same evaluation count as a problem that fills
+    # every row, so a budget ends at the same point.
+    assert ca.n_evaluations == cb.n_evaluations
     assert a.first_order_optimality == pytest.approx(b.first_order_optimality, rel=1e-9)

@@ -424,6 +424,20 @@ class EvaluationCounter:
             jac = np.asarray(jac, dtype=float)
         return float(f), np.asarray(grad, dtype=float), np.asarray(g, dtype=float), jac
 
+    def jacobian_rows(self, x: np.ndarray, rows: np.ndarray | None) -> Any:
+        """The Jacobian (n_g, n_var) at x with the rows ``rows`` (None: all) filled, for
+        more rows at the design of the last :meth:`derivatives` call: not counted again
+        (that call paid for the design; a problem without ``rows`` fills every row for
+        the same count)."""
+        p: Any = self.problem
+        kw: dict[str, Any] = {"smoothing": self.smoothing} if self.smoothing > 0.0 else {}
+        if rows is not None and self._jacobian_rows:
+            kw["rows"] = rows
+        jac = p.constraint_jacobian(np.asarray(x, dtype=float), **kw)[1]
+        if sparse.issparse(jac):
+            return jac if jac.format == "csr" else sparse.csr_array(jac)
+        return np.asarray(jac, dtype=float)
+
     @property
     def remaining(self) -> float:
         """Evaluations left in the budget (inf without one)."""

@@ -110,10 +110,6 @@ class _Model:
         #: the held Jacobian has: exact derivatives fill only the rows asked for.
         self.rows: np.ndarray | None = None
         self._drows: np.ndarray | None = None
-        #: At the points SLSQP accepts, the rows with g > -grow_margin are filled too: the
-        #: rows a grown working set has if SLSQP starts again there (so the restart, and
-        #: the KKT check, need no second derivative call at that point).
-        self.grow_margin = np.inf
         self._dval: tuple[float, np.ndarray] | None = None
         self.last_x: np.ndarray | None = None
         #: The last iterate SLSQP accepted and its cost: the last point where it asked
@@ -142,13 +138,7 @@ class _Model:
 
     def accept(self, x: np.ndarray) -> np.ndarray:
         """The gradient of f at x, SLSQP's new iterate (recorded as :attr:`accepted_x`)."""
-        rows = self.rows
-        if rows is not None and self.exact:
-            # g at x is held (SLSQP asks for the value first); else every row is filled.
-            held = self._val if x.tobytes() == self._key else None
-            near = None if held is None else np.flatnonzero(held[1] > -self.grow_margin)
-            rows = None if near is None else np.union1d(rows, near)
-        grad = self.derivatives(x, rows)[0]
+        grad = self.derivatives(x, self.rows)[0]
         self.accepted_x = np.array(x, dtype=float)
         self.accepted_f, self.accepted_g = self.values(x)
         return grad
@@ -159,11 +149,16 @@ class _Model:
         """(grad f (n_var,), Jacobian (n_g, n_var)) at x, the Jacobian with at least the
         rows ``rows`` (indices into g, ascending; None: every row) filled."""
         key = x.tobytes()
-        if key != self._dkey or not _covers(self._drows, rows):
+        if key == self._dkey and not _covers(self._drows, rows):
+            # More rows at the same x (a grown working set, the KKT check): counted with
+            # the derivatives already paid for there.
+            assert self._der is not None and self._drows is not None  # held for this key
+            drows = None if rows is None else np.union1d(self._drows, rows)
+            jac = self.counter.jacobian_rows(x, drows)
+            self._der, self._drows = (self._der[0], jac), drows
+        elif key != self._dkey:
             drows = rows
             if self.exact:
-                if key == self._dkey and rows is not None and self._drows is not None:
-                    drows = np.union1d(self._drows, rows)  # more rows at the same x
                 f0, grad, g0, jac = self.counter.derivatives(x, drows)
             else:
                 drows = None
@@ -300,7 +295,6 @@ def slsqp_refine(
         if g.size <= SCREEN_MIN_ROWS:
             margin = np.inf
         work = g > -margin
-        model.grow_margin = SCREEN_GROW * margin
         while True:
             x, run_iter, success, message, end = _slsqp_run(model, x, work, st, n_iter)
             n_iter += run_iter
