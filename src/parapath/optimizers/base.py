@@ -413,30 +413,30 @@ class EvaluationCounter:
         p: Any = self.problem
         kw = {"smoothing": self.smoothing} if self.smoothing > 0.0 else {}
         f, grad = p.objective_gradient(x, **kw)
-        jkw: dict[str, Any] = dict(kw)
-        if rows is not None and self._jacobian_rows:
-            jkw["rows"] = rows
-        g, jac = p.constraint_jacobian(x, **jkw)
+        g, jac = self._jacobian(x, rows)
         self.n_evaluations += 2 * DERIVATIVE_CALL_COST
-        if sparse.issparse(jac):  # CSR as given (a conversion costs a scipy construction)
-            jac = jac if jac.format == "csr" else sparse.csr_array(jac)
-        else:
-            jac = np.asarray(jac, dtype=float)
-        return float(f), np.asarray(grad, dtype=float), np.asarray(g, dtype=float), jac
+        return float(f), np.asarray(grad, dtype=float), g, jac
 
     def jacobian_rows(self, x: np.ndarray, rows: np.ndarray | None) -> Any:
         """The Jacobian (n_g, n_var) at x with the rows ``rows`` (None: all) filled, for
         more rows at the design of the last :meth:`derivatives` call: not counted again
         (that call paid for the design; a problem without ``rows`` fills every row for
         the same count)."""
+        return self._jacobian(np.asarray(x, dtype=float), rows)[1]
+
+    def _jacobian(self, x: np.ndarray, rows: np.ndarray | None) -> tuple[np.ndarray, Any]:
+        """(g, Jacobian) from the problem's ``constraint_jacobian``: a CSR matrix as given
+        (a conversion costs a scipy construction), else a CSR array or an ndarray."""
         p: Any = self.problem
         kw: dict[str, Any] = {"smoothing": self.smoothing} if self.smoothing > 0.0 else {}
         if rows is not None and self._jacobian_rows:
             kw["rows"] = rows
-        jac = p.constraint_jacobian(np.asarray(x, dtype=float), **kw)[1]
+        g, jac = p.constraint_jacobian(x, **kw)
         if sparse.issparse(jac):
-            return jac if jac.format == "csr" else sparse.csr_array(jac)
-        return np.asarray(jac, dtype=float)
+            jac = jac if jac.format == "csr" else sparse.csr_array(jac)
+        else:
+            jac = np.asarray(jac, dtype=float)
+        return np.asarray(g, dtype=float), jac
 
     @property
     def remaining(self) -> float:
