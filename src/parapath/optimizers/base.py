@@ -110,7 +110,10 @@ class DifferentiableProblem(OptimizationProblem, Protocol):
         self, x: np.ndarray, *, smoothing: float = 0.0
     ) -> tuple[np.ndarray, Any]:
         """The per-sample constraints g (n_g,) (``evaluate(..., sample_constraints=True).g``)
-        and their Jacobian, a ``scipy.sparse.csr_matrix`` (n_g, n_var), at one design x."""
+        and their Jacobian, a ``scipy.sparse.csr_matrix`` (n_g, n_var), at one design x.
+
+        It may also take ``rows`` (indices into g, or None for all): then only those rows
+        need be filled (the local solver's working set), the others may be left empty."""
         ...
 
 
@@ -123,9 +126,10 @@ def has_exact_derivatives(problem: Any) -> bool:
     )
 
 
-def _takes_smoothing(fn: Any) -> bool:
+def _takes(fn: Any, name: str) -> bool:
+    """Whether the callable ``fn`` has a parameter ``name``."""
     try:
-        return "smoothing" in inspect.signature(fn).parameters
+        return name in inspect.signature(fn).parameters
     except (TypeError, ValueError):
         return False
 
@@ -352,6 +356,7 @@ class EvaluationCounter:
         self.problem = problem
         self._lower = np.asarray(problem.lower, dtype=float)
         self._upper = np.asarray(problem.upper, dtype=float)
+        self._jacobian_rows = _takes(getattr(problem, "constraint_jacobian", None), "rows")
         self.budget = budget
         self.callback = callback
         self.on_record = on_record
@@ -373,6 +378,7 @@ class EvaluationCounter:
         self.problem = problem
         self._lower = np.asarray(problem.lower, dtype=float)
         self._upper = np.asarray(problem.upper, dtype=float)
+        self._jacobian_rows = _takes(getattr(problem, "constraint_jacobian", None), "rows")
         self.best_x = None
         self.best_f = np.inf
         self.best_cv = np.inf
@@ -385,14 +391,19 @@ class EvaluationCounter:
             return False
         if self.smoothing <= 0.0:
             return True
-        return _takes_smoothing(p.objective_gradient) and _takes_smoothing(  # type: ignore[attr-defined]
-            p.constraint_jacobian  # type: ignore[attr-defined]
+        return _takes(p.objective_gradient, "smoothing") and _takes(  # type: ignore[attr-defined]
+            p.constraint_jacobian,  # type: ignore[attr-defined]
+            "smoothing",
         )
 
-    def derivatives(self, x: np.ndarray) -> tuple[float, np.ndarray, np.ndarray, Any]:
+    def derivatives(
+        self, x: np.ndarray, rows: np.ndarray | None = None
+    ) -> tuple[float, np.ndarray, np.ndarray, Any]:
         """Exact f, grad f (n_var,), g (n_g,) and its Jacobian (n_g, n_var) at x: a
-        ``scipy.sparse.csr_array`` (an ndarray if the problem gives a dense one).
+        ``scipy.sparse`` CSR matrix or array (an ndarray if the problem gives a dense one).
 
+        ``rows`` (indices into g, None: all): the Jacobian rows needed; a problem whose
+        ``constraint_jacobian`` takes ``rows`` may leave the others empty.
         Counts ``2 * DERIVATIVE_CALL_COST`` evaluations against the budget. The best-so-far
         is not updated (the caller compares its end points by :meth:`evaluate`).
         """
@@ -402,10 +413,30 @@ class EvaluationCounter:
         p: Any = self.problem
         kw = {"smoothing": self.smoothing} if self.smoothing > 0.0 else {}
         f, grad = p.objective_gradient(x, **kw)
-        g, jac = p.constraint_jacobian(x, **kw)
+        g, jac = self._jacobian(x, rows)
         self.n_evaluations += 2 * DERIVATIVE_CALL_COST
-        jac = sparse.csr_array(jac) if sparse.issparse(jac) else np.asarray(jac, dtype=float)
-        return float(f), np.asarray(grad, dtype=float), np.asarray(g, dtype=float), jac
+        return float(f), np.asarray(grad, dtype=float), g, jac
+
+    def jacobian_rows(self, x: np.ndarray, rows: np.ndarray | None) -> Any:
+        """The Jacobian (n_g, n_var) at x with the rows ``rows`` (None: all) filled, for
+        more rows at the design of the last :meth:`derivatives` call: not counted again
+        (that call paid for the design; a problem without ``rows`` fills every row for
+        the same count)."""
+        return self._jacobian(np.asarray(x, dtype=float), rows)[1]
+
+    def _jacobian(self, x: np.ndarray, rows: np.ndarray | None) -> tuple[np.ndarray, Any]:
+        """(g, Jacobian) from the problem's ``constraint_jacobian``: a CSR matrix as given
+        (a conversion costs a scipy construction), else a CSR array or an ndarray."""
+        p: Any = self.problem
+        kw: dict[str, Any] = {"smoothing": self.smoothing} if self.smoothing > 0.0 else {}
+        if rows is not None and self._jacobian_rows:
+            kw["rows"] = rows
+        g, jac = p.constraint_jacobian(x, **kw)
+        if sparse.issparse(jac):
+            jac = jac if jac.format == "csr" else sparse.csr_array(jac)
+        else:
+            jac = np.asarray(jac, dtype=float)
+        return np.asarray(g, dtype=float), jac
 
     @property
     def remaining(self) -> float:

@@ -270,7 +270,8 @@ class TrajectoryProblem:
     @property
     def n_var(self) -> int:
         """Number of design variables: n_joints n_free + 1."""
-        return self.n_joints * self.n_free + 1
+        rest = self.rest_to_rest  # its joint count is the robot's (checked at construction)
+        return rest.n_joints * rest.n_free + 1
 
     @property
     def lower(self) -> np.ndarray:
@@ -418,11 +419,12 @@ class TrajectoryProblem:
         return derivatives.objective_gradient(self, x, smoothing)
 
     def constraint_jacobian(
-        self, x: np.ndarray, *, smoothing: float = 0.0
+        self, x: np.ndarray, *, smoothing: float = 0.0, rows: np.ndarray | None = None
     ) -> tuple[np.ndarray, Any]:
         """The per-sample constraints g (n_g,) of one design (:meth:`sample_constraints`)
-        and their Jacobian, a ``scipy.sparse.csr_matrix`` (n_g, n_var)."""
-        return derivatives.constraint_jacobian(self, x, smoothing)
+        and their Jacobian, a ``scipy.sparse.csr_matrix`` (n_g, n_var); with ``rows``
+        (indices into g) only those rows are filled, the others left empty."""
+        return derivatives.constraint_jacobian(self, x, smoothing, rows=rows)
 
     def energy_breakdown(self, x: np.ndarray, n_samples: int | None = None) -> dict[str, Any]:
         """Where the electrical energy of one design goes (``docs/actuators.md``).
