@@ -8,17 +8,23 @@ states per sample. :func:`stencil_batch` takes them from the structure instead o
 
 - the base state is assembled along the trajectory as :func:`._compiled_dynamics.motion_batch`
   assembles it (:func:`._compiled_dynamics.next_state`, one chunk per thread);
-- the 4 n rate perturbations share the base's closure, kinematics and position dynamics
-  (inertias, the passive rate map and its factor): only the velocity and acceleration
-  closure and the inverse dynamics run again (:func:`._compiled_dynamics.rate_dynamics`);
-  the singularity measure and the passive coordinates do not depend on the rates;
-- the 2 n position perturbations are assembled from the base closure, a step of about
-  1e-6 of the joint range away (one or two Newton iterations, no continuation), in a
-  second work buffer so that the base's predictor state is kept.
+- the 2 n q_dot perturbations share the base's closure, kinematics and position
+  dynamics (inertias, the passive rate map and its factor): only the velocity and
+  acceleration closure and the inverse dynamics run again
+  (:func:`._compiled_dynamics.rate_dynamics`); the singularity measure and the passive
+  coordinates do not depend on the rates;
+- the q_ddot partials need no perturbed state: the efforts are affine in q_ddot, and
+  their derivative is the projected mass matrix ``G^T M G`` of the base (the central
+  difference without its rounding);
+- the 2 n position perturbations move the base along the closure's tangent (``G_p``)
+  without closing (their difference is that of the closed states to O(h^2)); with free
+  internal motions they are closed from the base (one or two Newton iterations, no
+  continuation); in a second work buffer so that the base's predictor state is kept.
 
 The results are the same central differences ``(Y(+h) - Y(-h)) / (2 h)`` as the stacked
 reference (:func:`parapath.problem.linearisation._numpy_partials`), 0 where a side is not
-finite; they agree with it to the closure's tolerance over the step (tested).
+finite (q_ddot: the exact derivative); they agree with it to the rounding of the
+closure over the step (tested).
 """
 
 from __future__ import annotations
@@ -26,8 +32,14 @@ from __future__ import annotations
 import numpy as np
 
 from ...kernels.numba_jit import jit, prange
-from ._compiled import assemble, work
-from ._compiled_dynamics import next_state, rate_dynamics, singularity, state_dynamics
+from ._compiled import assemble, constraints, integrate_pos, kinematics, work
+from ._compiled_dynamics import (
+    mass_matrix,
+    next_state,
+    rate_dynamics,
+    singularity,
+    state_dynamics,
+)
 
 
 @jit(inline=True)
@@ -39,57 +51,104 @@ def _diff(plus, minus, h):  # pragma: no cover - compiled
 
 @jit()
 def _rate_partials(t, qpos, qd, qdd, steps, w, buf, dtau_i):  # pragma: no cover
-    """dtau_i[d, k, :] for d = 1 (q_dot) and 2 (q_ddot) at the assembled base qpos (its
-    kinematics and position dynamics in w): rate_dynamics of the base rates with one of
-    them moved by +-h."""
+    """dtau_i[1, k, :] (q_dot) at the assembled base qpos (its kinematics and position
+    dynamics in w): rate_dynamics of the base rates with q_dot_k moved by +-h (the
+    efforts are quadratic in q_dot: the central difference is exact up to rounding)."""
     n = qd.shape[0]
-    pd, pdd = qd.copy(), qdd.copy()
+    pd = qd.copy()
     tp, tm = buf[0], buf[1]
-    for d in range(1, 3):
-        for k in range(n):
-            h = steps[d, k]
-            src = qd if d == 1 else qdd
-            dst = pd if d == 1 else pdd
-            dst[k] = src[k] + h
-            rate_dynamics(t, qpos, pd, pdd, w, tp)
-            dst[k] = src[k] - h
-            rate_dynamics(t, qpos, pd, pdd, w, tm)
-            dst[k] = src[k]
-            for a in range(n):
-                dtau_i[d, k, a] = _diff(tp[a], tm[a], h)
+    for k in range(n):
+        h = steps[1, k]
+        pd[k] = qd[k] + h
+        rate_dynamics(t, qpos, pd, qdd, w, tp)
+        pd[k] = qd[k] - h
+        rate_dynamics(t, qpos, pd, qdd, w, tm)
+        pd[k] = qd[k]
+        for a in range(n):
+            dtau_i[1, k, a] = _diff(tp[a], tm[a], h)
+
+
+@jit()
+def _accel_partials(t, w, dtau_i):  # pragma: no cover - compiled
+    """dtau_i[2, k, a] = d tau_a / d q_ddot_k = (G^T M G)[a, k] at the base (its position
+    dynamics in w), G = [I; G_p] the closure's rate map: the efforts are affine in q_ddot
+    (qacc = G q_ddot + the bias of the closure, tree = M qacc + ...), so this is the central
+    difference of :func:`rate_dynamics` in q_ddot_k without its 2 evaluations; 0 where
+    not finite."""
+    adof, pdof, gp, mass, mg = t.adof, t.pdof, w.gp, w.mass, w.qacc
+    n, npd = adof.shape[0], pdof.shape[0]
+    if t.n_internal == 0:  # position_dynamics has it with free internal motions
+        mass_matrix(t, w)
+    for k in range(n):
+        for r in range(mass.shape[0]):  # mg = M G e_k (nv,)
+            s = mass[r, adof[k]]
+            for i in range(npd):
+                s += mass[r, pdof[i]] * gp[i, k]
+            mg[r] = s
+        for a in range(n):
+            s = mg[adof[a]]
+            for i in range(npd):
+                s += gp[i, a] * mg[pdof[i]]
+            dtau_i[2, k, a] = s if np.isfinite(s) else 0.0
+
+
+@jit()
+def _step_state(t, base, qa, k, h, gp, qd, qdd, want_sing, w, qpos, tau):  # pragma: no cover
+    """The efforts tau (n,) and the singularity measure (returned; 0 unless want_sing) of
+    the state q_k + h from the base closure base (nq,), into qpos (nq,), with its
+    kinematics and Jacobian in w; NaN if it does not close.
+
+    Without free internal motions the state is base moved by h along the closure's
+    tangent (e_k on q_k, G_p e_k = gp[:, k] on the passive dofs), not closed: it is off
+    the closure by O(h^2), the same on both sides of the base, so the central difference
+    is that of the closed states to O(h^2), without a Newton iteration. With free internal
+    motions the closure's path among them depends on where Newton's normal matrix is
+    formed (not on the tangent alone): the state is closed from the base, as the reference
+    closes it."""
+    if t.n_internal > 0:
+        qp = qa.copy()
+        qp[k] = qa[k] + h
+        if not assemble(t, base, base, False, qp, qpos, w):
+            return np.nan
+    else:
+        vel = w.pred  # (nv,) scratch until the kinematics
+        vel[:] = 0.0
+        vel[t.adof[k]] = 1.0
+        for i in range(t.pdof.shape[0]):
+            vel[t.pdof[i]] = gp[i, k]
+        qpos[:] = base
+        integrate_pos(t, qpos, vel, h, w.small)
+        kinematics(t, qpos, w)
+        constraints(t, qpos, w)
+    state_dynamics(t, qpos, qd, qdd, w, tau)
+    return singularity(t, w.jac, w) if want_sing else 0.0
 
 
 @jit()
 def _position_partials(
-    t, base, qa, qd, qdd, steps, want_sing, w, qpos, buf, dtau_i, dqpos_i, dsing_i
+    t, base, qa, gp, qd, qdd, steps, want_sing, w, qpos, buf, dtau_i, dqpos_i, dsing_i
 ):  # pragma: no cover - compiled
-    """dtau_i[0, k, :], dqpos_i[k, :] and dsing_i[k] at the base closure base (nq,):
-    each actuated coordinate moved by +-h and assembled from the base. The caller has
-    zeroed them: a step whose closure fails (either side) leaves its partials at 0."""
+    """dtau_i[0, k, :], dqpos_i[k, :] and dsing_i[k] at the base closure base (nq,) with
+    passive rate map gp (n_p, n): the efforts, coordinates and singularity measure at the
+    states q_k +- h of :func:`_step_state`, differenced. The caller has zeroed them: a
+    step whose closure fails (either side) leaves its partials at 0."""
     n, nq = qa.shape[0], base.shape[0]
-    qp = qa.copy()
     tp, tm = buf[0], buf[1]
     pos_p = np.empty(nq)
     for k in range(n):
         h = steps[0, k]
-        qp[k] = qa[k] + h
-        if not assemble(t, base, base, False, qp, qpos, w):
-            qp[k] = qa[k]
+        s_p = _step_state(t, base, qa, k, h, gp, qd, qdd, want_sing, w, qpos, tp)
+        if np.isnan(s_p):
             continue
         pos_p[:] = qpos
-        state_dynamics(t, qpos, qd, qdd, w, tp)
-        s_p = singularity(t, w.jac, w) if want_sing else 0.0
-        qp[k] = qa[k] - h
-        good_m = assemble(t, base, base, False, qp, qpos, w)
-        qp[k] = qa[k]
-        if not good_m:
+        s_m = _step_state(t, base, qa, k, -h, gp, qd, qdd, want_sing, w, qpos, tm)
+        if np.isnan(s_m):
             continue
-        state_dynamics(t, qpos, qd, qdd, w, tm)
         for a in range(n):
             dtau_i[0, k, a] = _diff(tp[a], tm[a], h)
         for j in range(nq):
             dqpos_i[k, j] = _diff(pos_p[j], qpos[j], h)
-        dsing_i[k] = _diff(s_p, singularity(t, w.jac, w), h) if want_sing else 0.0
+        dsing_i[k] = _diff(s_p, s_m, h) if want_sing else 0.0
 
 
 @jit(nogil=True)
@@ -122,8 +181,9 @@ def stencil_chunk(
         if want_sing:
             sing[i] = singularity(t, w.jac, w)
         _rate_partials(t, qpos, qd[i], qdd[i], steps, w, buf, dtau[i])
+        _accel_partials(t, w, dtau[i])
         _position_partials(
-            t, qpos, qa[i], qd[i], qdd[i], steps, want_sing, wp, qpos_p, buf,
+            t, qpos, qa[i], w.gp, qd[i], qdd[i], steps, want_sing, wp, qpos_p, buf,
             dtau[i], dqpos[i], dsing[i],
         )  # fmt: skip
 
