@@ -29,17 +29,24 @@ closure over the step (tested).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ...kernels.numba_jit import jit, prange
 from ._compiled import assemble, constraints, integrate_pos, kinematics, work
 from ._compiled_dynamics import (
+    lu_solve,
     mass_matrix,
     next_state,
     rate_dynamics,
     singularity,
     state_dynamics,
 )
+
+#: Relative eigenvalue gap (to the largest) below which the singularity measure's partials
+#: are taken from the eigenvalues of the steps rather than the Rayleigh quotients.
+GAP = 1e-4
 
 
 @jit(inline=True)
@@ -93,10 +100,116 @@ def _accel_partials(t, w, dtau_i):  # pragma: no cover - compiled
 
 
 @jit()
-def _step_state(t, base, qa, k, h, gp, qd, qdd, want_sing, w, qpos, tau):  # pragma: no cover
-    """The efforts tau (n,) and the singularity measure (returned; 0 unless want_sing) of
+def _scaled_gram(t, jac, gram):  # pragma: no cover - compiled
+    """gram (k, k), full: the Gram matrix of the scaled passive block of jac, as
+    :func:`._compiled_dynamics.singularity` forms it (the smaller side)."""
+    pdof, scale = t.pdof, t.col_scale
+    rows, npd = jac.shape[0], pdof.shape[0]
+    gram[:, :] = 0.0
+    if rows >= npd:
+        for r in range(rows):
+            for i in range(npd):
+                a = jac[r, pdof[i]] * scale[pdof[i]]
+                for j in range(i + 1):
+                    gram[i, j] += a * (jac[r, pdof[j]] * scale[pdof[j]])
+    else:
+        for c in range(npd):
+            sc = scale[pdof[c]]
+            for i in range(rows):
+                a = jac[i, pdof[c]] * sc
+                for j in range(i + 1):
+                    gram[i, j] += a * (jac[j, pdof[c]] * sc)
+    for i in range(gram.shape[0]):
+        for j in range(i):
+            gram[j, i] = gram[i, j]
+
+
+@jit()
+def singularity_vectors(t, jac, w, gram, lu, rhs, vecs):  # pragma: no cover - compiled
+    """The singularity measure of jac (as :func:`singularity`) and the eigenvectors vecs
+    (2, k) of its Gram matrix for the two eigenvalues it takes (lam_r, lam_1), by two
+    steps of inverse iteration shifted by 1e-12 lam_1 from each (gram, lu (k, k) and rhs
+    (k, 1) scratch). Returns (measure, True), or (measure, False) where the eigenvalues are
+    not known (no rank, or the LAPACK fallback) or one of the two is within GAP lam_1 of
+    another."""
+    value = singularity(t, jac, w)
+    if t.rank == 0:
+        return value, False
+    k = gram.shape[0]
+    lam = w.eig[0]
+    _scaled_gram(t, jac, gram)
+    if not np.all(np.isfinite(lam)) or lam[k - 1] <= 0.0:
+        return value, False
+    # A (nearly) repeated eigenvalue has no eigenvector of its own (symmetric legs): the
+    # central difference of the sorted eigenvalues is then not a quotient's derivative.
+    for i in (k - t.rank, k - 1):
+        for j in (i - 1, i + 1):
+            if 0 <= j < k and abs(lam[i] - lam[j]) < GAP * lam[k - 1]:
+                return value, False
+    for m in range(2):
+        sigma = (lam[k - t.rank] if m == 0 else lam[k - 1]) + 1e-12 * lam[k - 1]
+        for i in range(k):
+            rhs[i, 0] = 1.0 + 1e-3 * i
+        for _ in range(2):
+            lu[:, :] = gram
+            for i in range(k):
+                lu[i, i] -= sigma
+            lu_solve(lu, rhs, 1)
+            norm = 0.0
+            for i in range(k):
+                norm += rhs[i, 0] * rhs[i, 0]
+            norm = math.sqrt(norm)
+            if not (norm > 0.0 and np.isfinite(norm)):
+                return value, False
+            for i in range(k):
+                rhs[i, 0] /= norm
+        for i in range(k):
+            vecs[m, i] = rhs[i, 0]
+    return value, True
+
+
+@jit(inline=True)
+def _quotient(t, jac, v):  # pragma: no cover - compiled
+    """v^T G v (v (k,)) of the Gram matrix G of the scaled passive block of jac (the
+    smaller side, as :func:`singularity`): |J_s v|^2 or |J_s^T v|^2."""
+    pdof, scale = t.pdof, t.col_scale
+    rows, npd = jac.shape[0], pdof.shape[0]
+    out = 0.0
+    if rows >= npd:
+        for r in range(rows):
+            s = 0.0
+            for i in range(npd):
+                s += jac[r, pdof[i]] * scale[pdof[i]] * v[i]
+            out += s * s
+    else:
+        for c in range(npd):
+            s = 0.0
+            for i in range(rows):
+                s += jac[i, pdof[c]] * scale[pdof[c]] * v[i]
+            out += s * s
+    return out
+
+
+@jit()
+def rayleigh_singularity(t, jac, vecs):  # pragma: no cover - compiled
+    """The singularity measure of jac from the Rayleigh quotients of its Gram matrix at
+    the base's eigenvectors vecs (2, k) (:func:`singularity_vectors`) instead of its
+    eigenvalues: within O(d^2) of the measure for a Jacobian d away from the base's, the
+    same on both sides of it, so the central difference over a step is the measure's
+    (to O(h^2)) without an eigenvalue solve."""
+    low, top = _quotient(t, jac, vecs[0]), _quotient(t, jac, vecs[1])
+    out = math.sqrt(max(low, 0.0) / top) if top > 0.0 else 0.0
+    return min(max(out, 0.0), 1.0)
+
+
+@jit()
+def _step_state(
+    t, base, qa, qp, k, h, gp, qd, qdd, sing_mode, vecs, w, qpos, tau
+):  # pragma: no cover
+    """The efforts tau (n,) and the singularity measure (returned; sing_mode: 0 none, 1
+    by the eigenvalues, 2 by the Rayleigh quotients at the base's eigenvectors vecs) of
     the state q_k + h from the base closure base (nq,), into qpos (nq,), with its
-    kinematics and Jacobian in w; NaN if it does not close.
+    kinematics and Jacobian in w; NaN if it does not close. qp (n,): scratch.
 
     Without free internal motions the state is base moved by h along the closure's
     tangent (e_k on q_k, G_p e_k = gp[:, k] on the passive dofs), not closed: it is off
@@ -106,7 +219,7 @@ def _step_state(t, base, qa, k, h, gp, qd, qdd, want_sing, w, qpos, tau):  # pra
     formed (not on the tangent alone): the state is closed from the base, as the reference
     closes it."""
     if t.n_internal > 0:
-        qp = qa.copy()
+        qp[:] = qa
         qp[k] = qa[k] + h
         if not assemble(t, base, base, False, qp, qpos, w):
             return np.nan
@@ -121,12 +234,14 @@ def _step_state(t, base, qa, k, h, gp, qd, qdd, want_sing, w, qpos, tau):  # pra
         kinematics(t, qpos, w)
         constraints(t, qpos, w)
     state_dynamics(t, qpos, qd, qdd, w, tau)
-    return singularity(t, w.jac, w) if want_sing else 0.0
+    if sing_mode == 2:
+        return rayleigh_singularity(t, w.jac, vecs)
+    return singularity(t, w.jac, w) if sing_mode == 1 else 0.0
 
 
 @jit()
 def _position_partials(
-    t, base, qa, gp, qd, qdd, steps, want_sing, w, qpos, buf, dtau_i, dqpos_i, dsing_i
+    t, base, qa, gp, qd, qdd, steps, sing_mode, vecs, w, qpos, buf, dtau_i, dqpos_i, dsing_i
 ):  # pragma: no cover - compiled
     """dtau_i[0, k, :], dqpos_i[k, :] and dsing_i[k] at the base closure base (nq,) with
     passive rate map gp (n_p, n): the efforts, coordinates and singularity measure at the
@@ -135,20 +250,21 @@ def _position_partials(
     n, nq = qa.shape[0], base.shape[0]
     tp, tm = buf[0], buf[1]
     pos_p = np.empty(nq)
+    qp = np.empty(n)
     for k in range(n):
         h = steps[0, k]
-        s_p = _step_state(t, base, qa, k, h, gp, qd, qdd, want_sing, w, qpos, tp)
+        s_p = _step_state(t, base, qa, qp, k, h, gp, qd, qdd, sing_mode, vecs, w, qpos, tp)
         if np.isnan(s_p):
             continue
         pos_p[:] = qpos
-        s_m = _step_state(t, base, qa, k, -h, gp, qd, qdd, want_sing, w, qpos, tm)
+        s_m = _step_state(t, base, qa, qp, k, -h, gp, qd, qdd, sing_mode, vecs, w, qpos, tm)
         if np.isnan(s_m):
             continue
         for a in range(n):
             dtau_i[0, k, a] = _diff(tp[a], tm[a], h)
         for j in range(nq):
             dqpos_i[k, j] = _diff(pos_p[j], qpos[j], h)
-        dsing_i[k] = _diff(s_p, s_m, h) if want_sing else 0.0
+        dsing_i[k] = _diff(s_p, s_m, h) if sing_mode > 0 else 0.0
 
 
 @jit(nogil=True)
@@ -165,6 +281,8 @@ def stencil_chunk(
     qpos_p = home.copy()
     flags = np.zeros(2, dtype=np.bool_)
     buf = np.empty((2, n))
+    k = w.gram.shape[0]
+    gram, lu, rhs, vecs = np.empty((k, k)), np.empty((k, k)), np.empty((k, 1)), np.zeros((2, k))
     for i in range(lo, hi):
         dtau[i] = 0.0
         dqpos[i] = 0.0
@@ -178,12 +296,14 @@ def stencil_chunk(
         ok[i] = True
         qpos_out[i] = qpos
         state_dynamics(t, qpos, qd[i], qdd[i], w, tau[i])
+        sing_mode = 0
         if want_sing:
-            sing[i] = singularity(t, w.jac, w)
+            sing[i], known = singularity_vectors(t, w.jac, w, gram, lu, rhs, vecs)
+            sing_mode = 2 if known else 1
         _rate_partials(t, qpos, qd[i], qdd[i], steps, w, buf, dtau[i])
         _accel_partials(t, w, dtau[i])
         _position_partials(
-            t, qpos, qa[i], w.gp, qd[i], qdd[i], steps, want_sing, wp, qpos_p, buf,
+            t, qpos, qa[i], w.gp, qd[i], qdd[i], steps, sing_mode, vecs, wp, qpos_p, buf,
             dtau[i], dqpos[i], dsing[i],
         )  # fmt: skip
 
