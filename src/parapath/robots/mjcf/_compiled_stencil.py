@@ -34,12 +34,26 @@ import math
 import numpy as np
 
 from ...kernels.numba_jit import jit, prange
-from ._compiled import assemble, constraints, integrate_pos, kinematics, work
+from ._compiled import (
+    _normal_matrix,
+    assemble,
+    chol_factor,
+    chol_solve,
+    constraints,
+    integrate_pos,
+    kinematics,
+    work,
+)
 from ._compiled_dynamics import (
+    _lsq_solve,
+    body_inertia,
+    jdot_qd,
     lu_solve,
     mass_matrix,
     next_state,
+    propagate,
     rate_dynamics,
+    rne,
     singularity,
     state_dynamics,
 )
@@ -203,6 +217,64 @@ def rayleigh_singularity(t, jac, vecs):  # pragma: no cover - compiled
 
 
 @jit()
+def _step_efforts(t, qpos, qd, qdd, w, tau):  # pragma: no cover - compiled
+    """The efforts tau (n,) of :func:`state_dynamics` at qpos (its kinematics and Jacobian
+    in w) of a model without free internal motions, without forming G_p: with the factor
+    of N = J_p^T J_p (regularised as :func:`position_dynamics` does), the passive rates
+    and accelerations are one least-squares solve each and the projection
+    ``G_p^T tree_p = -J_a^T J_p N^-1 tree_p`` a third (G_p = -N^-1 J_p^T J_a), against
+    n + 1 solves with G_p."""
+    n, rows = t.adof.shape[0], t.rows
+    adof, pdof, jac, col = t.adof, t.pdof, w.jac, w.col
+    npd = pdof.shape[0]
+    qvel, qacc = w.qvel, w.qacc
+    body_inertia(t, w)
+    _normal_matrix(t, jac, w.chol, True)
+    tr = 0.0
+    for i in range(npd):
+        tr += w.chol[i, i]
+    reg = 1e-16 * tr / max(npd, 1) + 1e-300
+    for i in range(npd):
+        w.chol[i, i] += reg
+    chol_factor(w.chol, 0.0)
+    for a in range(n):
+        qvel[adof[a]] = qd[a]
+        qacc[adof[a]] = qdd[a]
+    for r in range(rows):  # J_p qd_p = -J_a qd
+        s = 0.0
+        for a in range(n):
+            s += jac[r, adof[a]] * qd[a]
+        col[r, 0] = -s
+    _lsq_solve(t, w, 1)
+    for i in range(npd):
+        qvel[pdof[i]] = col[i, 0]
+    propagate(t, w, qvel, w.zero, False)
+    jdot_qd(t, qpos, qvel, w)
+    for r in range(rows):  # J_p qdd_p = -J_a qdd - Jdot qd
+        s = w.gamma[r]
+        for a in range(n):
+            s += jac[r, adof[a]] * qdd[a]
+        col[r, 0] = -s
+    _lsq_solve(t, w, 1)
+    for i in range(npd):
+        qacc[pdof[i]] = col[i, 0]
+    rne(t, qpos, qvel, qacc, w, w.tree)
+    for i in range(npd):  # y = N^-1 tree_p
+        col[i, 0] = w.tree[pdof[i]]
+    chol_solve(w.chol, col, 0)
+    for r in range(rows):  # J_p y
+        s = 0.0
+        for i in range(npd):
+            s += jac[r, pdof[i]] * col[i, 0]
+        w.gamma[r] = s
+    for a in range(n):
+        s = 0.0
+        for r in range(rows):
+            s += jac[r, adof[a]] * w.gamma[r]
+        tau[a] = w.tree[adof[a]] - s
+
+
+@jit()
 def _step_state(
     t, base, qa, qp, k, h, gp, qd, qdd, sing_mode, vecs, w, qpos, tau
 ):  # pragma: no cover
@@ -223,6 +295,7 @@ def _step_state(
         qp[k] = qa[k] + h
         if not assemble(t, base, base, False, qp, qpos, w):
             return np.nan
+        state_dynamics(t, qpos, qd, qdd, w, tau)
     else:
         vel = w.pred  # (nv,) scratch until the kinematics
         vel[:] = 0.0
@@ -233,7 +306,7 @@ def _step_state(
         integrate_pos(t, qpos, vel, h, w.small)
         kinematics(t, qpos, w)
         constraints(t, qpos, w)
-    state_dynamics(t, qpos, qd, qdd, w, tau)
+        _step_efforts(t, qpos, qd, qdd, w, tau)
     if sing_mode == 2:
         return rayleigh_singularity(t, w.jac, vecs)
     return singularity(t, w.jac, w) if sing_mode == 1 else 0.0
