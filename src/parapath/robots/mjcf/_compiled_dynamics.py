@@ -341,15 +341,13 @@ def _ratio(t, lam):  # pragma: no cover - compiled
 
 
 @jit()
-def singularity(t, jac, w):  # pragma: no cover - compiled
-    """sigma_r / sigma_1 of the scaled passive block J_p diag(1/L or 1) (r: t.rank), from
-    the eigenvalues of its smaller Gram matrix (w.gram) by :mod:`._compiled_eig` (the
-    ratio s is exact to about eps / (2 s)); LAPACK if the QL iteration fails."""
-    if t.rank == 0:
-        return 1.0
-    pdof, scale, gram = t.pdof, t.col_scale, w.gram
+def scaled_gram(t, jac, gram):  # pragma: no cover - compiled
+    """The lower triangle of gram (k, k): the Gram matrix of the scaled passive block
+    J_p diag(1/L or 1) of jac, the smaller side (J_s^T J_s or J_s J_s^T), each sum in the
+    textbook order (see chol_factor)."""
+    pdof, scale = t.pdof, t.col_scale
     rows, npd = jac.shape[0], pdof.shape[0]
-    gram[:, :] = 0.0  # the lower triangle, sums in the textbook order (see chol_factor)
+    gram[:, :] = 0.0
     if rows >= npd:
         for r in range(rows):
             for i in range(npd):
@@ -363,8 +361,18 @@ def singularity(t, jac, w):  # pragma: no cover - compiled
                 a = jac[i, pdof[c]] * sc
                 for j in range(i + 1):
                     gram[i, j] += a * (jac[j, pdof[c]] * sc)
+
+
+@jit()
+def singularity(t, jac, w):  # pragma: no cover - compiled
+    """sigma_r / sigma_1 of the scaled passive block J_p diag(1/L or 1) (r: t.rank), from
+    the eigenvalues of its smaller Gram matrix (w.gram) by :mod:`._compiled_eig` (the
+    ratio s is exact to about eps / (2 s)); LAPACK if the QL iteration fails."""
+    if t.rank == 0:
+        return 1.0
+    scaled_gram(t, jac, w.gram)
     lam = w.eig[0]
-    if not symmetric_eigenvalues(gram, lam, w.eig[1]):  # pragma: no cover - never seen
+    if not symmetric_eigenvalues(w.gram, lam, w.eig[1]):  # pragma: no cover - never seen
         return _singularity_lapack(t, jac)
     return _ratio(t, lam)
 

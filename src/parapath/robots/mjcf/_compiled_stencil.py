@@ -54,6 +54,7 @@ from ._compiled_dynamics import (
     propagate,
     rate_dynamics,
     rne,
+    scaled_gram,
     singularity,
     state_dynamics,
 )
@@ -114,31 +115,6 @@ def _accel_partials(t, w, dtau_i):  # pragma: no cover - compiled
 
 
 @jit()
-def _scaled_gram(t, jac, gram):  # pragma: no cover - compiled
-    """gram (k, k), full: the Gram matrix of the scaled passive block of jac, as
-    :func:`._compiled_dynamics.singularity` forms it (the smaller side)."""
-    pdof, scale = t.pdof, t.col_scale
-    rows, npd = jac.shape[0], pdof.shape[0]
-    gram[:, :] = 0.0
-    if rows >= npd:
-        for r in range(rows):
-            for i in range(npd):
-                a = jac[r, pdof[i]] * scale[pdof[i]]
-                for j in range(i + 1):
-                    gram[i, j] += a * (jac[r, pdof[j]] * scale[pdof[j]])
-    else:
-        for c in range(npd):
-            sc = scale[pdof[c]]
-            for i in range(rows):
-                a = jac[i, pdof[c]] * sc
-                for j in range(i + 1):
-                    gram[i, j] += a * (jac[j, pdof[c]] * sc)
-    for i in range(gram.shape[0]):
-        for j in range(i):
-            gram[j, i] = gram[i, j]
-
-
-@jit()
 def singularity_vectors(t, jac, w, gram, lu, rhs, vecs):  # pragma: no cover - compiled
     """The singularity measure of jac (as :func:`singularity`) and the eigenvectors vecs
     (2, k) of its Gram matrix for the two eigenvalues it takes (lam_r, lam_1), by two
@@ -151,7 +127,10 @@ def singularity_vectors(t, jac, w, gram, lu, rhs, vecs):  # pragma: no cover - c
         return value, False
     k = gram.shape[0]
     lam = w.eig[0]
-    _scaled_gram(t, jac, gram)
+    scaled_gram(t, jac, gram)
+    for i in range(k):
+        for j in range(i):
+            gram[j, i] = gram[i, j]
     if not np.all(np.isfinite(lam)) or lam[k - 1] <= 0.0:
         return value, False
     # A (nearly) repeated eigenvalue has no eigenvector of its own (symmetric legs): the
@@ -216,6 +195,18 @@ def rayleigh_singularity(t, jac, vecs):  # pragma: no cover - compiled
     return min(max(out, 0.0), 1.0)
 
 
+@jit(inline=True)
+def _actuated_rhs(t, jac, x, bias, col):  # pragma: no cover - compiled
+    """col[:rows, 0] = -(J_a x + bias): the right-hand side of a passive least-squares
+    solve for the actuated rates x (n,)."""
+    adof = t.adof
+    for r in range(jac.shape[0]):
+        s = bias[r]
+        for a in range(adof.shape[0]):
+            s += jac[r, adof[a]] * x[a]
+        col[r, 0] = -s
+
+
 @jit()
 def _step_efforts(t, qpos, qd, qdd, w, tau):  # pragma: no cover - compiled
     """The efforts tau (n,) of :func:`state_dynamics` at qpos (its kinematics and Jacobian
@@ -240,21 +231,14 @@ def _step_efforts(t, qpos, qd, qdd, w, tau):  # pragma: no cover - compiled
     for a in range(n):
         qvel[adof[a]] = qd[a]
         qacc[adof[a]] = qdd[a]
-    for r in range(rows):  # J_p qd_p = -J_a qd
-        s = 0.0
-        for a in range(n):
-            s += jac[r, adof[a]] * qd[a]
-        col[r, 0] = -s
+    w.gamma[:] = 0.0  # no bias yet (jdot_qd below sets it)
+    _actuated_rhs(t, jac, qd, w.gamma, col)  # J_p qd_p = -J_a qd
     _lsq_solve(t, w, 1)
     for i in range(npd):
         qvel[pdof[i]] = col[i, 0]
     propagate(t, w, qvel, w.zero, False)
     jdot_qd(t, qpos, qvel, w)
-    for r in range(rows):  # J_p qdd_p = -J_a qdd - Jdot qd
-        s = w.gamma[r]
-        for a in range(n):
-            s += jac[r, adof[a]] * qdd[a]
-        col[r, 0] = -s
+    _actuated_rhs(t, jac, qdd, w.gamma, col)  # J_p qdd_p = -J_a qdd - Jdot qd
     _lsq_solve(t, w, 1)
     for i in range(npd):
         qacc[pdof[i]] = col[i, 0]
