@@ -306,6 +306,22 @@ def _kkt_solve(t, jac, mass, kkt, rhs, k):  # pragma: no cover - compiled
 
 
 @jit()
+def lsq_factor(t, w):  # pragma: no cover - compiled
+    """w.chol = the Cholesky factor of J_p^T J_p + reg I of the Jacobian in w (reg 1e-16
+    of its mean diagonal): the least-squares solves of a model without free internal
+    motions (:func:`_lsq_solve`)."""
+    npd = t.pdof.shape[0]
+    _normal_matrix(t, w.jac, w.chol, True)
+    tr = 0.0
+    for i in range(npd):
+        tr += w.chol[i, i]
+    reg = 1e-16 * tr / max(npd, 1) + 1e-300
+    for i in range(npd):
+        w.chol[i, i] += reg
+    chol_factor(w.chol, 0.0)
+
+
+@jit()
 def _lsq_solve(t, w, k):  # pragma: no cover - compiled
     """Columns 0..k-1 of w.col: on entry c (rows), on return the least-squares passive
     solution x (n_p) of J_p x = c, by the factor w.chol of J_p^T J_p (regularised)."""
@@ -406,14 +422,7 @@ def position_dynamics(t, w):  # pragma: no cover - compiled
                 col[npd + r, a] = -jac[r, adof[a]]
         _kkt_solve(t, jac, w.mass, w.kkt, col, n)
     else:
-        _normal_matrix(t, jac, w.chol, True)
-        tr = 0.0
-        for i in range(npd):
-            tr += w.chol[i, i]
-        reg = 1e-16 * tr / max(npd, 1) + 1e-300
-        for i in range(npd):
-            w.chol[i, i] += reg
-        chol_factor(w.chol, 0.0)
+        lsq_factor(t, w)
         for a in range(n):
             for r in range(rows):
                 col[r, a] = -jac[r, adof[a]]

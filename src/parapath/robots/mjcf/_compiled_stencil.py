@@ -35,9 +35,7 @@ import numpy as np
 
 from ...kernels.numba_jit import jit, prange
 from ._compiled import (
-    _normal_matrix,
     assemble,
-    chol_factor,
     chol_solve,
     constraints,
     integrate_pos,
@@ -48,6 +46,7 @@ from ._compiled_dynamics import (
     _lsq_solve,
     body_inertia,
     jdot_qd,
+    lsq_factor,
     lu_solve,
     mass_matrix,
     next_state,
@@ -220,14 +219,7 @@ def _step_efforts(t, qpos, qd, qdd, w, tau):  # pragma: no cover - compiled
     npd = pdof.shape[0]
     qvel, qacc = w.qvel, w.qacc
     body_inertia(t, w)
-    _normal_matrix(t, jac, w.chol, True)
-    tr = 0.0
-    for i in range(npd):
-        tr += w.chol[i, i]
-    reg = 1e-16 * tr / max(npd, 1) + 1e-300
-    for i in range(npd):
-        w.chol[i, i] += reg
-    chol_factor(w.chol, 0.0)
+    lsq_factor(t, w)
     for a in range(n):
         qvel[adof[a]] = qd[a]
         qacc[adof[a]] = qdd[a]
