@@ -160,7 +160,8 @@ def test_without_numba_the_reference_runs_and_says_so_once(monkeypatch):
 
 def test_stencil_partials_agree_with_the_stacked_differences(robot):
     """The compiled stencil (``MjcfModel.motion_partials``: the rate steps share the base
-    closure, the position steps are assembled from it) against the reference layout of
+    closure, the position steps follow its tangent (closed from it with free internal
+    motions), q_ddot from the projected mass matrix) against the reference layout of
     the optimiser's linearisation, ``linearisation._numpy_partials`` (1 + 6 n independent
     states per sample through ``motion``), on the check move (21 samples in order): the
     same efforts, and partials to 1e-7 of each one's peak. Both are the same central
